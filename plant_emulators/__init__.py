@@ -1,0 +1,1 @@
+"""The rig side of afc-hil: plant back ends, instruments, disturbances."""
