@@ -1,0 +1,1 @@
+"""The bench: co-simulation master, conditions, experiment files, sessions, review."""

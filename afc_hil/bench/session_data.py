@@ -1,0 +1,84 @@
+"""A recorded session in memory: what the master records live and what the review tools
+read back from an MCAP file, so metrics and figures are computed the same way from both.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+#: The channels every session has (design.md); rig runs add /timing, /can/rx, /can/tx.
+CHANNELS = ("/plant/state", "/sensors", "/reference", "/control", "/controller/diagnostics")
+
+Message = Mapping[str, float | int | str]
+
+
+@dataclass
+class SessionData:
+    """Channel name -> field name -> array over the ticks (every channel has ``t`` in s).
+
+    ``metadata`` holds strings: the experiment file's text, the project and FMU versions,
+    and the run's plant, controller, conditions, disturbance, seed and actuator limits.
+    """
+
+    channels: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+    metadata: dict[str, str] = field(default_factory=dict)
+
+    def channel(self, name: str) -> dict[str, np.ndarray]:
+        """One channel's fields; KeyError names the channels that exist."""
+        try:
+            return self.channels[name]
+        except KeyError:
+            raise KeyError(f"session has no channel {name!r} (has: {sorted(self.channels)})") from None
+
+
+class Observer(Protocol):
+    """Something that watches a run and never changes it (the MCAP log, the recorder).
+
+    ``start`` gets the metadata and, for each channel, its field names (for the JSON schema);
+    ``record`` gets one tick's messages (channel -> fields, ``t`` not included); ``finish``
+    is called once, also when the run stopped with an error, so nothing logged is lost.
+    """
+
+    def start(self, metadata: Mapping[str, str], fields: Mapping[str, tuple[str, ...]]) -> None: ...
+
+    def record(self, t: float, messages: Mapping[str, Message]) -> None: ...
+
+    def finish(self) -> None: ...
+
+
+class Recorder:
+    """Observer that keeps every tick in lists and hands back a :class:`SessionData`."""
+
+    def __init__(self) -> None:
+        self._t: list[float] = []
+        self._rows: dict[str, list[Message]] = {}
+        self._metadata: dict[str, str] = {}
+
+    def start(self, metadata: Mapping[str, str], fields: Mapping[str, tuple[str, ...]]) -> None:
+        self._metadata = dict(metadata)
+        self._rows = {name: [] for name in fields}
+        self._fields = {name: tuple(f) for name, f in fields.items()}
+
+    def record(self, t: float, messages: Mapping[str, Message]) -> None:
+        self._t.append(t)
+        for name, message in messages.items():
+            self._rows[name].append(message)
+
+    def finish(self) -> None:
+        pass
+
+    def data(self) -> SessionData:
+        """The ticks recorded so far, as arrays (string fields become object arrays)."""
+        t = np.asarray(self._t, dtype=float)
+        channels = {}
+        for name, rows in self._rows.items():
+            cols: dict[str, np.ndarray] = {"t": t[: len(rows)]}
+            for f in self._fields[name]:
+                values = [row[f] for row in rows]
+                cols[f] = np.asarray(values, dtype=object if values and isinstance(values[0], str) else float)
+            channels[name] = cols
+        return SessionData(channels, dict(self._metadata))
