@@ -76,5 +76,11 @@ def make_plant(name: str, backend: str = "python", **options) -> Plant:
 
 def _load_backends() -> None:
     # Importing the modules registers their back ends.
-    from . import models  # noqa: F401
-    from .fmu import backend  # noqa: F401
+    from importlib import import_module
+
+    for module in (f"{__package__}.models", f"{__package__}.fmu.backend"):
+        try:
+            import_module(module)
+        except ModuleNotFoundError as exc:  # a back end not written yet
+            if exc.name != module:
+                raise
