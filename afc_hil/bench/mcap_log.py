@@ -1,0 +1,401 @@
+"""MCAP sessions: write a run as JSON-schema channels (readable by Foxglove), read one back.
+
+Writing never happens on the tick path. :meth:`McapSessionWriter.record` only appends the
+tick to a queue; a background thread encodes the messages as JSON and hands them to the
+``mcap`` writer, whose chunk flushes (compression, a write of up to a megabyte) would stall
+the loop by milliseconds. Chunks are sized to about ``chunk_seconds`` of experiment time,
+and the file is flushed to the operating system after every batch, so a session whose
+process is killed mid-run stays readable up to its last complete chunk.
+
+Layout of a session file (design.md, "MCAP session"):
+
+* one metadata record ``afc_hil.session`` with every metadata string of the run (plant,
+  controller, conditions, disturbance, seed, actuator limits, the experiment file's text
+  under ``experiment_toml``, the versions of the project and its FMUs);
+* one JSON-schema channel per recorded channel (``/plant/state``, ``/sensors``,
+  ``/reference``, ``/control``, ``/controller/diagnostics``, ...), the schema built from the
+  field names and the types of the first tick's values;
+* one message per tick per channel, ``{"t": <s>, <field>: <value>, ...}``, with
+  ``log_time = publish_time = round(t * 1e9)`` ns of experiment time. Non-finite numbers are
+  written as JSON ``null`` (JSON has no NaN) and read back as NaN.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import struct
+import threading
+from collections import deque
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from mcap.exceptions import McapError
+from mcap.records import Channel, Footer, Message, Metadata, Schema
+from mcap.stream_reader import StreamReader
+from mcap.writer import CompressionType, Writer
+
+from afc_hil import __version__
+
+from .session_data import Message as TickMessage
+from .session_data import SessionData
+
+#: Name of the metadata record that holds the run's metadata strings.
+METADATA_RECORD = "afc_hil.session"
+#: Key the reader adds to the metadata: how much of the file it recovered.
+READ_STATUS_KEY = "read_status"
+
+_COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
+#: Estimated JSON bytes per field (quoted name, colon, a 17-digit float) when sizing chunks.
+_BYTES_PER_FIELD = 28
+#: Bytes of an MCAP message record around its data (opcode, length, channel, sequence, times).
+_MESSAGE_OVERHEAD = 31
+_MIN_CHUNK_BYTES = 4 * 1024
+_MAX_CHUNK_BYTES = 4 * 1024 * 1024
+
+
+class SessionFileError(RuntimeError):
+    """A session file cannot be read or written; the message names the file."""
+
+
+# ----------------------------------------------------------------------------- encoding
+
+
+def _json_value(value: float | int | str | None) -> str:
+    """One field value as JSON text: numbers as shortest round-trip repr, NaN/inf as null."""
+    if isinstance(value, str):
+        return json.dumps(value)
+    number = float(value)
+    return float.__repr__(number) if math.isfinite(number) else "null"
+
+
+@dataclass(frozen=True)
+class _ChannelCodec:
+    """How one channel's messages are encoded: its field names and the JSON key prefixes."""
+
+    fields: tuple[str, ...]
+    prefixes: tuple[str, ...]
+
+    @classmethod
+    def of(cls, fields: tuple[str, ...]) -> "_ChannelCodec":
+        return cls(fields, tuple(f",{json.dumps(f)}:" for f in fields))
+
+    def encode(self, t_text: str, message: TickMessage) -> bytes:
+        body = "".join(p + _json_value(message[f]) for p, f in zip(self.prefixes, self.fields))
+        return ('{"t":' + t_text + body + "}").encode()
+
+
+def json_schema(channel: str, fields: tuple[str, ...], first: TickMessage) -> dict:
+    """The JSON schema of a channel: ``t`` (s) and each field, typed from the first tick.
+
+    A field whose first value is a string is ``"type": "string"``; every other field is
+    ``"type": ["number", "null"]`` (null stands for NaN or inf).
+    """
+    props: dict[str, dict] = {"t": {"type": "number", "description": "experiment time (s)"}}
+    for f in fields:
+        props[f] = {"type": "string"} if isinstance(first[f], str) else {"type": ["number", "null"]}
+    return {"title": channel, "type": "object", "properties": props, "required": ["t", *fields]}
+
+
+# ----------------------------------------------------------------------------- writing
+
+
+class McapSessionWriter:
+    """Observer that writes a run to an MCAP file from a background thread.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.mcap`` file to create (its folder must exist).
+    chunk_seconds : float
+        Experiment time covered by one chunk (a flush to disk); 1 s by default, so a killed
+        run loses at most about the last second it recorded.
+    compression : {"zstd", "lz4", "none"}
+        Chunk compression (Foxglove reads all three).
+
+    Notes
+    -----
+    ``record`` costs one ``deque.append`` (well under the ~2 µs budget); the messages it
+    gets must not be mutated by the caller afterwards (the master makes fresh ones per tick).
+    """
+
+    def __init__(self, path: str | Path, chunk_seconds: float = 1.0, compression: str = "zstd") -> None:
+        if not chunk_seconds > 0:
+            raise ValueError(f"chunk_seconds must be > 0 s, got {chunk_seconds!r}")
+        if compression not in _COMPRESSION:
+            raise ValueError(f"compression must be one of {sorted(_COMPRESSION)}, got {compression!r}")
+        self.path = Path(path)
+        self.chunk_seconds = float(chunk_seconds)
+        self.compression = compression
+        self._queue: deque[tuple[float, Mapping[str, TickMessage]]] = deque()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._error: BaseException | None = None
+        self.ticks_written = 0
+
+    # Observer protocol ---------------------------------------------------------------
+
+    def start(self, metadata: Mapping[str, str], fields: Mapping[str, tuple[str, ...]]) -> None:
+        """Open the file, write the header and the metadata, start the writer thread."""
+        if self._thread is not None:
+            raise SessionFileError(f"{self.path}: McapSessionWriter.start called twice")
+        bad = {k: type(v).__name__ for k, v in metadata.items() if not isinstance(v, str)}
+        if bad:
+            raise SessionFileError(f"{self.path}: metadata values must be strings, got {bad}")
+        codecs = {name: _ChannelCodec.of(tuple(f)) for name, f in fields.items()}
+        try:
+            self._file = open(self.path, "wb")
+        except OSError as exc:
+            raise SessionFileError(f"cannot create session file {self.path}: {exc.strerror}") from None
+        self._writer = Writer(
+            self._file,
+            chunk_size=_chunk_bytes(codecs, metadata, self.chunk_seconds),
+            compression=_COMPRESSION[self.compression],
+        )
+        self._writer.start(profile="", library=f"afc-hil {__version__}")
+        self._writer.add_metadata(METADATA_RECORD, dict(metadata))
+        self._file.flush()
+        self._thread = threading.Thread(target=self._run, args=(codecs,), name="mcap-writer", daemon=True)
+        self._thread.start()
+
+    def record(self, t: float, messages: Mapping[str, TickMessage]) -> None:
+        """Queue one tick (the thread encodes and writes it)."""
+        self._queue.append((t, messages))
+
+    def finish(self) -> None:
+        """Write what is queued, the summary and the footer; close the file.
+
+        Raises
+        ------
+        SessionFileError
+            If the writer thread failed (the message names the file and the cause).
+        """
+        if self._thread is None:
+            return
+        self._stop.set()
+        self._thread.join()
+        self._thread = None
+        try:
+            if self._error is None:
+                self._writer.finish()
+        finally:
+            self._file.close()
+        if self._error is not None:
+            raise SessionFileError(f"{self.path}: writing the session failed: {self._error!r}") from self._error
+
+    # The writer thread ----------------------------------------------------------------
+
+    def _run(self, codecs: dict[str, _ChannelCodec]) -> None:
+        channel_ids: dict[str, int] = {}
+        try:
+            while True:
+                stopping = self._stop.is_set()
+                wrote = self._drain(codecs, channel_ids)
+                if wrote:
+                    self._file.flush()  # complete chunks reach the OS: a killed run keeps them
+                elif stopping:
+                    return
+                else:
+                    self._stop.wait(0.005)
+        except BaseException as exc:  # reported by finish(), never lost
+            self._error = exc
+
+    def _drain(self, codecs: dict[str, _ChannelCodec], channel_ids: dict[str, int]) -> int:
+        queue, writer, n = self._queue, self._writer, 0
+        while queue and n < 5000:
+            t, messages = queue.popleft()
+            t_text, stamp = float.__repr__(float(t)), round(t * 1e9)
+            for name, message in messages.items():
+                cid = channel_ids.get(name)
+                if cid is None:
+                    cid = channel_ids[name] = self._register(name, codecs, message)
+                writer.add_message(cid, stamp, codecs[name].encode(t_text, message), stamp, self.ticks_written)
+            self.ticks_written += 1
+            n += 1
+        return n
+
+    def _register(self, name: str, codecs: dict[str, _ChannelCodec], first: TickMessage) -> int:
+        if name not in codecs:
+            codecs[name] = _ChannelCodec.of(tuple(first))
+        schema = json.dumps(json_schema(name, codecs[name].fields, first)).encode()
+        schema_id = self._writer.register_schema(name, "jsonschema", schema)
+        return self._writer.register_channel(name, "json", schema_id)
+
+
+def _chunk_bytes(codecs: Mapping[str, _ChannelCodec], metadata: Mapping[str, str], seconds: float) -> int:
+    """Chunk size for ~``seconds`` of experiment: estimated bytes per tick × ticks."""
+    try:
+        period_s = float(metadata.get("period_s", "0.01"))
+    except ValueError:
+        period_s = 0.01
+    if not (math.isfinite(period_s) and period_s > 0):
+        period_s = 0.01
+    per_tick = sum(_MESSAGE_OVERHEAD + 2 + _BYTES_PER_FIELD * (1 + len(c.fields)) for c in codecs.values())
+    ticks = max(1, round(seconds / period_s))
+    return int(min(_MAX_CHUNK_BYTES, max(_MIN_CHUNK_BYTES, per_tick * ticks)))
+
+
+# ----------------------------------------------------------------------------- reading
+
+
+@dataclass(frozen=True)
+class ReadStatus:
+    """How much of a session file was recovered.
+
+    Attributes
+    ----------
+    complete : bool
+        The file ended with its footer (the run finished normally).
+    ticks : int
+        Complete ticks recovered (every channel present).
+    duration_s : float
+        Experiment time of the last recovered tick.
+    bytes_read, file_bytes : int
+        Where reading stopped, and the file's size.
+    problem : str
+        Why reading stopped early ("" for a complete file).
+    """
+
+    complete: bool
+    ticks: int
+    duration_s: float
+    bytes_read: int
+    file_bytes: int
+    problem: str = ""
+
+    def describe(self) -> str:
+        """One line for the user: complete, or truncated with what was recovered."""
+        head = f"{self.ticks} ticks, {self.duration_s:.3f} s of experiment"
+        if self.complete:
+            return f"complete ({head})"
+        return (f"truncated: recovered {head} from the first {self.bytes_read} of {self.file_bytes} bytes"
+                f" (the rest was never flushed: {self.problem})")
+
+
+#: What a cut-off file raises inside the mcap reader (a short read, a bad length, a partial
+#: compressed frame, a chunk whose CRC does not match).
+_TRUNCATION_ERRORS = (McapError, struct.error, ValueError, EOFError, RuntimeError, MemoryError, UnicodeDecodeError)
+
+
+class _Collector:
+    """Gathers schemas, channels, messages and metadata from a record stream."""
+
+    def __init__(self) -> None:
+        self.schemas: dict[int, dict] = {}
+        self.topics: dict[int, str] = {}
+        self.rows: dict[str, list[dict]] = {}
+        self.metadata: dict[str, str] = {}
+
+    def add(self, record: object) -> None:
+        if isinstance(record, Schema):
+            self.schemas[record.id] = json.loads(record.data) if record.data else {}
+        elif isinstance(record, Channel):
+            self.topics[record.id] = record.topic
+            self.rows.setdefault(record.topic, [])
+        elif isinstance(record, Message):
+            self.rows[self.topics[record.channel_id]].append(json.loads(record.data))
+        elif isinstance(record, Metadata) and record.name == METADATA_RECORD:
+            self.metadata.update(record.metadata)
+
+    def field_types(self, topic: str) -> dict[str, str]:
+        cid = next(c for c, name in self.topics.items() if name == topic)
+        props = self.schemas.get(cid, {}).get("properties", {})
+        return {f: ("string" if p.get("type") == "string" else "number") for f, p in props.items()}
+
+
+def read_session_status(path: str | Path) -> tuple[SessionData, ReadStatus]:
+    """Read a session file, complete or truncated, into :class:`SessionData`.
+
+    A file cut short (a killed process: no footer, no summary, maybe half a chunk) is read
+    with the stream reader up to the last record that is whole; the ticks recovered are those
+    every channel has (channels are trimmed to the shortest).
+
+    Raises
+    ------
+    SessionFileError
+        If the file does not exist or is not an MCAP file written by the bench.
+    """
+    path = Path(path)
+    try:
+        f = open(path, "rb")
+    except OSError as exc:
+        raise SessionFileError(f"cannot open session {path}: {exc.strerror}") from None
+    collector, complete, problem = _Collector(), False, ""
+    with f:
+        file_bytes = path.stat().st_size
+        reader = StreamReader(f, validate_crcs=True)
+        try:
+            for record in reader.records:
+                collector.add(record)
+                complete = complete or isinstance(record, Footer)
+        except _TRUNCATION_ERRORS as exc:
+            if not collector.metadata and not collector.rows:
+                raise SessionFileError(f"{path} is not a readable MCAP session: {exc}") from None
+            problem = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
+        bytes_read = min(f.tell(), file_bytes)
+    data = _to_session(collector)
+    status = _status(data, complete, bytes_read, file_bytes, problem)
+    data.metadata[READ_STATUS_KEY] = status.describe()
+    return data, status
+
+
+def read_session(path: str | Path) -> SessionData:
+    """Read any session the bench wrote (truncated ones included) into :class:`SessionData`.
+
+    The metadata gets one extra key, ``read_status``, saying whether the file was complete
+    or how much of a truncated one was recovered (:meth:`ReadStatus.describe`).
+    """
+    return read_session_status(path)[0]
+
+
+def write_session(data: SessionData, path: str | Path, chunk_seconds: float = 1.0) -> None:
+    """Write a :class:`SessionData` (e.g. one recorded in memory) to ``path`` as a session.
+
+    Replays its ticks through :class:`McapSessionWriter`, so the file is the same as one
+    written live. Every channel must have the same ticks (``t``).
+    """
+    names = list(data.channels)
+    fields = {n: tuple(f for f in data.channels[n] if f != "t") for n in names}
+    n_ticks = {len(data.channels[n]["t"]) for n in names}
+    if len(n_ticks) > 1:
+        raise ValueError(f"channels have different numbers of ticks: {sorted(n_ticks)}")
+    meta = {k: v for k, v in data.metadata.items() if k != READ_STATUS_KEY}
+    writer = McapSessionWriter(path, chunk_seconds=chunk_seconds)
+    writer.start(meta, fields)
+    try:
+        t = data.channels[names[0]]["t"] if names else ()
+        for k, t_k in enumerate(t):
+            writer.record(float(t_k), {n: {f: _scalar(data.channels[n][f][k]) for f in fields[n]} for n in names})
+    finally:
+        writer.finish()
+
+
+def _scalar(value: object) -> float | str:
+    return value if isinstance(value, str) else float(value)
+
+
+def _to_session(collector: _Collector) -> SessionData:
+    lengths = [len(rows) for rows in collector.rows.values()]
+    n = min(lengths) if lengths else 0
+    channels = {}
+    for topic, rows in collector.rows.items():
+        types = collector.field_types(topic)
+        cols: dict[str, np.ndarray] = {}
+        for f, kind in types.items():
+            values = [row[f] for row in rows[:n]]
+            cols[f] = (np.asarray(values, dtype=object) if kind == "string"
+                       else np.asarray([np.nan if v is None else v for v in values], dtype=float))
+        channels[topic] = cols
+    return SessionData(channels, dict(collector.metadata))
+
+
+def _status(data: SessionData, complete: bool, bytes_read: int, file_bytes: int, problem: str) -> ReadStatus:
+    ticks, duration = 0, 0.0
+    for cols in data.channels.values():
+        t = cols.get("t")
+        if t is not None and len(t):
+            ticks, duration = len(t), float(t[-1])
+            break
+    return ReadStatus(complete, ticks, duration, bytes_read, file_bytes, "" if complete else problem or "no footer")
