@@ -1,0 +1,156 @@
+"""Mamdani inference: min premise, product implication, max aggregation, centroid.
+
+The ball-and-beam fuzzy controller of [P97] Sec. IV-B (models.md C.5): "we use minimum to
+represent the premise and product for the implication, and centroid defuzzification".
+For a crisp (singleton-fuzzified) input x, rule r with premise sets (j_1, …, j_n) and
+consequent set k_r fires with
+
+    w_r = min_j μ_{j, j_r}(x_j)                               (min premise)
+    μ_agg(y) = max_r w_r μ_{k_r}(y)                           (product implication, max aggregation)
+    y* = ∫ y μ_agg(y) dy / ∫ μ_agg(y) dy                      (centroid)
+
+on an output universe sampled at N points (1001 by default). The integrals are exact for
+the piecewise-linear interpolant of the samples (as scikit-fuzzy's ``centroid`` computes
+them): on each segment [y_k, y_{k+1}] of length h,
+
+    ∫ μ dy = h (μ_k + μ_{k+1}) / 2,   ∫ y μ dy = h (μ_k (2 y_k + y_{k+1}) + μ_{k+1} (y_k + 2 y_{k+1})) / 6.
+
+With max aggregation this is *not* the centre average Σ c_k w_k / Σ w_k, even for equal
+symmetric output sets: overlapping scaled sets lose the area under the smaller one
+(models.md C.5's "check" holds for sum aggregation only; docs/fuzzy.md has the measured
+difference on the ball-and-beam rule base).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from .membership import FuzzyPartition, MembershipError
+from .takagi_sugeno import FuzzyInferenceError
+
+__all__ = ["MamdaniActivation", "MamdaniRule", "MamdaniSystem", "centroid"]
+
+
+def centroid(universe: np.ndarray, membership: np.ndarray) -> float:
+    """Centroid of the piecewise-linear membership function through the samples.
+
+    y* = Σ_k h_k (μ_k (2y_k + y_{k+1}) + μ_{k+1}(y_k + 2y_{k+1})) / 6  /  Σ_k h_k (μ_k + μ_{k+1}) / 2.
+
+    Raises
+    ------
+    FuzzyInferenceError
+        If the area is 0 (no rule fired).
+    """
+    y = np.asarray(universe, dtype=float)
+    mu = np.asarray(membership, dtype=float)
+    h = np.diff(y)
+    y0, y1, m0, m1 = y[:-1], y[1:], mu[:-1], mu[1:]
+    area = float(np.sum(h * (m0 + m1))) / 2.0
+    if not area > 0:
+        raise FuzzyInferenceError("centroid: the aggregated output set is empty (no rule fired)")
+    moment = float(np.sum(h * (m0 * (2.0 * y0 + y1) + m1 * (y0 + 2.0 * y1)))) / 6.0
+    return moment / area
+
+
+@dataclass(frozen=True)
+class MamdaniRule:
+    """If x_1 is A_{1, premise[0]} and … then y is B_{consequent}."""
+
+    premise: tuple[int, ...]
+    consequent: int
+
+
+@dataclass(frozen=True)
+class MamdaniActivation:
+    """One fired rule: its index, premise sets, consequent set and strength w_r = min_j μ."""
+
+    rule: int
+    premise: tuple[int, ...]
+    consequent: int
+    strength: float
+
+
+class MamdaniSystem:
+    """A Mamdani fuzzy system on crisp inputs (singleton fuzzification).
+
+    Parameters
+    ----------
+    premises : sequence of FuzzyPartition
+        The sets on each input.
+    output_sets : FuzzyPartition
+        The sets B_k on the output; sampled once on the universe.
+    rules : sequence of MamdaniRule
+        The rule base.
+    universe : (float, float)
+        The output universe [y_min, y_max].
+    n_points : int
+        Samples of the universe (default 1001).
+    """
+
+    def __init__(
+        self,
+        premises: Sequence[FuzzyPartition],
+        output_sets: FuzzyPartition,
+        rules: Sequence[MamdaniRule],
+        universe: tuple[float, float],
+        n_points: int = 1001,
+    ) -> None:
+        self.premises = tuple(premises)
+        self.rules = tuple(rules)
+        lo, hi = (float(v) for v in universe)
+        if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
+            raise FuzzyInferenceError(f"MamdaniSystem: universe must be finite with min < max, got {universe}")
+        if isinstance(n_points, bool) or not isinstance(n_points, int) or n_points < 2:
+            raise FuzzyInferenceError(f"MamdaniSystem: n_points must be an int >= 2, got {n_points!r}")
+        self.universe = np.linspace(lo, hi, n_points)
+        self.output_sets = output_sets
+        self._output_grades = output_sets.grades_array(self.universe).T  # (K, N)
+        self._check_rules()
+        self._by_consequent = tuple(
+            tuple(i for i, r in enumerate(self.rules) if r.consequent == k) for k in range(output_sets.size)
+        )
+
+    def _check_rules(self) -> None:
+        if not self.rules:
+            raise FuzzyInferenceError("MamdaniSystem: the rule base is empty")
+        sizes = [p.size for p in self.premises]
+        for i, r in enumerate(self.rules):
+            ok_premise = len(r.premise) == len(sizes) and all(0 <= j < s for j, s in zip(r.premise, sizes))
+            if not ok_premise or not 0 <= r.consequent < self.output_sets.size:
+                raise FuzzyInferenceError(
+                    f"MamdaniSystem: rule {i} {r} does not index the sets (inputs {sizes}, "
+                    f"output {self.output_sets.size})"
+                )
+
+    def strengths(self, x: Sequence[float]) -> tuple[float, ...]:
+        """w_r = min_j μ_{j, premise_r[j]}(x_j) for every rule (min premise)."""
+        if len(x) != len(self.premises):
+            raise FuzzyInferenceError(f"MamdaniSystem: expected {len(self.premises)} inputs, got {len(x)}")
+        try:
+            grades = [p.grades(float(v)) for p, v in zip(self.premises, x)]
+        except MembershipError as exc:
+            raise FuzzyInferenceError(f"MamdaniSystem: input {list(x)}: {exc}") from None
+        return tuple(min(g[j] for g, j in zip(grades, r.premise)) for r in self.rules)
+
+    def aggregate(self, x: Sequence[float]) -> np.ndarray:
+        """μ_agg(y) = max_r w_r μ_{k_r}(y) on the universe (product implication, max aggregation)."""
+        w = self.strengths(x)
+        # max_r w_r μ_k(y) over the rules of one consequent k is (max_r w_r) μ_k(y), as μ_k ≥ 0.
+        per_set = np.array([max((w[i] for i in rules), default=0.0) for rules in self._by_consequent])
+        return np.max(per_set[:, None] * self._output_grades, axis=0)
+
+    def infer(self, x: Sequence[float]) -> float:
+        """The crisp output y* (centroid of :meth:`aggregate`)."""
+        return centroid(self.universe, self.aggregate(x))
+
+    def activation(self, x: Sequence[float]) -> list[MamdaniActivation]:
+        """The rules that fired at ``x`` (w_r > 0), strongest first."""
+        fired = [
+            MamdaniActivation(i, r.premise, r.consequent, w)
+            for i, (r, w) in enumerate(zip(self.rules, self.strengths(x)))
+            if w > 0
+        ]
+        return sorted(fired, key=lambda a: -a.strength)
