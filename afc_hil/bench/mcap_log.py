@@ -326,15 +326,17 @@ def read_session_status(path: str | Path) -> tuple[SessionData, ReadStatus]:
     with f:
         file_bytes = path.stat().st_size
         reader = StreamReader(f, validate_crcs=True)
+        bytes_read = 0
         try:
             for record in reader.records:
                 collector.add(record)
+                bytes_read = f.tell()  # the end of the last whole record
                 complete = complete or isinstance(record, Footer)
         except _TRUNCATION_ERRORS as exc:
             if not collector.metadata and not collector.rows:
                 raise SessionFileError(f"{path} is not a readable MCAP session: {exc}") from None
             problem = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
-        bytes_read = min(f.tell(), file_bytes)
+        bytes_read = file_bytes if complete else bytes_read
     data = _to_session(collector)
     status = _status(data, complete, bytes_read, file_bytes, problem)
     data.metadata[READ_STATUS_KEY] = status.describe()

@@ -1,0 +1,276 @@
+"""Performance metrics of a recorded session (live or read back from MCAP): docs/metrics.md.
+
+Every metric is computed from the channels of design.md: ``/reference`` (``value``, ``y``,
+``error = value − y``), ``/control`` (``u``, ``u_applied``, ``mode``) and ``/plant/state``,
+with the actuator limits ``u_min``/``u_max`` and the ``settling_band`` from the metadata.
+
+The *window* is where error and input metrics count: from ``t_w`` (0 s, or what a plant's
+registered extras say: for the rotary pendulum 1 s after the catch) to the end of the run.
+Integrals are trapezoidal over the ticks. A metric that does not exist for a run (no step,
+never saturated, never settled) is NaN; ``metrics_json`` writes it as ``null``.
+
+A plant adds its own metrics by registering a :class:`PlantMetrics` under its FMU name in
+``PLANT_METRICS``; nothing here tests a plant's name.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+
+from afc_hil.registry import Registry
+
+from .session_data import SessionData
+
+#: Fraction of the step interval at its end over which the steady-state error is averaged.
+STEADY_STATE_FRACTION = 0.1
+
+
+class MetricsError(ValueError):
+    """The session lacks what a metric needs; the message names the channel, field or key."""
+
+
+class PlantMetrics(Protocol):
+    """Per-plant metrics: where the window starts, and the plant's extra metrics."""
+
+    def window_start(self, data: SessionData) -> float:
+        """Experiment time (s) from which error and input metrics count."""
+
+    def extras(self, data: SessionData, t_window: float) -> dict[str, float]:
+        """The plant's own metrics (names documented in docs/metrics.md)."""
+
+
+#: Per-plant metrics by plant (FMU) name, filled by ``register_plant_metrics``.
+PLANT_METRICS: Registry = Registry("plant metrics")
+
+
+def register_plant_metrics(plant: str):
+    """Class decorator: register a :class:`PlantMetrics` implementation for ``plant``."""
+
+    def add(cls):
+        PLANT_METRICS.register(plant)(cls())
+        return cls
+
+    return add
+
+
+@dataclass(frozen=True)
+class Window:
+    """The ticks where error and input metrics count: ``t >= t_start``."""
+
+    t: np.ndarray
+    mask: np.ndarray
+    t_start: float
+
+    @classmethod
+    def of(cls, t: np.ndarray, t_start: float) -> "Window":
+        mask = t >= t_start - 1e-12
+        if not mask.any():
+            raise MetricsError(f"the metrics window starts at {t_start} s, after the run's last tick ({t[-1]} s)")
+        return cls(t, mask, t_start)
+
+    @property
+    def times(self) -> np.ndarray:
+        return self.t[self.mask]
+
+    @property
+    def length_s(self) -> float:
+        times = self.times
+        return float(times[-1] - times[0])
+
+
+# ----------------------------------------------------------------------------- helpers
+
+
+def _field(data: SessionData, channel: str, name: str) -> np.ndarray:
+    cols = data.channel(channel)
+    if name not in cols:
+        raise MetricsError(f"channel {channel!r} has no field {name!r} (has: {sorted(cols)})")
+    return cols[name]
+
+
+def _meta_float(data: SessionData, key: str, default: float | None = None) -> float:
+    text = data.metadata.get(key)
+    if text is None:
+        if default is None:
+            raise MetricsError(f"session metadata has no {key!r}")
+        return default
+    try:
+        return float(text)
+    except ValueError:
+        raise MetricsError(f"session metadata {key!r} = {text!r} is not a number") from None
+
+
+def integral(t: np.ndarray, f: np.ndarray) -> float:
+    """Trapezoidal ∫ f dt over the samples (0 for fewer than two)."""
+    return float(np.trapezoid(f, t)) if len(t) > 1 else 0.0
+
+
+def wrap_angle(angle_rad: np.ndarray) -> np.ndarray:
+    """Angle wrapped to (−π, π]: the pendulum's distance from upright (models.md A.3)."""
+    return np.pi - np.mod(np.pi - np.asarray(angle_rad, dtype=float), 2.0 * np.pi)
+
+
+def ls_slope(t: np.ndarray, y: np.ndarray) -> float:
+    """Least-squares slope of y(t): Σ(t − t̄)(y − ȳ) / Σ(t − t̄)²."""
+    if len(t) < 2:
+        return math.nan
+    dt = t - t.mean()
+    return float(np.dot(dt, y - y.mean()) / np.dot(dt, dt))
+
+
+# ----------------------------------------------------------------------------- error metrics
+
+
+def error_metrics(t: np.ndarray, e: np.ndarray) -> dict[str, float]:
+    """Integral and peak error over the window's samples.
+
+    ``iae = ∫|e| dt``, ``ise = ∫e² dt``, ``rms_error = sqrt(ise / T)`` (T the window's
+    length), ``max_abs_error = max |e|``.
+    """
+    ise = integral(t, e * e)
+    length = float(t[-1] - t[0]) if len(t) > 1 else 0.0
+    return {
+        "iae": integral(t, np.abs(e)),
+        "ise": ise,
+        "rms_error": math.sqrt(ise / length) if length > 0 else float(abs(e[0])),
+        "max_abs_error": float(np.max(np.abs(e))),
+    }
+
+
+def last_step_index(value: np.ndarray, rate: np.ndarray, dt: float, k_start: int) -> int:
+    """Index of the last jump of the reference at or after ``k_start`` (``k_start`` if none).
+
+    A jump is a change between ticks that the reference's own rate does not explain:
+    ``|Δr| > 1e-9 (1 + |r|) + 10 |ṙ| dt``.
+    """
+    dv = np.abs(np.diff(value[k_start:]))
+    allowed = 1e-9 * (1.0 + np.abs(value[k_start + 1:])) + 10.0 * np.abs(rate[k_start + 1:]) * dt
+    jumps = np.nonzero(dv > allowed)[0]
+    return k_start + int(jumps[-1]) + 1 if len(jumps) else k_start
+
+
+def step_metrics(t: np.ndarray, value: np.ndarray, y: np.ndarray, k_step: int, band: float) -> dict[str, float]:
+    """Settling time, overshoot and steady-state error of the step that starts at ``k_step``.
+
+    With e = r − y and the step Δ = r(t_s) − y(t_s) at t_s = t[k_step]:
+
+    * ``settling_time`` = t_k − t_s for the first tick k ≥ k_step such that |e(t_j)| ≤ band
+      for every j ≥ k to the end of the run (NaN if the last tick is outside the band);
+    * ``overshoot`` = max(0, max_{t ≥ t_s} (y − r) sgn Δ) / |Δ|, a fraction of the step
+      (NaN if |Δ| ≤ band: no step to overshoot);
+    * ``steady_state_error`` = |mean e| over the last ``STEADY_STATE_FRACTION`` (10 %) of
+      [t_s, end].
+    """
+    e = value[k_step:] - y[k_step:]
+    ts = t[k_step:]
+    outside = np.nonzero(np.abs(e) > band)[0]
+    if len(outside) == 0:
+        settling = 0.0
+    elif outside[-1] == len(e) - 1:
+        settling = math.nan
+    else:
+        settling = float(ts[outside[-1] + 1] - ts[0])
+    delta = float(e[0])
+    overshoot = math.nan
+    if abs(delta) > band:
+        overshoot = max(0.0, float(np.max(-e * math.copysign(1.0, delta)))) / abs(delta)
+    tail = ts >= ts[-1] - STEADY_STATE_FRACTION * (ts[-1] - ts[0]) - 1e-12
+    return {"settling_time": settling, "overshoot": overshoot, "steady_state_error": float(abs(e[tail].mean()))}
+
+
+# ----------------------------------------------------------------------------- input metrics
+
+
+def input_metrics(t: np.ndarray, u: np.ndarray, u_min: float, u_max: float) -> dict[str, float]:
+    """Input effort and saturation over the window, from the applied input u.
+
+    ``control_energy = ∫u² dt``; ``max_abs_u = max |u|``; ``mean_u = ∫u dt / T``;
+    ``input_total_variation = Σ|u_k − u_{k−1}|``; ``saturated_fraction`` = fraction of
+    ticks with u ≥ u_max − tol or u ≤ u_min + tol (tol = 1e-6 (u_max − u_min), 0 when a
+    limit is infinite); ``time_to_first_saturation`` = experiment time (s, from t = 0) of the
+    first such tick in the window (NaN if none).
+    """
+    length = float(t[-1] - t[0]) if len(t) > 1 else 0.0
+    tol = 1e-6 * (u_max - u_min) if math.isfinite(u_max - u_min) else 0.0
+    saturated = (u >= u_max - tol) | (u <= u_min + tol)
+    first = np.nonzero(saturated)[0]
+    return {
+        "control_energy": integral(t, u * u),
+        "max_abs_u": float(np.max(np.abs(u))),
+        "mean_u": integral(t, u) / length if length > 0 else float(u[0]),
+        "input_total_variation": float(np.sum(np.abs(np.diff(u)))),
+        "saturated_fraction": float(saturated.mean()),
+        "time_to_first_saturation": float(t[first[0]]) if len(first) else math.nan,
+    }
+
+
+def all_finite(data: SessionData) -> float:
+    """1.0 if every numeric field of every channel is finite at every tick, else 0.0."""
+    for cols in data.channels.values():
+        for values in cols.values():
+            if values.dtype != object and not np.all(np.isfinite(values)):
+                return 0.0
+    return 1.0
+
+
+# ----------------------------------------------------------------------------- entry point
+
+
+def compute_metrics(data: SessionData) -> dict[str, float]:
+    """Every metric of docs/metrics.md for one session.
+
+    Error metrics (``iae``, ``ise``, ``rms_error``, ``max_abs_error``) and input metrics
+    (``control_energy``, ``max_abs_u``, ``mean_u``, ``input_total_variation``,
+    ``saturated_fraction``, ``time_to_first_saturation``) count over the window
+    t ≥ t_w (t_w = 0 unless the plant's registered metrics move it); the step metrics
+    (``settling_time``, ``overshoot``, ``steady_state_error``) are those of the last jump of
+    the reference in the window (or of the window's start if the reference never jumps),
+    into ``settling_band`` (half-width, in the output's units); ``all_finite``; then the
+    plant's extras.
+
+    Raises
+    ------
+    MetricsError
+        If a channel, a field or a metadata key the metrics need is missing.
+    """
+    plant = data.metadata.get("plant", "")
+    extra = PLANT_METRICS.get(plant) if plant in PLANT_METRICS else None
+    ref = data.channel("/reference")
+    t = ref["t"]
+    if len(t) == 0:
+        raise MetricsError("session has no ticks")
+    window = Window.of(t, extra.window_start(data) if extra else float(t[0]))
+    m = window.mask
+    e = _field(data, "/reference", "error")
+    u = _field(data, "/control", "u_applied")
+    band = _meta_float(data, "settling_band")
+    dt = _meta_float(data, "period_s", float(t[1] - t[0]) if len(t) > 1 else 1.0)
+    k_w = int(np.argmax(m))
+    k_step = last_step_index(_field(data, "/reference", "value"), _field(data, "/reference", "rate"), dt, k_w)
+    metrics = {"window_start": window.t_start, **error_metrics(t[m], e[m])}
+    metrics.update(step_metrics(t, ref["value"], _field(data, "/reference", "y"), k_step, band))
+    metrics.update(input_metrics(t[m], u[m], _meta_float(data, "u_min", -math.inf), _meta_float(data, "u_max", math.inf)))
+    metrics["all_finite"] = all_finite(data)
+    if extra:
+        metrics.update(extra.extras(data, window.t_start))
+    return metrics
+
+
+def metrics_json(metrics: dict[str, float]) -> str:
+    """The metrics as JSON text (NaN, which JSON lacks, as null)."""
+    clean = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in metrics.items()}
+    return json.dumps(clean, indent=2, sort_keys=True)
+
+
+def metrics_from_json(text: str) -> dict[str, float]:
+    """Inverse of :func:`metrics_json` (null back to NaN)."""
+    return {k: (math.nan if v is None else v) for k, v in json.loads(text).items()}
+
+
+# Importing the per-plant metrics registers them.
+from . import plant_metrics as _plant_metrics  # noqa: E402,F401

@@ -1,0 +1,143 @@
+"""Per-plant metrics, registered by plant (FMU) name in ``metrics.PLANT_METRICS``.
+
+* ``RotaryPendulum`` ([P97] Sec. II): the window starts 1 s after the catch; ``caught_at``,
+  ``balanced``, ``base_drift``, ``base_rate_final``, ``max_abs_angle_after_catch``.
+* ``CartPole`` ([H13]): tracking after the transient and the observer's estimation errors.
+* ``TankProcess`` ([P97] Sec. III): the final input-gain estimate against the true pump gain.
+
+Definitions in docs/metrics.md.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+
+import numpy as np
+
+from .metrics import ls_slope, register_plant_metrics, wrap_angle
+from .session_data import SessionData
+
+#: The pendulum counts as caught-and-settled this long after the first "balance" tick.
+SETTLE_AFTER_CATCH_S = 1.0
+#: Length of the final stretch over which balance and the base's rate are judged.
+FINAL_STRETCH_S = 2.0
+#: |wrapped pendulum angle| below this over the final stretch counts as balanced.
+BALANCED_ANGLE_RAD = 0.1
+#: [H13] tracking and estimation are judged after the transient: t ≥ 10 s.
+H13_AFTER_TRANSIENT_S = 10.0
+#: Estimation errors are judged over the run's last 5 s.
+H13_FINAL_STRETCH_S = 5.0
+
+
+def _final(t: np.ndarray, stretch_s: float) -> np.ndarray:
+    return t >= t[-1] - stretch_s - 1e-12
+
+
+@register_plant_metrics("RotaryPendulum")
+class RotaryPendulumMetrics:
+    """The pendulum's metrics ([P97] Sec. II; docs/metrics.md "Rotary pendulum").
+
+    ``caught_at``: time of the first tick whose ``/control`` mode is ``"balance"`` (NaN if
+    never). Window start t_w = caught_at + 1 s (the swing-up and the catch transient do not
+    count); t_w = 0 if never caught. ``balanced``: |wrap(pend_angle)| < 0.1 rad at every tick
+    of the last 2 s. ``base_drift`` = max_{t ≥ t_w} |θ0(t) − θ0(t_w)| (rad).
+    ``base_rate_final``: least-squares slope of θ0 over the last 2 s (rad/s).
+    ``max_abs_angle_after_catch`` = max_{t ≥ t_w} |wrap(pend_angle)|.
+    """
+
+    def caught_at(self, data: SessionData) -> float:
+        control = data.channel("/control")
+        balance = np.nonzero(control["mode"] == "balance")[0]
+        return float(control["t"][balance[0]]) if len(balance) else math.nan
+
+    def window_start(self, data: SessionData) -> float:
+        caught = self.caught_at(data)
+        t = data.channel("/control")["t"]
+        return float(t[0]) if math.isnan(caught) else min(caught + SETTLE_AFTER_CATCH_S, float(t[-1]))
+
+    def extras(self, data: SessionData, t_window: float) -> dict[str, float]:
+        state = data.channel("/plant/state")
+        t, angle, base = state["t"], wrap_angle(state["pend_angle"]), state["base_angle"]
+        final = _final(t, FINAL_STRETCH_S)
+        window = t >= t_window - 1e-12
+        k_w = int(np.argmax(window))
+        return {
+            "caught_at": self.caught_at(data),
+            "balanced": bool(np.all(np.abs(angle[final]) < BALANCED_ANGLE_RAD)),
+            "base_drift": float(np.max(np.abs(base[window] - base[k_w]))),
+            "base_rate_final": ls_slope(t[final], base[final]),
+            "max_abs_angle_after_catch": float(np.max(np.abs(angle[window]))),
+        }
+
+
+@register_plant_metrics("CartPole")
+class CartPoleMetrics:
+    """[H13]'s metrics (docs/metrics.md "Cart-pole").
+
+    ``max_abs_error_after_10s`` and ``rms_error_after_10s``: of e1 = y_d − y over t ≥ 10 s.
+    ``max_abs_pole_angle``: max |pole_angle| over the run (the pole fell if ≥ π/2).
+    For each diagnostics field ``<state>_hat`` whose ``<state>`` is a ``/plant/state`` field
+    (the observer's estimate x̂ of a true state), ``estimation_error_<state>`` =
+    max |x − x̂| over the last 5 s; ``estimation_error_max`` is the largest of them (NaN if
+    the controller exposes no estimate).
+    """
+
+    def window_start(self, data: SessionData) -> float:
+        return float(data.channel("/reference")["t"][0])
+
+    def extras(self, data: SessionData, t_window: float) -> dict[str, float]:
+        ref, state = data.channel("/reference"), data.channel("/plant/state")
+        after = ref["t"] >= H13_AFTER_TRANSIENT_S - 1e-12
+        e = ref["error"][after]
+        out = {
+            "max_abs_error_after_10s": float(np.max(np.abs(e))) if len(e) else math.nan,
+            "rms_error_after_10s": float(np.sqrt(np.mean(e * e))) if len(e) else math.nan,
+            "max_abs_pole_angle": float(np.max(np.abs(state["pole_angle"]))) if "pole_angle" in state else math.nan,
+        }
+        out.update(self.estimation_errors(data))
+        return out
+
+    def estimation_errors(self, data: SessionData) -> dict[str, float]:
+        diag, state = data.channel("/controller/diagnostics"), data.channel("/plant/state")
+        final = _final(diag["t"], H13_FINAL_STRETCH_S)
+        errors = {}
+        for name in diag:
+            stem = name[: -len("_hat")]
+            if name.endswith("_hat") and stem in state and stem != "t":
+                errors[f"estimation_error_{stem}"] = float(np.max(np.abs(state[stem][final] - diag[name][final])))
+        errors["estimation_error_max"] = max(errors.values()) if errors else math.nan
+        return errors
+
+
+@register_plant_metrics("TankProcess")
+class TankProcessMetrics:
+    """The tank's extra metrics (docs/metrics.md "Tank").
+
+    ``beta_hat_final``: the controller's input-gain estimate β̂ (diagnostics ``beta_hat``)
+    at the last tick; ``k1_true``: the true pump gain of the run (the experiment file's
+    ``[plant.params] k1``, else the variables table's default);
+    ``beta_hat_relative_error`` = |β̂ − k1| / k1 (NaN if the controller has no β̂).
+    """
+
+    def window_start(self, data: SessionData) -> float:
+        return float(data.channel("/reference")["t"][0])
+
+    def extras(self, data: SessionData, t_window: float) -> dict[str, float]:
+        diag = data.channel("/controller/diagnostics")
+        beta = float(diag["beta_hat"][-1]) if "beta_hat" in diag else math.nan
+        k1 = _true_parameter(data, "TankProcess", "k1")
+        return {"beta_hat_final": beta, "k1_true": k1, "beta_hat_relative_error": abs(beta - k1) / k1}
+
+
+def _true_parameter(data: SessionData, plant: str, name: str) -> float:
+    """A true plant parameter: the experiment file's [plant.params], else the table default."""
+    try:
+        params = tomllib.loads(data.metadata.get("experiment_toml", "")).get("plant", {}).get("params", {})
+    except tomllib.TOMLDecodeError:
+        params = {}
+    if name in params:
+        return float(params[name])
+    from plant_emulators.variables import FMU_SOURCE_DIR, read_table
+
+    return float(read_table(FMU_SOURCE_DIR / plant / "variables.toml").parameter_defaults[name])
