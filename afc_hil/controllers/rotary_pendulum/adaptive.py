@@ -1,0 +1,85 @@
+"""Scalar building blocks of the adaptive fuzzy laws (models.md A.8-A.9), written in plain
+Python because at 5 rules x 4 regressors numpy's per-call overhead would dominate a tick.
+
+Matrices are lists of rows (R x m). The Takagi-Sugeno system of [P97] (models.md A.8)::
+
+    F(x) = z^T A^T xi = sum_i xi_i sum_j A[i][j] z_j,    xi_i = mu_i / sum_k mu_k
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from afc_hil.fuzzy import TriangularPartition, normalized_basis
+
+Matrix = list[list[float]]
+
+#: Centres of the five sets on x1 (rad) of rules (15), shoulders outside [proposed, A.8].
+X1_CENTRES_RAD = (-0.3, -0.15, 0.0, 0.15, 0.3)
+
+
+class PendulumBasis:
+    """xi(x1): the normalized grades of the five rules (15) of [P97] on the pendulum angle."""
+
+    def __init__(self, centres_rad: Sequence[float] = X1_CENTRES_RAD) -> None:
+        self.partition = TriangularPartition(centres_rad, shoulders=True)
+
+    @property
+    def size(self) -> int:
+        return self.partition.size
+
+    def xi(self, x1: float) -> tuple[float, ...]:
+        """xi = [mu_1, ..., mu_R]^T / sum mu, eq. (13) of [P97] (models.md A.8)."""
+        return normalized_basis(self.partition.grades(x1))
+
+
+def ts_value(A: Matrix, xi: Sequence[float], z: Sequence[float]) -> float:
+    """z^T A^T xi (models.md A.8, eqs. (13)-(14), (21) of [P97])."""
+    total = 0.0
+    for xi_i, row in zip(xi, A):
+        if xi_i != 0.0:
+            total += xi_i * sum(a * zj for a, zj in zip(row, z))
+    return total
+
+
+def gradient_step(A: Matrix, xi: Sequence[float], z: Sequence[float], scale: float) -> None:
+    """Forward-Euler step A <- A + scale xi z^T in place (scale = -Ts eta e_s ...)."""
+    for xi_i, row in zip(xi, A):
+        if xi_i != 0.0:
+            s = scale * xi_i
+            for j, zj in enumerate(z):
+                row[j] += s * zj
+
+
+def clamp_box(A: Matrix, lower: Sequence[float], upper: Sequence[float]) -> None:
+    """Project every row of A onto the box lower <= A[i][j] <= upper[j], in place."""
+    for row in A:
+        for j, (lo, hi) in enumerate(zip(lower, upper)):
+            value = row[j]
+            row[j] = lo if value < lo else hi if value > hi else value
+
+
+def frobenius(A: Matrix) -> float:
+    """||A||_F = sqrt(tr(A^T A))."""
+    return math.sqrt(sum(a * a for row in A for a in row))
+
+
+def distance_squared(A: Matrix, B: Sequence[Sequence[float]]) -> float:
+    """tr((A - B)^T (A - B)), the parameter-error term of the Lyapunov functions."""
+    return sum((a - b) ** 2 for ra, rb in zip(A, B) for a, b in zip(ra, rb))
+
+
+def repeated_rows(row: Sequence[float], rules: int) -> Matrix:
+    """1_R (x) row: R identical rows (initializations (16), (23) of [P97])."""
+    return [list(map(float, row)) for _ in range(rules)]
+
+
+def all_finite(A: Matrix) -> bool:
+    """True if no entry is NaN or infinite."""
+    return all(math.isfinite(a) for row in A for a in row)
+
+
+def sgn(value: float) -> float:
+    """sgn with sgn(0) = 0."""
+    return 1.0 if value > 0.0 else -1.0 if value < 0.0 else 0.0

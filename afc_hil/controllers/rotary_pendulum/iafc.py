@@ -1,0 +1,237 @@
+"""rip_iafc and rip_iafc_known: indirect adaptive fuzzy control, eqs. (8)-(20) of [P97]
+(models.md A.8), Spooner and Passino's law modified for beta < 0.
+
+Both designs estimate y'' = alpha(x) + beta(x) u with Takagi-Sugeno systems on five rules
+(15) on x1 and the regressor z = [1, sin x1, x2, x4]^T::
+
+    alpha_hat = alpha_k + z^T A_alpha^T xi,   beta_hat = beta_k + z^T A_beta^T xi   (13)-(14)
+    design 1 (rip_iafc):       alpha_k = beta_k = 0, rows of A(0) = the prior model (16)
+    design 2 (rip_iafc_known): alpha_k, beta_k = the prior model (19)-(20), A(0) = 0
+
+Errors (y_m = 0): e = -x1, e_s = e' + k0 e, ebar_s' = k0 e', nu = eta e_s + k0 e'.
+Control law (17), u = u_ce + u_sd + u_bd::
+
+    u_ce = (-alpha_hat + nu) / beta_hat
+    u_sd = -((W_alpha + W_beta |u_ce|) / beta0) sgn(e_s)
+    u_bd = -((F_alpha + F_beta |u_ce| + |ebar_s'|) / beta0) sgn(e_s)   if |e_s| >= M_e, else 0
+    F_alpha = a2 |sin x1| + a1 |x2| + a3 |x4| + F_0,   F_beta = 1.5 a4
+
+Adaptation (18), with e_s' = -eta e_s + (alpha_hat - alpha) + (beta_hat - beta) u_ce
+- beta (u_sd + u_bd), so that V = e_s^2/2 + tr(Phi_a^T Phi_a)/(2 eta_a)
++ tr(Phi_b^T Phi_b)/(2 eta_b) has V' <= -eta e_s^2 when the rules represent alpha, beta::
+
+    A_alpha' = -eta_alpha xi z^T e_s,      A_beta' = -eta_beta xi z^T e_s u_ce
+
+integrated by forward Euler once per tick (A[k+1] = A[k] + Ts A'[k]) and then projected:
+the constant column of the total beta rows in [-beta1, -beta0], its other entries within
++-0.1 a4, A_alpha inside a box about the prior model (A.11: the x4 entry of z makes the
+effective gain grow as x4^2 with a turning base; projection onto a box that holds the true
+parameters keeps V' <= 0). Should beta_hat still exceed -beta0 at some x (the x4 entry), the
+law uses min(beta_hat, -beta0): beta_hat <= -beta0 at every tick.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+from ..base import register_controller
+from .adaptive import (PendulumBasis, all_finite, clamp_box, distance_squared, frobenius,
+                       gradient_step, repeated_rows, sgn, ts_value)
+from .prior import PendulumPrior
+from .supervisor import PendulumController, State, SupervisorParams
+
+
+@dataclass(frozen=True)
+class IafcParams:
+    """Parameters of rip_iafc and rip_iafc_known (models.md A.8, A.11); defaults are the
+    simulation column, :meth:`implementation_defaults` the laboratory one.
+
+    k0, eta : error poles at -k0, -eta, 1/s. 6, 6 [proposed].
+    w_alpha, w_beta : sliding-term gains W_alpha, W_beta. 0.1, 0.1 [proposed] (lab 2, 2).
+    m_e : bounding-term threshold M_e on |e_s|, rad/s. 0.5 [proposed] (lab 1.0).
+    eta_alpha, eta_beta : adaptation gains. 5, 0.5 [proposed] (lab 2.5, 0.25, A.11).
+    beta0_fraction, beta1_fraction : beta0 = 0.5 a4, beta1 = 2 a4 [proposed].
+    f_alpha_offset : F_0 of F_alpha, rad/s^2. 5 [proposed].
+    f_beta_fraction : F_beta = 1.5 a4 [proposed].
+    beta_other_fraction : non-constant entries of A_beta within +-0.1 a4 [proposed].
+    alpha_half_width : half-widths of the A_alpha box about the prior row, per entry of z
+        (rad/s^2, rad/s^2, 1/s, 1/s). (10, 30, 2, 5) [proposed, A.11 clamp].
+    adapt : False freezes the fuzzy systems at their initial values.
+    """
+
+    k0: float = 6.0  # [proposed]
+    eta: float = 6.0  # [proposed]
+    w_alpha: float = 0.1  # [proposed]
+    w_beta: float = 0.1  # [proposed]
+    m_e: float = 0.5  # [proposed]
+    eta_alpha: float = 5.0  # [proposed]
+    eta_beta: float = 0.5  # [proposed]
+    beta0_fraction: float = 0.5  # [proposed]
+    beta1_fraction: float = 2.0  # [proposed]
+    f_alpha_offset: float = 5.0  # [proposed]
+    f_beta_fraction: float = 1.5  # [proposed]
+    beta_other_fraction: float = 0.1  # [proposed]
+    alpha_half_width: tuple[float, ...] = (10.0, 30.0, 2.0, 5.0)  # [proposed, A.11 clamp]
+    adapt: bool = True
+    prior: PendulumPrior = field(default_factory=PendulumPrior)
+    supervisor: SupervisorParams = field(default_factory=SupervisorParams)
+
+    def __post_init__(self) -> None:
+        for name in ("k0", "eta", "m_e", "f_beta_fraction"):
+            _require(name, getattr(self, name), positive=True)
+        for name in ("w_alpha", "w_beta", "eta_alpha", "eta_beta", "f_alpha_offset", "beta_other_fraction"):
+            _require(name, getattr(self, name), positive=False)
+        if not (0 < self.beta0_fraction < 1 < self.beta1_fraction):
+            raise ValueError("iafc needs 0 < beta0_fraction < 1 < beta1_fraction, got "
+                             f"{self.beta0_fraction!r}, {self.beta1_fraction!r}")
+        if len(self.alpha_half_width) != 4:
+            raise ValueError(f"iafc alpha_half_width must have 4 entries, got {self.alpha_half_width!r}")
+        for i, value in enumerate(self.alpha_half_width):
+            _require(f"alpha_half_width[{i}]", value, positive=False)
+
+    @classmethod
+    def implementation_defaults(cls, **changes) -> "IafcParams":
+        """The laboratory column (models.md A.8, A.11): W = 2, M_e = 1, eta_a = 2.5, eta_b = 0.25."""
+        lab = cls(w_alpha=2.0, w_beta=2.0, m_e=1.0, eta_alpha=2.5, eta_beta=0.25)
+        return replace(lab, **changes)
+
+
+def _require(name: str, value: float, positive: bool) -> None:
+    ok = math.isfinite(value) and (value > 0 if positive else value >= 0)
+    if isinstance(value, bool) or not ok:
+        raise ValueError(f"iafc {name} must be a finite number {'>' if positive else '>='} 0, got {value!r}")
+
+
+def model_rows(prior: PendulumPrior) -> tuple[list[float], list[float]]:
+    """The rows of model (3) in z = [1, sin x1, x2, x4]: alpha = z.[0, a2, -a1, a3],
+    beta = z.[-a4, 0, 0, 0] (eqs. (9)-(10), (16) of [P97])."""
+    return [0.0, prior.a2, -prior.a1, prior.a3], [-prior.a4, 0.0, 0.0, 0.0]
+
+
+class IndirectAdaptiveFuzzy(PendulumController):
+    """The IAFC law shared by designs 1 and 2; ``uses_known_part`` selects the design.
+
+    Attributes
+    ----------
+    A_alpha, A_beta : list[list[float]]
+        The adapted matrices (5 x 4): the whole estimate in design 1, the unknown part in
+        design 2.
+    known_alpha_row, known_beta_row : list[float]
+        alpha_k, beta_k as rows in z (zeros in design 1).
+    """
+
+    Params = IafcParams
+    uses_known_part = False
+
+    def reset_law(self) -> None:
+        p, prior = self.params, self.prior
+        self.basis = PendulumBasis()
+        alpha_row, beta_row = model_rows(prior)
+        zero = [0.0] * 4
+        self.known_alpha_row = alpha_row if self.uses_known_part else zero
+        self.known_beta_row = beta_row if self.uses_known_part else zero
+        rules = self.basis.size
+        centre = [m - k for m, k in zip(alpha_row, self.known_alpha_row)]
+        self.A_alpha = repeated_rows(centre, rules)
+        self.A_beta = repeated_rows([m - k for m, k in zip(beta_row, self.known_beta_row)], rules)
+        self.beta0 = p.beta0_fraction * prior.a4
+        self._alpha_box = ([c - h for c, h in zip(centre, p.alpha_half_width)],
+                           [c + h for c, h in zip(centre, p.alpha_half_width)])
+        other = p.beta_other_fraction * prior.a4
+        k0 = self.known_beta_row[0]
+        self._beta_box = ([-p.beta1_fraction * prior.a4 - k0, -other, -other, -other],
+                          [-self.beta0 - k0, other, other, other])
+        self._last = dict(e_s=0.0, beta_hat=-prior.a4, u_ce=0.0, u_sd=0.0, u_bd=0.0)
+
+    def balance(self, x: State) -> float:
+        p, prior = self.params, self.prior
+        x1, x2, _, x4 = x
+        sin_x1 = math.sin(x1)
+        z = (1.0, sin_x1, x2, x4)
+        xi = self.basis.xi(x1)
+        e, e_dot = -x1, -x2
+        e_s = e_dot + p.k0 * e
+        ebar_s_dot = p.k0 * e_dot
+        nu = p.eta * e_s + ebar_s_dot
+        alpha_hat = _dot(self.known_alpha_row, z) + ts_value(self.A_alpha, xi, z)
+        beta_hat = min(_dot(self.known_beta_row, z) + ts_value(self.A_beta, xi, z), -self.beta0)
+        u_ce = (-alpha_hat + nu) / beta_hat
+        s = sgn(e_s)
+        u_sd = -((p.w_alpha + p.w_beta * abs(u_ce)) / self.beta0) * s
+        u_bd = 0.0
+        if abs(e_s) >= p.m_e:
+            f_alpha = prior.a2 * abs(sin_x1) + prior.a1 * abs(x2) + prior.a3 * abs(x4) + p.f_alpha_offset
+            f_beta = p.f_beta_fraction * prior.a4
+            u_bd = -((f_alpha + f_beta * abs(u_ce) + abs(ebar_s_dot)) / self.beta0) * s
+        self._last = dict(e_s=e_s, beta_hat=beta_hat, u_ce=u_ce, u_sd=u_sd, u_bd=u_bd)
+        if p.adapt:
+            self._adapt(xi, z, e_s, u_ce)
+        return u_ce + u_sd + u_bd
+
+    def _adapt(self, xi: tuple[float, ...], z: tuple[float, ...], e_s: float, u_ce: float) -> None:
+        """Forward Euler of (18) then the projection; a step that is not finite is dropped."""
+        p = self.params
+        new_alpha = [row[:] for row in self.A_alpha]
+        new_beta = [row[:] for row in self.A_beta]
+        gradient_step(new_alpha, xi, z, -self.period * p.eta_alpha * e_s)
+        gradient_step(new_beta, xi, z, -self.period * p.eta_beta * e_s * u_ce)
+        clamp_box(new_alpha, *self._alpha_box)
+        clamp_box(new_beta, *self._beta_box)
+        if all_finite(new_alpha) and all_finite(new_beta):
+            self.A_alpha, self.A_beta = new_alpha, new_beta
+
+    def parameter_matrices(self) -> dict[str, list[list[float]]]:
+        """Copies of the adapted matrices, ``{"A_alpha": ..., "A_beta": ...}``."""
+        return {"A_alpha": [r[:] for r in self.A_alpha], "A_beta": [r[:] for r in self.A_beta]}
+
+    def lyapunov(self, e_s: float, alpha_row: list[float], beta_row: list[float]) -> float:
+        """V = e_s^2/2 + tr(Phi_a^T Phi_a)/(2 eta_a) + tr(Phi_b^T Phi_b)/(2 eta_b) (models.md A.8).
+
+        Parameters
+        ----------
+        e_s : float
+            The error signal e' + k0 e.
+        alpha_row, beta_row : list[float]
+            The ideal rows in z of the whole alpha and beta (every rule the same, as
+            model (3) is exactly representable); the known part is subtracted here.
+        """
+        p = self.params
+        star_a = [[a - k for a, k in zip(alpha_row, self.known_alpha_row)]] * self.basis.size
+        star_b = [[b - k for b, k in zip(beta_row, self.known_beta_row)]] * self.basis.size
+        v = 0.5 * e_s * e_s
+        if p.eta_alpha > 0:
+            v += distance_squared(self.A_alpha, star_a) / (2.0 * p.eta_alpha)
+        if p.eta_beta > 0:
+            v += distance_squared(self.A_beta, star_b) / (2.0 * p.eta_beta)
+        return v
+
+    def law_diagnostics(self) -> dict[str, float]:
+        last = self._last
+        alpha_row, beta_row = model_rows(self.prior)
+        return {
+            "e_s": last["e_s"], "beta_hat": last["beta_hat"], "u_ce": last["u_ce"],
+            "u_sd": last["u_sd"], "u_bd": last["u_bd"],
+            "u_sd_active": 1.0 if last["u_sd"] != 0.0 else 0.0,
+            "u_bd_active": 1.0 if last["u_bd"] != 0.0 else 0.0,
+            "A_alpha_norm": frobenius(self.A_alpha), "A_beta_norm": frobenius(self.A_beta),
+            "V": self.lyapunov(last["e_s"], alpha_row, beta_row),
+        }
+
+
+def _dot(row: list[float], z: tuple[float, ...]) -> float:
+    return row[0] * z[0] + row[1] * z[1] + row[2] * z[2] + row[3] * z[3]
+
+
+@register_controller("rip_iafc")
+class IafcDesign1(IndirectAdaptiveFuzzy):
+    """IAFC design 1 (no plant knowledge, models.md A.8): alpha_k = beta_k = 0."""
+
+    uses_known_part = False
+
+
+@register_controller("rip_iafc_known")
+class IafcDesign2(IndirectAdaptiveFuzzy):
+    """IAFC design 2 (models.md A.8, eqs. (19)-(20)): the prior model as the known part."""
+
+    uses_known_part = True

@@ -1,0 +1,81 @@
+"""rip_lqr: the linear quadratic regulator of [P97] Sec. II-C-1 (models.md A.5).
+
+Model (3) linearized at upright (sin x1 ~ x1) with the prior's constants; the gain is
+the LQR of the weights Q, R, computed at construction with scipy's
+``solve_continuous_are``::
+
+    A^T P + P A - P B R^-1 B^T P + Q = 0,   K = R^-1 B^T P,   u = -K x
+
+(u = K (x_ref - x) with x_ref = 0, [P97]). With Q = diag(10, 1, 0.5, 0.1), R = 1 on the
+default prior K = [-16.89, -2.238, -0.707, -0.718] (models.md A.12).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.linalg import solve_continuous_are
+
+from ..base import register_controller
+from .prior import PendulumPrior
+from .supervisor import PendulumController, State, SupervisorParams
+
+
+def lqr_design(prior: PendulumPrior, q_diag: tuple[float, ...], r: float) -> tuple[np.ndarray, np.ndarray]:
+    """The LQR gain K (4,) and the Riccati solution P (4, 4) for the prior's linear model.
+
+    Raises
+    ------
+    ValueError
+        If Q is not 4 non-negative numbers or R is not > 0.
+    """
+    if len(q_diag) != 4 or not all(math.isfinite(q) and q >= 0 for q in q_diag):
+        raise ValueError(f"lqr q_diag must be 4 finite numbers >= 0, got {q_diag!r}")
+    if not (math.isfinite(r) and r > 0):
+        raise ValueError(f"lqr r must be a finite number > 0, got {r!r}")
+    A, B = prior.linear_model()
+    P = solve_continuous_are(A, B, np.diag(q_diag), np.array([[r]]))
+    K = (B.T @ P / r).ravel()
+    return K, P
+
+
+@dataclass(frozen=True)
+class LqrParams:
+    """Parameters of rip_lqr.
+
+    q_diag, r: LQR weights, Q = diag(10, 1, 0.5, 0.1), R = 1 [proposed, A.5: "the greatest
+    penalty was assigned to the error in states x1 and x2" [seed]].
+    """
+
+    q_diag: tuple[float, ...] = (10.0, 1.0, 0.5, 0.1)  # [proposed, A.5]
+    r: float = 1.0  # [proposed, A.5]
+    prior: PendulumPrior = field(default_factory=PendulumPrior)
+    supervisor: SupervisorParams = field(default_factory=SupervisorParams)
+
+
+@register_controller("rip_lqr")
+class LqrBalance(PendulumController):
+    """LQR balancing, u = -K x (models.md A.5), behind the swing-up supervisor.
+
+    Diagnostics: ``V`` = x^T P x (the LQR's Lyapunov function on the linear prior model).
+    """
+
+    Params = LqrParams
+
+    def reset_law(self) -> None:
+        K, P = lqr_design(self.prior, self.params.q_diag, self.params.r)
+        self.gain = K
+        self.riccati = P
+        self._k = tuple(float(v) for v in K)
+        self._p = tuple(tuple(float(v) for v in row) for row in P)
+        self._v = 0.0
+
+    def balance(self, x: State) -> float:
+        k = self._k
+        self._v = sum(x[i] * self._p[i][j] * x[j] for i in range(4) for j in range(4))
+        return -(k[0] * x[0] + k[1] * x[1] + k[2] * x[2] + k[3] * x[3])
+
+    def law_diagnostics(self) -> dict[str, float]:
+        return {"V": self._v}

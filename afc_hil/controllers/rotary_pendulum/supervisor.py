@@ -1,0 +1,96 @@
+"""The supervisor in front of every pendulum design: swing-up, then catch and balance.
+
+[P97] (models.md A.3): "The balancing controller begins to act when |x1| < theta_sw rad; at
+the same time, the swing-up controller is shut down." Mode ``"swing_up"`` runs the swing-up
+law until the wrapped |x1| < theta_sw, then mode ``"balance"`` runs the design's balancing
+law for the rest of the run (as in the paper, there is no return to swing-up).
+"""
+
+from __future__ import annotations
+
+import math
+from abc import abstractmethod
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+from ..base import Controller, Reference
+from .measurement import PendulumStateEstimator
+from .prior import PendulumPrior
+from .swing_up import SwingUpParams, swing_up_voltage
+
+State = tuple[float, float, float, float]
+
+
+@dataclass(frozen=True)
+class SupervisorParams:
+    """What every pendulum design shares (models.md A.2-A.4).
+
+    Parameters
+    ----------
+    theta_sw_rad : float
+        Catch angle theta_sw, rad. 0.3 [proposed].
+    start_in_balance : bool
+        Start in mode "balance" (for runs from near upright); default False.
+    swing_up : SwingUpParams
+        The swing-up law and its gains.
+    """
+
+    theta_sw_rad: float = 0.3  # [proposed]
+    start_in_balance: bool = False
+    swing_up: SwingUpParams = field(default_factory=SwingUpParams)
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.theta_sw_rad) and 0.0 < self.theta_sw_rad < math.pi / 2):
+            raise ValueError(f"supervisor.theta_sw_rad must be in (0, pi/2) rad, got {self.theta_sw_rad!r}")
+
+
+class PendulumController(Controller):
+    """Base of the rotary-pendulum designs: state estimation, swing-up, catch.
+
+    A subclass's ``Params`` has the fields ``prior`` (:class:`PendulumPrior`) and
+    ``supervisor`` (:class:`SupervisorParams`), and it implements :meth:`reset_law`,
+    :meth:`balance` and :meth:`law_diagnostics`.
+    """
+
+    plant = "RotaryPendulum"
+    safe_output = 0.0
+
+    def reset(self) -> None:
+        self.prior: PendulumPrior = self.params.prior
+        self._estimator = PendulumStateEstimator(self.period)
+        self.mode = "balance" if self.params.supervisor.start_in_balance else "swing_up"
+        self.state: State = (math.pi, 0.0, 0.0, 0.0)
+        self.caught_at_s = math.nan
+        self.reset_law()
+
+    def compute(self, k: int, t: float, sensors: Mapping[str, float], reference: Reference) -> float:
+        x = self._estimator.state(k, sensors)
+        self.state = x
+        if self.mode != "balance" and abs(x[0]) < self.params.supervisor.theta_sw_rad:
+            self.mode = "balance"
+            self.caught_at_s = t
+        if self.mode == "balance":
+            return self.balance(x)
+        self.mode = "swing_up"
+        return swing_up_voltage(self.params.supervisor.swing_up, self.prior, x)
+
+    def diagnostics(self) -> dict[str, float]:
+        common = {
+            "balancing": 1.0 if self.mode == "balance" else 0.0,
+            "invalid_measurement": float(self.invalid_measurement),
+            "x1": self.state[0], "x2": self.state[1], "x3": self.state[2], "x4": self.state[3],
+        }
+        common.update(self.law_diagnostics())
+        return common
+
+    @abstractmethod
+    def reset_law(self) -> None:
+        """Forget the balancing law's state (adaptive parameters to their initial values)."""
+
+    @abstractmethod
+    def balance(self, x: State) -> float:
+        """The balancing law's input (V) at state x; adaptive laws integrate here, once."""
+
+    @abstractmethod
+    def law_diagnostics(self) -> dict[str, float]:
+        """The balancing law's diagnostics (same keys every tick, in every mode)."""
