@@ -39,8 +39,9 @@ class Observer(Protocol):
     """Something that watches a run and never changes it (the MCAP log, the recorder).
 
     ``start`` gets the metadata and, for each channel, its field names (for the JSON schema);
-    ``record`` gets one tick's messages (channel -> fields, ``t`` not included); ``finish``
-    is called once, also when the run stopped with an error, so nothing logged is lost.
+    ``record`` gets one tick's messages (channel -> fields, ``t`` not included); an observer
+    that keeps them must copy them (or serialize them) inside ``record``. ``finish`` is
+    called once, also when the run stopped with an error, so nothing logged is lost.
     """
 
     def start(self, metadata: Mapping[str, str], fields: Mapping[str, tuple[str, ...]]) -> None: ...
@@ -51,22 +52,26 @@ class Observer(Protocol):
 
 
 class Recorder:
-    """Observer that keeps every tick in lists and hands back a :class:`SessionData`."""
+    """Observer that keeps every tick, column by column, and hands back a :class:`SessionData`.
+
+    It copies each field's value at ``record`` time, so the master may reuse message dicts.
+    """
 
     def __init__(self) -> None:
         self._t: list[float] = []
-        self._rows: dict[str, list[Message]] = {}
+        self._cols: dict[str, dict[str, list]] = {}
         self._metadata: dict[str, str] = {}
 
     def start(self, metadata: Mapping[str, str], fields: Mapping[str, tuple[str, ...]]) -> None:
         self._metadata = dict(metadata)
-        self._rows = {name: [] for name in fields}
-        self._fields = {name: tuple(f) for name, f in fields.items()}
+        self._t = []
+        self._cols = {name: {f: [] for f in names} for name, names in fields.items()}
 
     def record(self, t: float, messages: Mapping[str, Message]) -> None:
         self._t.append(t)
         for name, message in messages.items():
-            self._rows[name].append(message)
+            for f, column in self._cols[name].items():
+                column.append(message[f])
 
     def finish(self) -> None:
         pass
@@ -75,10 +80,10 @@ class Recorder:
         """The ticks recorded so far, as arrays (string fields become object arrays)."""
         t = np.asarray(self._t, dtype=float)
         channels = {}
-        for name, rows in self._rows.items():
-            cols: dict[str, np.ndarray] = {"t": t[: len(rows)]}
-            for f in self._fields[name]:
-                values = [row[f] for row in rows]
-                cols[f] = np.asarray(values, dtype=object if values and isinstance(values[0], str) else float)
-            channels[name] = cols
+        for name, cols in self._cols.items():
+            n = min((len(c) for c in cols.values()), default=len(t))
+            out: dict[str, np.ndarray] = {"t": t[:n]}
+            for f, values in cols.items():
+                out[f] = np.asarray(values[:n], dtype=object if values and isinstance(values[0], str) else float)
+            channels[name] = out
         return SessionData(channels, dict(self._metadata))

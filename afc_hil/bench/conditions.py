@@ -1,0 +1,194 @@
+"""The two columns of design.md's conditions table, per plant: "ideal" (the paper's
+simulation) and "implementation" (its lab), plus the disturbances each plant knows.
+
+A plant's conditions are registered in one place::
+
+    CONDITIONS.register("TankProcess")(PlantConditions(...))
+
+A condition says: the controller period, the plant parameters it sets at reset (the rig
+vs the identified model, the rig's mismatch to the model), the sensors the controller gets
+(each a plant output through an instrument chain), the actuator chain, and which
+disturbances may act in it. Provenance tags follow models.md.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+from afc_hil.registry import Registry
+
+InstrumentConfig = Mapping[str, Any]
+
+#: One photodiode spacing (m): 0.75 in [seed] (models.md C.1).
+DIODE_SPACING_M = 0.01905
+
+
+def frozen(mapping: Mapping[str, Any] | None = None, **items: Any) -> Mapping[str, Any]:
+    """A read-only mapping (for the fields of frozen dataclasses)."""
+    return MappingProxyType({**(mapping or {}), **items})
+
+
+def wrap_pi(angle_rad: float) -> float:
+    """The angle wrapped to (−π, π] (models.md A.3: "use x1 wrapped to (−π, π]")."""
+    wrapped = math.remainder(angle_rad, 2.0 * math.pi)
+    return math.pi if wrapped == -math.pi else wrapped
+
+
+def diode_units(position_m: float) -> float:
+    """Ball position from the left end in photodiode units, r / 0.01905 m (models.md C.2)."""
+    return position_m / DIODE_SPACING_M
+
+
+class ConditionsError(ValueError):
+    """A condition or disturbance that a plant does not have, or not in that condition."""
+
+
+def identity(value: float) -> float:
+    return value
+
+
+@dataclass(frozen=True)
+class Sensor:
+    """What the controller receives under ``name``: plant output ``output`` through ``instruments``."""
+
+    name: str
+    output: str
+    instruments: tuple[InstrumentConfig, ...] = ()
+
+
+@dataclass(frozen=True)
+class Condition:
+    """One column of the conditions table for one plant.
+
+    Attributes
+    ----------
+    name : str
+        ``"ideal"`` or ``"implementation"``.
+    period_s : float
+        Controller period (s); the plant is stepped by exactly this between ticks.
+    plant_params : Mapping
+        Parameters set at reset (over the variables table's defaults).
+    sensors : tuple[Sensor, ...]
+        The controller's measurements (architecture.md "What the bench hands a controller").
+    actuator : tuple[InstrumentConfig, ...]
+        Instruments between the commanded and the applied input, in order.
+    disturbances : tuple[str, ...]
+        Disturbance names allowed in this condition.
+    notes : str
+        Where the values come from, with their tags.
+    """
+
+    name: str
+    period_s: float
+    plant_params: Mapping[str, float | int] = field(default_factory=frozen)
+    sensors: tuple[Sensor, ...] = ()
+    actuator: tuple[InstrumentConfig, ...] = ()
+    disturbances: tuple[str, ...] = ("nominal",)
+    notes: str = ""
+
+    @property
+    def u_limits(self) -> tuple[float, float]:
+        """(u_min, u_max) of the saturation instruments in the actuator chain (±inf if none)."""
+        return actuator_limits(self.actuator)
+
+
+def actuator_limits(actuator: tuple[InstrumentConfig, ...]) -> tuple[float, float]:
+    """The tightest ``saturation`` range in an actuator chain, (−inf, inf) if there is none."""
+    lo, hi = -math.inf, math.inf
+    for cfg in actuator:
+        if cfg.get("kind") in ("saturation", "dac"):
+            lo = max(lo, float(cfg.get("lo", -math.inf if cfg["kind"] == "saturation" else -10.0)))
+            hi = min(hi, float(cfg.get("hi", math.inf if cfg["kind"] == "saturation" else 10.0)))
+    return lo, hi
+
+
+@dataclass(frozen=True)
+class Disturbance:
+    """A named scenario: the tunable plant parameters it switches, from ``at_s`` on (s)."""
+
+    name: str
+    params: Mapping[str, float | int] = field(default_factory=frozen)
+    at_s: float = 0.0
+    notes: str = ""
+
+
+@dataclass(frozen=True)
+class PlantConditions:
+    """A plant's conditions, its disturbances, and the output the reference is compared with.
+
+    Attributes
+    ----------
+    plant : str
+        FMU name (``RotaryPendulum`` ...).
+    conditions : Mapping[str, Condition]
+        By condition name.
+    disturbances : Mapping[str, Disturbance]
+        By disturbance name (always including ``nominal``).
+    output : str
+        The plant output the reference tracks.
+    output_units : str
+        Units of the reference (after ``to_reference_units``).
+    to_reference_units : Callable[[float], float]
+        Maps the true output to the reference's units (wrap, diode units).
+    settling_band : float or None
+        Absolute settling band in reference units; None: 2 % of the step.
+    """
+
+    plant: str
+    conditions: Mapping[str, Condition]
+    disturbances: Mapping[str, Disturbance]
+    output: str
+    output_units: str
+    to_reference_units: Callable[[float], float] = identity
+    settling_band: float | None = None
+
+    def condition(self, name: str) -> Condition:
+        """The condition ``name``; ConditionsError lists the known ones."""
+        try:
+            return self.conditions[name]
+        except KeyError:
+            raise ConditionsError(f"{self.plant} has no conditions {name!r} (known: {', '.join(self.conditions)})") from None
+
+    def disturbance(self, name: str, conditions: str) -> Disturbance:
+        """Disturbance ``name``, checked to be allowed in ``conditions``."""
+        cond = self.condition(conditions)
+        if name not in self.disturbances:
+            raise ConditionsError(f"{self.plant} has no disturbance {name!r} (known: {', '.join(self.disturbances)})")
+        if name not in cond.disturbances:
+            raise ConditionsError(
+                f"{self.plant}: disturbance {name!r} acts only in {self._where(name)}, not in {conditions!r} "
+                f"(allowed there: {', '.join(cond.disturbances)})"
+            )
+        return self.disturbances[name]
+
+    def _where(self, disturbance: str) -> str:
+        return ", ".join(c.name for c in self.conditions.values() if disturbance in c.disturbances) or "no conditions"
+
+
+#: Conditions by plant name, filled by the plant modules below (and by user plants).
+CONDITIONS: Registry[PlantConditions] = Registry("plant conditions")
+
+
+def register_conditions(pc: PlantConditions) -> PlantConditions:
+    """Register ``pc`` under its plant name."""
+    return CONDITIONS.register(pc.plant)(pc)
+
+
+def saturation(lo: float, hi: float) -> InstrumentConfig:
+    return frozen(kind="saturation", lo=lo, hi=hi)
+
+
+def exact(*names: str) -> tuple[Sensor, ...]:
+    """Sensors that hand the controller the true outputs ``names`` unchanged."""
+    return tuple(Sensor(n, n) for n in names)
+
+
+def conditions_pair(ideal: Condition, implementation: Condition) -> Mapping[str, Condition]:
+    return frozen(ideal=ideal, implementation=implementation)
+
+
+from . import plant_conditions  # noqa: E402,F401  (registers the bench's four plants)

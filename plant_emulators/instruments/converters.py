@@ -1,0 +1,77 @@
+"""Analogue-to-digital and digital-to-analogue converters: quantization, range and noise."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .base import Instrument, NormalStream, register_instrument
+
+
+def quantize(value: float, lo: float, hi: float, bits: int) -> float:
+    """Nearest of the 2**bits levels lo + c·q, q = (hi − lo)/(2**bits − 1), c = 0 … 2**bits − 1.
+
+    Values outside [lo, hi] read as the end codes (the converter saturates).
+    """
+    q = (hi - lo) / ((1 << bits) - 1)
+    code = min(max(math.floor((value - lo) / q + 0.5), 0), (1 << bits) - 1)
+    return lo + code * q
+
+
+@dataclass
+class _Converter(Instrument):
+    bits: int = 12
+    lo: float = 0.0
+    hi: float = 10.0
+
+    def check(self) -> None:
+        self._require(1 <= self.bits <= 32, f"bits must be in 1..32, got {self.bits}")
+        self._require(math.isfinite(self.lo) and math.isfinite(self.hi) and self.lo < self.hi,
+                      f"range must be finite with lo < hi, got lo = {self.lo}, hi = {self.hi}")
+
+
+@register_instrument("adc")
+@dataclass
+class Adc(_Converter):
+    """A sensor's analogue front end and converter: y = Q(x + σ n), n ~ N(0, 1) per sample.
+
+    ``Q`` is :func:`quantize` on [lo, hi] with ``bits`` bits. For the tank level (models.md
+    B.5): 12 bits [proposed] on 0–10 gal (the fill tank's capacity [seed]), σ = 0.01 gal
+    [proposed].
+
+    Parameters
+    ----------
+    bits : int
+        Resolution.
+    lo, hi : float
+        Input range in the signal's units; outside it the converter saturates.
+    noise_sigma : float
+        Standard deviation of the electrical noise added before conversion (signal units).
+    """
+
+    noise_sigma: float = 0.0
+
+    def check(self) -> None:
+        super().check()
+        self._require(self.noise_sigma >= 0, f"noise_sigma must be >= 0, got {self.noise_sigma}")
+
+    def reset(self, rng) -> None:
+        self._normal = NormalStream(rng)
+
+    def __call__(self, value: float, t: float) -> float:
+        if self.noise_sigma:
+            value = value + self.noise_sigma * self._normal()
+        return quantize(value, self.lo, self.hi, self.bits)
+
+
+@register_instrument("dac")
+@dataclass
+class Dac(_Converter):
+    """The command's converter: u_out = Q(u) on [lo, hi] with ``bits`` bits (saturates at the ends)."""
+
+    bits: int = 12
+    lo: float = -10.0
+    hi: float = 10.0
+
+    def __call__(self, value: float, t: float) -> float:
+        return quantize(value, self.lo, self.hi, self.bits)
