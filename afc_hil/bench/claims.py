@@ -1,0 +1,350 @@
+"""The claims of [P97] and [H13], and their verdicts computed from measured metrics.
+
+Each claim is a small declarative expression over the metrics of named runs, written once
+here and printed in the report as it is evaluated, with the numbers behind it. A claim
+whose runs were not made (or whose metric is missing) is "not measured"; a claim that the
+bench contradicts is reported as "fails", never hidden.
+
+A run is named by :class:`Run` (controller id, conditions, disturbance, variant). The rules
+(docs/review.md, "Claims and their rules"):
+
+========================  =================================================================
+balanced                  ``balanced`` (wrapped angle < 0.1 rad over the last 2 s)
+fails                     not balanced, or ``saturated_fraction`` > 5 % after the catch
+base bounded              ``base_drift`` < 0.5 rad
+base keeps rotating       ``|base_rate_final|`` > 0.2 rad/s
+input near zero           ``|mean_u|`` < 0.2 V
+input settles non-zero    ``|mean_u|`` ≥ 0.2 V
+no saturation             ``saturated_fraction`` ≤ 1 %
+limit within 6 s          ``time_to_first_saturation`` ≤ 6 s
+tracks better             ``iae`` lower by at least 10 %
+about as well             ``iae`` at most 30 % higher
+degrades                  ``iae`` or ``overshoot`` up by at least 30 %
+cuts                      lower by at least 10 %
+H13 tracks                ``max_abs_error_after_10s`` < 0.05 rad
+H13 bounded               ``all_finite`` and ``max_abs_pole_angle`` < π/2
+H13 estimates converge    ``estimation_error_max`` < 0.01 over the last 5 s
+========================  =================================================================
+
+NaN means "never" for ``settling_time`` and ``time_to_first_saturation`` (compared as +∞).
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+
+#: Disturbance names as the experiment files spell them.
+NOMINAL, BOLTS, WATER, PUMP = "nominal", "bolts", "water", "pump_degraded"
+IDEAL, IMPL = "ideal", "implementation"
+
+#: Metrics whose NaN means "never happened" (compared as +inf).
+NAN_IS_NEVER = frozenset({"settling_time", "time_to_first_saturation"})
+
+_OPS: dict[str, Callable[[float, float], bool]] = {
+    "<": operator.lt, "<=": operator.le, ">": operator.gt, ">=": operator.ge, "==": operator.eq,
+}
+
+
+@dataclass(frozen=True)
+class Run:
+    """One run of the reproduction: controller, conditions, disturbance, variant."""
+
+    controller: str
+    conditions: str = IMPL
+    disturbance: str = NOMINAL
+    variant: str = ""
+
+    def __str__(self) -> str:
+        parts = [self.controller, self.conditions, self.disturbance] + ([self.variant] if self.variant else [])
+        return "/".join(parts)
+
+
+Results = Mapping[Run, Mapping[str, float]]
+
+
+class NotMeasured(Exception):
+    """A run or a metric a claim needs is missing."""
+
+
+def _value(results: Results, run: Run, metric: str, absolute: bool = False) -> float:
+    if run not in results:
+        raise NotMeasured(f"run {run} was not made")
+    metrics = results[run]
+    if metric not in metrics:
+        raise NotMeasured(f"run {run} has no metric {metric!r}")
+    v = float(metrics[metric])
+    if math.isnan(v):
+        if metric in NAN_IS_NEVER:
+            return math.inf
+        raise NotMeasured(f"{metric} of {run} is NaN")
+    return abs(v) if absolute else v
+
+
+@dataclass(frozen=True)
+class Line:
+    """One evaluated check: its text with the numbers, and whether it held."""
+
+    text: str
+    passed: bool | None
+
+
+# ----------------------------------------------------------------------------- checks
+
+
+@dataclass(frozen=True)
+class Threshold:
+    """``metric(run) op value`` (``absolute``: compare ``|metric|``)."""
+
+    run: Run
+    metric: str
+    op: str
+    value: float
+    absolute: bool = False
+
+    def evaluate(self, results: Results) -> list[Line]:
+        v = _value(results, self.run, self.metric, self.absolute)
+        name = f"|{self.metric}|" if self.absolute else self.metric
+        ok = _OPS[self.op](v, self.value)
+        return [Line(f"{name}[{self.run}] = {v:.4g} {self.op} {self.value:g}", ok)]
+
+
+@dataclass(frozen=True)
+class Ratio:
+    """``metric(a) op factor · metric(b)`` (and ``metric(a) != metric(b)`` when ``strict``)."""
+
+    a: Run
+    b: Run
+    metric: str
+    op: str
+    factor: float
+    strict: bool = True
+
+    def evaluate(self, results: Results) -> list[Line]:
+        va, vb = _value(results, self.a, self.metric), _value(results, self.b, self.metric)
+        ok = _OPS[self.op](va, self.factor * vb) and (va != vb or not self.strict)
+        if math.isinf(va) and math.isinf(vb):
+            ok = False  # "never" against "never" is no improvement and no degradation
+        return [Line(f"{self.metric}[{self.a}] = {va:.4g} {self.op} {self.factor:g} × "
+                     f"{self.metric}[{self.b}] = {self.factor * vb:.4g}", ok)]
+
+
+@dataclass(frozen=True)
+class AllOf:
+    """Every part holds."""
+
+    parts: tuple
+    label: str = ""
+
+    def evaluate(self, results: Results) -> list[Line]:
+        return _combine(self, results, all, "all of")
+
+
+@dataclass(frozen=True)
+class AnyOf:
+    """At least one part holds."""
+
+    parts: tuple
+    label: str = ""
+
+    def evaluate(self, results: Results) -> list[Line]:
+        return _combine(self, results, any, "any of")
+
+
+@dataclass(frozen=True)
+class Not:
+    """The part does not hold."""
+
+    part: object
+    label: str = ""
+
+    def evaluate(self, results: Results) -> list[Line]:
+        lines = self.part.evaluate(results)
+        inner = [Line("  " + ln.text, ln.passed) for ln in lines]
+        return [Line(f"not ({self.label or 'the following'})", not lines[0].passed)] + inner
+
+
+def _combine(node, results: Results, how, word: str) -> list[Line]:
+    evaluated = [p.evaluate(results) for p in node.parts]
+    ok = how(lines[0].passed for lines in evaluated)
+    body = [Line("  " + ln.text, ln.passed) for lines in evaluated for ln in lines]
+    return [Line(f"{node.label or word}", ok)] + body
+
+
+# ----------------------------------------------------------------------------- the rules
+
+
+def balanced(run: Run):
+    return Threshold(run, "balanced", "==", True)
+
+
+def fails(run: Run):
+    return AnyOf((Threshold(run, "balanced", "==", False), Threshold(run, "saturated_fraction", ">", 0.05)),
+                 f"fails [{run}]")
+
+
+def keeps_balance(run: Run):
+    return AllOf((balanced(run), Threshold(run, "saturated_fraction", "<=", 0.05)), f"keeps balance [{run}]")
+
+
+def base_bounded(run: Run):
+    return Threshold(run, "base_drift", "<", 0.5)
+
+
+def base_rotates(run: Run):
+    return Threshold(run, "base_rate_final", ">", 0.2, absolute=True)
+
+
+def input_near_zero(run: Run):
+    return Threshold(run, "mean_u", "<", 0.2, absolute=True)
+
+
+def input_nonzero(run: Run):
+    return Threshold(run, "mean_u", ">=", 0.2, absolute=True)
+
+
+def no_saturation(run: Run):
+    return Threshold(run, "saturated_fraction", "<=", 0.01)
+
+
+def limit_within_6s(run: Run):
+    return Threshold(run, "time_to_first_saturation", "<=", 6.0)
+
+
+def tracks_better(a: Run, b: Run):
+    return Ratio(a, b, "iae", "<=", 0.9)
+
+
+def about_as_well(a: Run, b: Run):
+    return Ratio(a, b, "iae", "<=", 1.3, strict=False)
+
+
+def degrades(a: Run, b: Run):
+    """``a`` is worse than ``b``: iae or overshoot up by at least 30 %."""
+    return AnyOf((Ratio(a, b, "iae", ">=", 1.3), Ratio(a, b, "overshoot", ">=", 1.3)), f"degrades [{a} vs {b}]")
+
+
+def cuts(a: Run, b: Run, metric: str):
+    return Ratio(a, b, metric, "<=", 0.9)
+
+
+def h13_holds(run: Run):
+    return AllOf((Threshold(run, "all_finite", "==", 1.0), Threshold(run, "max_abs_pole_angle", "<", math.pi / 2),
+                  Threshold(run, "max_abs_error_after_10s", "<", 0.05),
+                  Threshold(run, "estimation_error_max", "<", 0.01)), f"bounded, tracks, estimates converge [{run}]")
+
+
+# ----------------------------------------------------------------------------- the claims
+
+
+@dataclass(frozen=True)
+class Claim:
+    """A paper's claim: its id, its text and the rule its verdict is computed by."""
+
+    id: str
+    paper: str
+    text: str
+    rule: object
+
+
+def _pendulum_designs() -> tuple[str, ...]:
+    return ("rip_lqr", "rip_fl", "rip_afl", "rip_iafc", "rip_iafc_known", "rip_dafc_fl")
+
+
+def _dafc_lqr_property(c: str):
+    n, b, w = Run(c), Run(c, disturbance=BOLTS), Run(c, disturbance=WATER)
+    return AllOf((balanced(n), base_bounded(n), keeps_balance(b), base_bounded(b), input_near_zero(b),
+                  keeps_balance(w), base_bounded(w), input_near_zero(w)), f"LQR-like and robust [{c}]")
+
+
+def _r(c, cond=IMPL, dist=NOMINAL, variant=""):
+    return Run(c, cond, dist, variant)
+
+
+CLAIMS: tuple[Claim, ...] = (
+    Claim("P97-1", "P97", "LQR balances the nominal pendulum with every state bounded; it fails with bolts and with water.",
+          AllOf((balanced(_r("rip_lqr")), base_bounded(_r("rip_lqr")), Threshold(_r("rip_lqr"), "all_finite", "==", 1.0),
+                 fails(_r("rip_lqr", dist=BOLTS)), fails(_r("rip_lqr", dist=WATER))))),
+    Claim("P97-2", "P97", "FL balances the nominal pendulum while the base keeps rotating at a nearly constant rate; "
+          "its input settles at a non-zero value; in ideal conditions its input peaks above 5 V.",
+          AllOf((balanced(_r("rip_fl")), base_rotates(_r("rip_fl")), input_nonzero(_r("rip_fl")),
+                 Threshold(_r("rip_fl", IDEAL), "max_abs_u", ">", 5.0)))),
+    Claim("P97-3", "P97", "AFL works nominally; with bolts its input reaches the 5 V limit within 6 s.",
+          AllOf((balanced(_r("rip_afl")), limit_within_6s(_r("rip_afl", dist=BOLTS))))),
+    Claim("P97-4", "P97", "IAFC without plant knowledge behaves like AFL: fine nominally, hits the input limit with bolts.",
+          AllOf((balanced(_r("rip_iafc")), limit_within_6s(_r("rip_iafc", dist=BOLTS))))),
+    Claim("P97-5", "P97", "IAFC with plant knowledge keeps balance with bolts and with water without saturating.",
+          AllOf((keeps_balance(_r("rip_iafc_known", dist=BOLTS)), no_saturation(_r("rip_iafc_known", dist=BOLTS)),
+                 keeps_balance(_r("rip_iafc_known", dist=WATER)), no_saturation(_r("rip_iafc_known", dist=WATER))))),
+    Claim("P97-6", "P97", "DAFC with the FL known controller keeps balance with bolts and water, input small around zero, "
+          "base still drifting.",
+          AllOf(tuple(p for d in (BOLTS, WATER) for p in (keeps_balance(_r("rip_dafc_fl", dist=d)),
+                input_near_zero(_r("rip_dafc_fl", dist=d)), base_rotates(_r("rip_dafc_fl", dist=d)))))),
+    Claim("P97-7", "P97", "DAFC initialized as LQR behaves like LQR nominally and keeps balance with bolts and water with "
+          "the base bounded and mean input near zero; it is the only design with all of this.",
+          AllOf((_dafc_lqr_property("rip_dafc_lqr"),
+                 *(Not(_dafc_lqr_property(c), f"{c} also has all of it") for c in _pendulum_designs())))),
+    Claim("P97-8", "P97", "Tank: FL tracks well with the degraded pump, worse on the nominal plant; IAFC tracks about as "
+          "well with the pump and better nominally; the fuzzy parameters do not converge to the true plant.",
+          AllOf((degrades(_r("tank_fl"), _r("tank_fl", dist=PUMP)),
+                 about_as_well(_r("tank_iafc", dist=PUMP), _r("tank_fl", dist=PUMP)),
+                 tracks_better(_r("tank_iafc"), _r("tank_fl")),
+                 Threshold(_r("tank_iafc", dist=PUMP), "beta_hat_relative_error", ">", 0.1)))),
+    Claim("P97-9", "P97", "Ball and beam: the fuzzy controller tracks well in ideal conditions and degrades with the "
+          "photodiode's quantization and noise; DAFC in implementation cuts settling time, overshoot and steady-state "
+          "error compared with the fuzzy controller.",
+          AllOf((Threshold(_r("ballbeam_fuzzy", IDEAL), "settling_time", "<", math.inf),
+                 degrades(_r("ballbeam_fuzzy"), _r("ballbeam_fuzzy", IDEAL)),
+                 cuts(_r("ballbeam_dafc"), _r("ballbeam_fuzzy"), "settling_time"),
+                 cuts(_r("ballbeam_dafc"), _r("ballbeam_fuzzy"), "overshoot"),
+                 cuts(_r("ballbeam_dafc"), _r("ballbeam_fuzzy"), "steady_state_error")))),
+    Claim("H13", "H13", "Every signal stays bounded, the output tracks (π/30) sin t with a small error after the "
+          "transient, and the state estimation errors converge (the consistent reading).",
+          h13_holds(_r("cartpole_dfls", IDEAL))),
+    Claim("H13-printed", "H13", "The same, with the equations as printed (controller parameter reading = \"printed\").",
+          h13_holds(_r("cartpole_dfls", IDEAL, variant="printed"))),
+)
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """A claim's verdict: "holds", "fails" or "not measured", with the evaluated rule."""
+
+    claim: Claim
+    verdict: str
+    lines: tuple[Line, ...]
+    reason: str = ""
+
+
+def evaluate(claim: Claim, results: Results) -> Verdict:
+    """The claim's verdict from the measured metrics (its rule evaluated, line by line)."""
+    try:
+        lines = claim.rule.evaluate(results)
+    except NotMeasured as exc:
+        return Verdict(claim, "not measured", (), str(exc))
+    return Verdict(claim, "holds" if lines[0].passed else "fails", tuple(lines))
+
+
+def evaluate_all(results: Results, claims: Sequence[Claim] = CLAIMS) -> list[Verdict]:
+    """Every claim's verdict."""
+    return [evaluate(c, results) for c in claims]
+
+
+def runs_needed(claims: Sequence[Claim] = CLAIMS) -> set[Run]:
+    """The runs the claims' rules read (what the reproduction must make)."""
+    found: set[Run] = set()
+
+    def walk(node) -> None:
+        for attr in ("run", "a", "b"):
+            if isinstance(getattr(node, attr, None), Run):
+                found.add(getattr(node, attr))
+        for part in getattr(node, "parts", ()):
+            walk(part)
+        if hasattr(node, "part"):
+            walk(node.part)
+
+    for c in claims:
+        walk(c.rule)
+    return found
