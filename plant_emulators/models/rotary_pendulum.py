@@ -327,7 +327,7 @@ class RotaryPendulum(PythonPlant):
 
     Parameters come from ``fmus/RotaryPendulum/variables.toml``. Extra attributes (for tests
     and logging): ``tip_offset`` and ``tip_offset_rate`` (q and q', the table's locals),
-    ``impacts`` (number of bolt impacts so far).
+    ``impacts`` (number of bolt impacts so far), ``stop_hits`` (water's hits on its stop).
     """
 
     spec = plant_spec("RotaryPendulum")
@@ -346,6 +346,7 @@ class RotaryPendulum(PythonPlant):
         self._seeded_with = p["seed"]
         self.drive = 0.0
         self.impacts = 0
+        self.stop_hits = 0
         self._update_coefficients()
 
     def parameters_changed(self, names: Sequence[str]) -> None:
@@ -394,6 +395,7 @@ class RotaryPendulum(PythonPlant):
             x[4] = k.stop if x[4] > 0.0 else -k.stop
             if x[4] * x[5] > 0.0:
                 tip_velocity_jump(k, x, -x[5])
+                self.stop_hits += 1
 
     def _impact(self, k: RigCoefficients, h: float) -> None:
         """With probability 1 - exp(-rate h) a jump of q' by +dv (u < p/2) or -dv."""

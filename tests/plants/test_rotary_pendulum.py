@@ -12,9 +12,8 @@ from scipy.integrate import solve_ivp
 
 from plant_emulators.plant import PlantError, make_plant
 from plant_emulators.models.rotary_pendulum import Model3Coefficients
+from test_rotary_pendulum_reference import A12_MODEL3
 
-#: models.md A.12: "a1 0.85, a2 62.2, a3 4.90, a4 41.3, b1 7.00, b2 59.0" (3 significant digits)
-A12_MODEL3 = {"a1": 0.85, "a2": 62.2, "a3": 4.90, "a4": 41.3, "b1": 7.00, "b2": 59.0}
 
 
 def pendulum(**params):
