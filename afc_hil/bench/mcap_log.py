@@ -117,8 +117,8 @@ class McapSessionWriter:
 
     Notes
     -----
-    ``record`` costs one ``deque.append`` (well under the ~2 µs budget); the messages it
-    gets must not be mutated by the caller afterwards (the master makes fresh ones per tick).
+    ``record`` costs a shallow copy of the tick's small dicts and one ``deque.append``
+    (about 1–2 µs); the caller may reuse its message dicts.
     """
 
     def __init__(self, path: str | Path, chunk_seconds: float = 1.0, compression: str = "zstd") -> None:
@@ -161,8 +161,9 @@ class McapSessionWriter:
         self._thread.start()
 
     def record(self, t: float, messages: Mapping[str, TickMessage]) -> None:
-        """Queue one tick (the thread encodes and writes it)."""
-        self._queue.append((t, messages))
+        """Queue a copy of one tick (the thread encodes and writes it; the caller may reuse
+        its message dicts)."""
+        self._queue.append((t, {name: dict(m) for name, m in messages.items()}))
 
     def finish(self) -> None:
         """Write what is queued, the summary and the footer; close the file.

@@ -125,9 +125,10 @@ def test_writer_matches_the_in_memory_recorder(tmp_path):
     fields = {"/control": ("u", "mode"), "/sensors": ("pend_angle",)}
     for obs in (writer, recorder):
         obs.start({"period_s": "0.01"}, fields)
+    tick = {"/control": {}, "/sensors": {}}  # reused every tick, as the master may
     for k in range(250):
-        tick = {"/control": {"u": np.sin(k / 7.0), "mode": "balance" if k > 99 else "swing_up"},
-                "/sensors": {"pend_angle": np.float64(np.pi - k * 1e-3)}}
+        tick["/control"].update(u=np.sin(k / 7.0), mode="balance" if k > 99 else "swing_up")
+        tick["/sensors"]["pend_angle"] = np.float64(np.pi - k * 1e-3)
         for obs in (writer, recorder):
             obs.record(k * 0.01, tick)
     writer.finish()
