@@ -3,7 +3,9 @@
 [P97] (models.md A.3): "The balancing controller begins to act when |x1| < theta_sw rad; at
 the same time, the swing-up controller is shut down." Mode ``"swing_up"`` runs the swing-up
 law until the wrapped |x1| < theta_sw, then mode ``"balance"`` runs the design's balancing
-law for the rest of the run (as in the paper, there is no return to swing-up).
+law for the rest of the run (as in the paper, there is no return to swing-up). ``phase``
+keeps the supervisor's state while ``mode`` shows ``"safe"`` on a tick with an invalid
+measurement (the base class's guard); the phase resumes when measurements are valid.
 """
 
 from __future__ import annotations
@@ -58,7 +60,8 @@ class PendulumController(Controller):
     def reset(self) -> None:
         self.prior: PendulumPrior = self.params.prior
         self._estimator = PendulumStateEstimator(self.period)
-        self.mode = "balance" if self.params.supervisor.start_in_balance else "swing_up"
+        self.phase = "balance" if self.params.supervisor.start_in_balance else "swing_up"
+        self.mode = self.phase
         self.state: State = (math.pi, 0.0, 0.0, 0.0)
         self.caught_at_s = math.nan
         self.reset_law()
@@ -66,17 +69,17 @@ class PendulumController(Controller):
     def compute(self, k: int, t: float, sensors: Mapping[str, float], reference: Reference) -> float:
         x = self._estimator.state(k, sensors)
         self.state = x
-        if self.mode != "balance" and abs(x[0]) < self.params.supervisor.theta_sw_rad:
-            self.mode = "balance"
+        if self.phase == "swing_up" and abs(x[0]) < self.params.supervisor.theta_sw_rad:
+            self.phase = "balance"
             self.caught_at_s = t
-        if self.mode == "balance":
+        self.mode = self.phase
+        if self.phase == "balance":
             return self.balance(x)
-        self.mode = "swing_up"
         return swing_up_voltage(self.params.supervisor.swing_up, self.prior, x)
 
     def diagnostics(self) -> dict[str, float]:
         common = {
-            "balancing": 1.0 if self.mode == "balance" else 0.0,
+            "balancing": 1.0 if self.phase == "balance" else 0.0,
             "invalid_measurement": float(self.invalid_measurement),
             "x1": self.state[0], "x2": self.state[1], "x3": self.state[2], "x4": self.state[3],
         }
