@@ -37,7 +37,7 @@ from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
 #: Disturbance names as the experiment files spell them.
-NOMINAL, BOLTS, WATER, PUMP = "nominal", "bolts", "water", "pump_degraded"
+NOMINAL, BOLTS, WATER, PUMP = "nominal", "bolts", "water", "pump"
 IDEAL, IMPL = "ideal", "implementation"
 
 #: Metrics whose NaN means "never happened" (compared as +inf).

@@ -77,10 +77,10 @@ class CartPoleMetrics:
 
     ``max_abs_error_after_10s`` and ``rms_error_after_10s``: of e1 = y_d − y over t ≥ 10 s.
     ``max_abs_pole_angle``: max |pole_angle| over the run (the pole fell if ≥ π/2).
-    For each diagnostics field ``<state>_hat`` whose ``<state>`` is a ``/plant/state`` field
-    (the observer's estimate x̂ of a true state), ``estimation_error_<state>`` =
-    max |x − x̂| over the last 5 s; ``estimation_error_max`` is the largest of them (NaN if
-    the controller exposes no estimate).
+    ``estimation_error_e1``, ``estimation_error_e2``: max |e_i − ê_i| over the last 5 s,
+    with the observer's ê from the diagnostics ``e1_hat``, ``e2_hat`` and the true tracking
+    error e = x − Y_d = (pole_angle − y_d, pole_rate − ẏ_d) ([H13] (21), (25));
+    ``estimation_error_max`` is the larger (NaN if the controller exposes no estimate).
     """
 
     def window_start(self, data: SessionData) -> float:
@@ -99,13 +99,15 @@ class CartPoleMetrics:
         return out
 
     def estimation_errors(self, data: SessionData) -> dict[str, float]:
-        diag, state = data.channel("/controller/diagnostics"), data.channel("/plant/state")
+        """max |e_i − ê_i| over the last 5 s, e = x − Y_d = (pole_angle − y_d, pole_rate − ẏ_d)."""
+        diag, state, ref = data.channel("/controller/diagnostics"), data.channel("/plant/state"), data.channel("/reference")
         final = _final(diag["t"], H13_FINAL_STRETCH_S)
+        truth = {"e1_hat": ("pole_angle", "value"), "e2_hat": ("pole_rate", "rate")}
         errors = {}
-        for name in diag:
-            stem = name[: -len("_hat")]
-            if name.endswith("_hat") and stem in state and stem != "t":
-                errors[f"estimation_error_{stem}"] = float(np.max(np.abs(state[stem][final] - diag[name][final])))
+        for name, (x, y_d) in truth.items():
+            if name in diag and x in state:
+                e_true = state[x][final] - ref[y_d][final]
+                errors[f"estimation_error_{name[:2]}"] = float(np.max(np.abs(e_true - diag[name][final])))
         errors["estimation_error_max"] = max(errors.values()) if errors else math.nan
         return errors
 

@@ -1,0 +1,47 @@
+"""``afc-hil review SESSION.mcap``: the figure and the metrics of a recorded session.
+
+Reads any session the bench wrote, a truncated one included (a killed run), and says how
+much of it was recovered.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from rich.console import Console
+
+from afc_hil.cli import COMMANDS, UserError
+
+
+@COMMANDS.register("review")
+def add_review(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("review", help="figure and metrics of a recorded session (truncated ones too)")
+    p.add_argument("session", type=Path, help="an MCAP session written by the bench")
+    p.add_argument("--out", type=Path, default=None, help="figure file (default: SESSION with .png)")
+    p.set_defaults(func=review)
+
+
+def review(args: argparse.Namespace) -> int:
+    from afc_hil.bench.figures import session_figure
+    from afc_hil.bench.mcap_log import SessionFileError, read_session_status
+    from afc_hil.bench.metrics import MetricsError, compute_metrics
+    from afc_hil.bench.session_outputs import metrics_table
+
+    console = Console()
+    try:
+        data, status = read_session_status(args.session)
+        if status.ticks == 0:
+            raise UserError(f"{args.session}: no complete tick could be recovered ({status.describe()})")
+        metrics = compute_metrics(data)
+        figure = session_figure(data, args.out or args.session.with_suffix(".png"))
+    except (SessionFileError, MetricsError) as exc:
+        raise UserError(str(exc)) from exc
+    md = data.metadata
+    title = " · ".join(md.get(k, "?") for k in ("plant", "controller", "conditions", "disturbance"))
+    console.print(f"{args.session}: {status.describe()}")
+    if not status.complete:
+        console.print("[yellow]the session is truncated: the metrics cover only the recovered part[/yellow]")
+    console.print(metrics_table(metrics, title))
+    console.print(f"wrote {figure}")
+    return 0
