@@ -75,13 +75,14 @@ class PythonPlant:
         self.u = float(u)
         t0 = self._time
         h = self.p["substep"]
-        n = math.ceil(dt / h - 1e-9)
+        n = max(1, math.ceil(dt / h - 1e-9))  # as fw_do_step in fmus/framework/framework.c
+        f, begin, end = self.derivatives, self.begin_substep, self.end_substep
         for i in range(n):
             hi = h if i < n - 1 else dt - (n - 1) * h
             ti = t0 + i * h
-            self.begin_substep(ti, hi)
-            self.x = rk4(self.derivatives, ti, self.x, hi)
-            self.end_substep(ti + hi, hi)
+            begin(ti, hi)
+            self.x = rk4(f, ti, self.x, hi)
+            end(ti + hi, hi)
         self._time = t0 + dt
 
     def outputs(self) -> tuple[float, ...]:
