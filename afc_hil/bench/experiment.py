@@ -1,0 +1,396 @@
+"""Experiment files (TOML): load, validate, and resolve them into what a run needs.
+
+``load_experiment(path)`` returns a frozen :class:`Experiment` or raises
+:class:`ExperimentError` with one line naming the file, the table, the key and what is wrong::
+
+    ExperimentError: experiments/x.toml: [controller] unknown key 'gian' (did you mean 'gain'?)
+
+docs/experiments.md describes every key.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+from afc_hil.controllers.base import ConfigError, Controller
+from plant_emulators.instruments import InstrumentError, build_instrument
+
+from .conditions import CONDITIONS, Condition, ConditionsError, Disturbance, PlantConditions, Sensor, frozen
+from .experiment_schema import (
+    SchemaError,
+    check_keys,
+    get_int,
+    get_number,
+    get_str,
+    get_table,
+    known_names,
+    number_table,
+)
+from .references import ReferenceError, build_reference
+
+BACKENDS = ("python", "fmu2", "fmu3")
+_TOP = ("name", "description", "paper_figure", "duration_s", "seed", "plant", "controller", "reference",
+        "conditions", "disturbances", "logging", "panels")
+
+
+class ExperimentError(ValueError):
+    """An experiment file is missing or wrong; ``str()`` is one line naming file, key and problem."""
+
+
+@dataclass(frozen=True)
+class PlantConfig:
+    """``[plant]``: which plant, which back end, its true parameters over the condition's."""
+
+    name: str
+    backend: str = "fmu2"
+    fmu: Path | None = None
+    params: Mapping[str, float | int] = field(default_factory=frozen)
+    initial: Mapping[str, float] = field(default_factory=frozen)
+    mapping: Mapping[str, Any] | None = None
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """``[controller]``: a registered ``id`` or a ``class`` import path, its params and prior."""
+
+    id: str | None
+    class_path: str | None
+    python_path: Path | None
+    params: Mapping[str, Any]
+    prior: Mapping[str, Any] | None
+
+    def values(self) -> dict[str, Any]:
+        """What ``Controller.from_config`` gets: params, plus ``prior`` when the file has one."""
+        values = dict(self.params)
+        if self.prior is not None:
+            values["prior"] = dict(self.prior)
+        return values
+
+
+@dataclass(frozen=True)
+class Panel:
+    """One panel of a paper figure: which conditions and disturbance reproduce it."""
+
+    figure: str
+    conditions: str
+    disturbance: str
+
+
+@dataclass(frozen=True)
+class Experiment:
+    """A validated experiment file. Use :func:`load_experiment` to make one.
+
+    Attributes
+    ----------
+    path, text : Path, str
+        The file and its text (logged into the session's metadata).
+    name, description, paper_figure : str
+    duration : float
+        Run length (s).
+    seed : int
+        Seeds every instrument and the plant's own random inputs.
+    plant : str
+        Plant name (``RotaryPendulum`` ... or a user plant's name).
+    controller_id : str
+        The registry id, or the ``class`` import path for a user controller.
+    """
+
+    path: Path
+    text: str
+    name: str
+    description: str
+    paper_figure: str
+    duration: float
+    seed: int
+    plant_config: PlantConfig
+    controller: ControllerConfig
+    reference: Mapping[str, Any]
+    settling_band: float | None
+    plant_conditions: PlantConditions
+    logging: Mapping[str, Any]
+    panels: tuple[Panel, ...]
+
+    @property
+    def plant(self) -> str:
+        return self.plant_config.name
+
+    @property
+    def controller_id(self) -> str:
+        return self.controller.id or self.controller.class_path or ""
+
+    @property
+    def conditions_available(self) -> tuple[str, ...]:
+        """Condition names this experiment can run in (``ideal``, ``implementation``)."""
+        return tuple(self.plant_conditions.conditions)
+
+    @property
+    def disturbances_available(self) -> tuple[str, ...]:
+        """Every disturbance name of the plant; :meth:`disturbances_for` says which act where."""
+        return tuple(self.plant_conditions.disturbances)
+
+    def disturbances_for(self, conditions: str) -> tuple[str, ...]:
+        """The disturbances allowed in ``conditions``."""
+        return self.condition(conditions).disturbances
+
+    def condition(self, name: str) -> Condition:
+        """The effective condition ``name`` (the bench's, with the file's overrides)."""
+        try:
+            return self.plant_conditions.condition(name)
+        except ConditionsError as exc:
+            raise ExperimentError(f"{self.path}: {exc}") from None
+
+    def disturbance(self, name: str, conditions: str) -> Disturbance:
+        """The effective disturbance ``name``, checked to be allowed in ``conditions``."""
+        try:
+            return self.plant_conditions.disturbance(name, conditions)
+        except ConditionsError as exc:
+            raise ExperimentError(f"{self.path}: {exc}") from None
+
+
+def load_experiment(path: str | Path, *, check_controller: bool = True) -> Experiment:
+    """Read and validate an experiment file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The TOML file.
+    check_controller : bool
+        Also resolve the controller and build it from its parameters (so a typo in them
+        fails here). False skips only that, e.g. to check a file whose controller is not
+        registered yet.
+
+    Raises
+    ------
+    ExperimentError
+        One line: ``<path>: [<table>] <what is wrong>``.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ExperimentError(f"{path}: no such experiment file") from None
+    except OSError as exc:
+        raise ExperimentError(f"{path}: cannot read it ({exc.strerror})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ExperimentError(f"{path}: not valid TOML: {exc}") from None
+    try:
+        exp = _parse(path, text, data)
+        if check_controller:
+            make_controller(exp, exp.conditions_available[0])
+        return exp
+    except (SchemaError, ConfigError, InstrumentError, ReferenceError, ConditionsError) as exc:
+        raise ExperimentError(f"{path}: {exc}") from None
+
+
+def make_controller(exp: Experiment, conditions: str) -> Controller:
+    """The experiment's controller for ``conditions`` (its period), built by ``from_config``.
+
+    Raises SchemaError / ConfigError (the loader and the runner turn them into ExperimentError).
+    """
+    from .user_models import controller_class
+
+    cls = controller_class(exp.controller)
+    if cls.plant and exp.plant_config.mapping is None and cls.plant != exp.plant:
+        raise SchemaError(f"[controller] {exp.controller_id!r} controls {cls.plant}, not {exp.plant}")
+    try:
+        return cls.from_config(exp.controller.values(), exp.condition(conditions).period_s)
+    except ConfigError as exc:
+        raise SchemaError(f"[controller.params] {exc}") from None
+
+
+# --- parsing --------------------------------------------------------------------------------------
+def _parse(path: Path, text: str, data: Mapping[str, Any]) -> Experiment:
+    check_keys(data, "[top level]", _TOP, required=("name", "paper_figure", "duration_s", "plant", "controller", "reference"))
+    plant = _plant(data, path)
+    reference = dict(get_table(data, "reference", "[top level]"))
+    settling = get_number(reference, "settling_band", "[reference]", positive=True)
+    reference.pop("settling_band", None)
+    build_reference(reference)  # validates
+    base = _base_conditions(plant, path)
+    pc = _with_overrides(base, data, plant)
+    exp = Experiment(
+        path=path, text=text,
+        name=get_str(data, "name", "[top level]"),
+        description=get_str(data, "description", "[top level]", ""),
+        paper_figure=get_str(data, "paper_figure", "[top level]"),
+        duration=get_number(data, "duration_s", "[top level]", positive=True),
+        seed=get_int(data, "seed", "[top level]", 0),
+        plant_config=plant,
+        controller=_controller(get_table(data, "controller", "[top level]"), path),
+        reference=MappingProxyType(reference),
+        settling_band=settling,
+        plant_conditions=pc,
+        logging=MappingProxyType(_logging(get_table(data, "logging", "[top level]"))),
+        panels=_panels(data, pc),
+    )
+    return exp
+
+
+def _plant(data: Mapping[str, Any], path: Path) -> PlantConfig:
+    table = get_table(data, "plant", "[top level]")
+    check_keys(table, "[plant]", ("name", "backend", "fmu", "params", "initial", "map"), required=("name",))
+    backend = get_str(table, "backend", "[plant]", "fmu2")
+    if backend not in BACKENDS:
+        raise SchemaError(f"[plant] backend {backend!r} is not one of {', '.join(BACKENDS)}")
+    fmu = get_str(table, "fmu", "[plant]")
+    mapping = table.get("map")
+    if (fmu is None) != (mapping is None):
+        raise SchemaError("[plant] 'fmu' and [plant.map] go together: a user FMU needs its mapping")
+    cfg = PlantConfig(
+        name=get_str(table, "name", "[plant]"),
+        backend=backend,
+        fmu=(path.parent / fmu) if fmu is not None else None,
+        params=MappingProxyType(number_table(get_table(table, "params", "[plant]"), "[plant.params]")),
+        initial=MappingProxyType(number_table(get_table(table, "initial", "[plant]"), "[plant.initial]")),
+        mapping=MappingProxyType(dict(mapping)) if mapping is not None else None,
+    )
+    if cfg.fmu is None:
+        _check_plant_names(cfg)
+    return cfg
+
+
+def _check_plant_names(cfg: PlantConfig) -> None:
+    if cfg.name not in CONDITIONS:
+        raise SchemaError(f"[plant] unknown plant {cfg.name!r} (known: {', '.join(CONDITIONS.names())}; "
+                          "a plant of your own needs 'fmu' and [plant.map])")
+    spec = _spec_or_none(cfg.name)
+    if spec is None:
+        return
+    params = tuple(spec.parameter_defaults)
+    known_names(list(cfg.params), params, "[plant.params]", "parameter")
+    known_names([f"{n}_0" for n in cfg.initial], params, "[plant.initial]", "initial-value parameter")
+
+
+def _spec_or_none(name: str):
+    from plant_emulators.variables import plant_spec
+
+    try:
+        return plant_spec(name)
+    except KeyError:  # the plant's variables table has not landed
+        return None
+
+
+def _base_conditions(plant: PlantConfig, path: Path) -> PlantConditions:
+    if plant.mapping is None:
+        return CONDITIONS.get(plant.name)
+    from .user_models import mapped_conditions
+
+    return mapped_conditions(plant, path)
+
+
+def _controller(table: Mapping[str, Any], path: Path) -> ControllerConfig:
+    check_keys(table, "[controller]", ("id", "class", "python_path", "params", "prior"))
+    cid, cls = get_str(table, "id", "[controller]"), get_str(table, "class", "[controller]")
+    if (cid is None) == (cls is None):
+        raise SchemaError("[controller] needs exactly one of 'id' (a registered controller) or 'class' ('package.module:Class')")
+    pp = get_str(table, "python_path", "[controller]")
+    prior = table.get("prior")
+    if prior is not None and not isinstance(prior, Mapping):
+        raise SchemaError(f"[controller] 'prior' must be a table, got {prior!r}")
+    return ControllerConfig(
+        id=cid, class_path=cls, python_path=(path.parent / pp) if pp is not None else None,
+        params=MappingProxyType(dict(get_table(table, "params", "[controller]"))),
+        prior=MappingProxyType(dict(prior)) if prior is not None else None,
+    )
+
+
+def _with_overrides(base: PlantConditions, data: Mapping[str, Any], plant: PlantConfig) -> PlantConditions:
+    conds = dict(base.conditions)
+    table = get_table(data, "conditions", "[top level]")
+    check_keys(table, "[conditions]", tuple(conds))
+    for name, over in table.items():
+        conds[name] = _condition_override(conds[name], over, f"[conditions.{name}]", plant)
+    dists = dict(base.disturbances)
+    for name, over in get_table(data, "disturbances", "[top level]").items():
+        dists[name], conds = _disturbance_override(name, dists.get(name), over, conds)
+    return dataclasses.replace(base, conditions=MappingProxyType(conds), disturbances=MappingProxyType(dists))
+
+
+def _instrument_list(value: Any, where: str) -> tuple[Mapping[str, Any], ...]:
+    if not isinstance(value, list) or not all(isinstance(v, Mapping) for v in value):
+        raise SchemaError(f"{where} must be a list of instrument tables ({{kind = ..., ...}}), got {value!r}")
+    for i, cfg in enumerate(value):
+        build_instrument(cfg, f"{where}[{i}]")
+    return tuple(MappingProxyType(dict(v)) for v in value)
+
+
+def _condition_override(cond: Condition, over: Any, where: str, plant: PlantConfig) -> Condition:
+    check_keys(over, where, ("period_s", "params", "sensors", "actuator"))
+    period = get_number(over, "period_s", where, cond.period_s, positive=True)
+    params = {**cond.plant_params, **number_table(get_table(over, "params", where), f"{where[:-1]}.params]")}
+    sensors = {s.name: s for s in cond.sensors}
+    for name, chain in get_table(over, "sensors", where).items():
+        if name not in sensors:
+            raise SchemaError(f"{where[:-1]}.sensors] unknown sensor {name!r} (known: {', '.join(sensors)})")
+        sensors[name] = Sensor(name, sensors[name].output, _instrument_list(chain, f"{where[:-1]}.sensors.{name}]"))
+    actuator = cond.actuator
+    if "actuator" in over:
+        actuator = _instrument_list(over["actuator"], f"{where[:-1]}.actuator]")
+    if plant.fmu is None:
+        spec = _spec_or_none(plant.name)
+        if spec is not None:
+            known_names(list(params), tuple(spec.parameter_defaults), f"{where[:-1]}.params]", "parameter")
+    return dataclasses.replace(cond, period_s=period, plant_params=MappingProxyType(params),
+                               sensors=tuple(sensors.values()), actuator=actuator)
+
+
+def _disturbance_override(name: str, base: Disturbance | None, over: Any,
+                          conds: dict[str, Condition]) -> tuple[Disturbance, dict[str, Condition]]:
+    where = f"[disturbances.{name}]"
+    check_keys(over, where, ("at_s", "params", "conditions"))
+    params = dict(base.params) if base else {}
+    params.update(number_table(get_table(over, "params", where), f"[disturbances.{name}.params]"))
+    at = get_number(over, "at_s", where, base.at_s if base else 0.0, minimum=0.0)
+    where_allowed = over.get("conditions")
+    if base is None and where_allowed is None:
+        raise SchemaError(f"{where} is a new disturbance: say in which 'conditions' it may act")
+    if where_allowed is not None:
+        if not isinstance(where_allowed, list) or not all(c in conds for c in where_allowed):
+            raise SchemaError(f"{where} 'conditions' must be a list of {', '.join(conds)}, got {where_allowed!r}")
+        conds = {c: dataclasses.replace(cond, disturbances=_toggle(cond.disturbances, name, c in where_allowed))
+                 for c, cond in conds.items()}
+    return Disturbance(name, MappingProxyType(params), at, base.notes if base else "from the experiment file"), conds
+
+
+def _toggle(names: tuple[str, ...], name: str, on: bool) -> tuple[str, ...]:
+    rest = tuple(n for n in names if n != name)
+    return rest + (name,) if on else rest
+
+
+def _logging(table: Mapping[str, Any]) -> dict[str, Any]:
+    check_keys(table, "[logging]", ("out_dir", "chunk_size"))
+    out = {"out_dir": get_str(table, "out_dir", "[logging]")}
+    chunk = get_int(table, "chunk_size", "[logging]")
+    if chunk is not None:
+        out["chunk_size"] = chunk
+    return out
+
+
+def _panels(data: Mapping[str, Any], pc: PlantConditions) -> tuple[Panel, ...]:
+    rows = data.get("panels", [])
+    if not isinstance(rows, list):
+        raise SchemaError(f"[[panels]] must be an array of tables, got {rows!r}")
+    panels = []
+    for i, row in enumerate(rows):
+        where = f"[[panels]] #{i + 1}"
+        check_keys(row, where, ("figure", "conditions", "disturbance"), required=("figure", "conditions"))
+        panel = Panel(get_str(row, "figure", where), get_str(row, "conditions", where),
+                      get_str(row, "disturbance", where, "nominal"))
+        try:
+            pc.disturbance(panel.disturbance, panel.conditions)
+        except ConditionsError as exc:
+            raise SchemaError(f"{where}: {exc}") from None
+        panels.append(panel)
+    return tuple(panels)
+
+
+__all__ = ["BACKENDS", "ControllerConfig", "Experiment", "ExperimentError", "Panel", "PlantConfig",
+           "load_experiment", "make_controller"]

@@ -1,0 +1,192 @@
+"""Run one experiment in one condition and disturbance: wire plant, controller, instruments,
+reference and scenario into the master, and return the recorded :class:`SessionData`.
+
+    data = run_experiment(exp, conditions="implementation", disturbance="nominal")
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import zlib
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+import numpy as np
+
+import afc_hil
+from afc_hil.controllers.base import ConfigError
+from plant_emulators.instruments import Chain, InstrumentError, build_instrument
+from plant_emulators.plant import Plant, make_plant
+
+from .conditions import Condition, actuator_limits
+from .experiment import Experiment, ExperimentError, make_controller
+from .experiment_schema import SchemaError
+from .master import Loop, SensorPath, run_loop
+from .references import build_reference
+from .scenario import Scenario, ScenarioEvent
+from .session_data import Observer, Recorder, SessionData
+
+
+def run_experiment(exp: Experiment, conditions: str = "implementation", disturbance: str = "nominal",
+                   observers: Sequence[Observer] = (), duration: float | None = None, seed: int | None = None,
+                   backend: str | None = None, progress: Callable[[float], None] | None = None) -> SessionData:
+    """Run ``exp`` and return what a :class:`Recorder` saw (the observers see the same ticks).
+
+    Parameters
+    ----------
+    exp : Experiment
+        From :func:`~afc_hil.bench.experiment.load_experiment`.
+    conditions : str
+        ``"ideal"`` or ``"implementation"`` (design.md's conditions table).
+    disturbance : str
+        A name allowed in ``conditions`` (``nominal``, ``bolts``, ``water``, ``pump``).
+    observers : sequence of Observer
+        Extra observers (the MCAP writer, live metrics); ``finish()`` is always called.
+    duration, seed, backend : optional
+        Override the file's ``duration_s``, ``seed`` and ``[plant] backend``.
+    progress : callable, optional
+        Called with the fraction done (0 … 1), about a hundred times per run.
+
+    Raises
+    ------
+    ExperimentError
+        For a condition, disturbance or override that does not fit the experiment.
+    RunError
+        If the run stops (plant or controller error), naming the tick and the time.
+    """
+    cond = exp.condition(conditions)
+    dist = exp.disturbance(disturbance, conditions)
+    duration = exp.duration if duration is None else duration
+    seed = exp.seed if seed is None else seed
+    if not (duration > 0 and math.isfinite(duration)):
+        raise ExperimentError(f"{exp.path}: duration must be > 0 s, got {duration!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ExperimentError(f"{exp.path}: seed must be an integer >= 0, got {seed!r}")
+    backend = backend or exp.plant_config.backend
+    try:
+        controller = make_controller(exp, conditions)
+    except (SchemaError, ConfigError) as exc:
+        raise ExperimentError(f"{exp.path}: {exc}") from None
+    plant, fmu = _make_plant(exp, backend)
+    try:
+        loop = _loop(exp, cond, dist, plant, controller, duration, seed)
+        recorder = Recorder()
+        meta = metadata(exp, cond, disturbance, seed, duration, backend, fmu, loop)
+        run_loop(loop, (recorder, *observers), meta, progress)
+        return recorder.data()
+    finally:
+        plant.close()
+
+
+def _make_plant(exp: Experiment, backend: str) -> tuple[Plant, Path | None]:
+    if exp.plant_config.fmu is not None:
+        from .user_models import make_mapped_plant
+
+        try:
+            return make_mapped_plant(exp.plant_config), exp.plant_config.fmu
+        except SchemaError as exc:
+            raise ExperimentError(f"{exp.path}: {exc}") from None
+    if backend == "python":
+        return make_plant(exp.plant, backend="python"), None
+    from plant_emulators.fmu.locate import fmu_path
+
+    path = fmu_path(exp.plant, int(backend[-1]))
+    return make_plant(exp.plant, backend=backend, path=path), path
+
+
+def _loop(exp: Experiment, cond: Condition, dist, plant: Plant, controller, duration: float, seed: int) -> Loop:
+    names = tuple(plant.spec.output_names)
+    pc = exp.plant_conditions
+    try:
+        sensors = [SensorPath(s.name, names.index(s.output), _chain(s.instruments, f"sensor {s.name}"))
+                   for s in cond.sensors]
+        actuator = _chain(cond.actuator, "actuator")
+    except InstrumentError as exc:
+        raise ExperimentError(f"{exp.path}: {exc}") from None
+    params = _plant_params(exp, cond, plant, seed)
+    events = [ScenarioEvent(dist.at_s, dist.params, dist.name)] if dist.params else []
+    return Loop(
+        plant=plant, controller=controller, sensors=sensors, actuator=actuator,
+        reference=build_reference(exp.reference), reference_output_index=names.index(pc.output),
+        period_s=cond.period_s, n_ticks=max(round(duration / cond.period_s), 1), seed=seed,
+        to_reference_units=pc.to_reference_units, plant_params=params, x0=dict(exp.plant_config.initial),
+        scenario=Scenario(events, cond.period_s),
+    )
+
+
+def _chain(configs, where: str) -> Chain:
+    return Chain([build_instrument(c, where) for c in configs])
+
+
+def _plant_params(exp: Experiment, cond: Condition, plant: Plant, seed: int) -> dict[str, float | int]:
+    """The condition's parameters, then the file's true parameters, then the plant's own seed.
+
+    A user FMU may lack a parameter a bench condition sets (``model``): it is left out and
+    named in the metadata (``condition_params_not_in_fmu``).
+    """
+    known = plant.spec.parameter_defaults
+    params = {k: v for k, v in cond.plant_params.items() if k in known or exp.plant_config.fmu is None}
+    params.update(exp.plant_config.params)
+    if "seed" in known and "seed" not in params:
+        params["seed"] = plant_seed(seed)
+    return params
+
+
+def plant_seed(seed: int) -> int:
+    """The plant's own Int32 ``seed`` parameter (the bolts' PRNG), derived from the experiment seed."""
+    ss = np.random.SeedSequence(seed, spawn_key=(zlib.crc32(b"plant"),))
+    return int(ss.generate_state(1, dtype=np.uint32)[0] >> 1)
+
+
+def settling_band(exp: Experiment, loop: Loop) -> float:
+    """Absolute settling band: the file's, else the plant's (1 diode), else 2 % of the step.
+
+    The step is the span of the initial output and the reference over the run's ticks.
+    """
+    if exp.settling_band is not None:
+        return exp.settling_band
+    if exp.plant_conditions.settling_band is not None:
+        return exp.plant_conditions.settling_band
+    loop.plant.reset(loop.plant_params, loop.x0)
+    y0 = loop.to_reference_units(loop.plant.outputs()[loop.reference_output_index])
+    stride = max(loop.n_ticks // 2000, 1)
+    values = [loop.reference(k * loop.period_s)[0] for k in range(0, loop.n_ticks, stride)]
+    return 0.02 * (max(values + [y0]) - min(values + [y0]))
+
+
+def metadata(exp: Experiment, cond: Condition, disturbance: str, seed: int, duration: float,
+             backend: str, fmu: Path | None, loop: Loop) -> dict[str, str]:
+    """The session's metadata (all strings), as design.md and the MCAP contract list them."""
+    import fmpy
+
+    u_min, u_max = actuator_limits(cond.actuator)
+    pc = exp.plant_conditions
+    meta = {
+        "experiment_file": str(exp.path), "experiment_toml": exp.text, "experiment_name": exp.name,
+        "plant": exp.plant, "plant_backend": "fmu" + ("3" if getattr(loop.plant, "fmi3", False) else "2")
+        if exp.plant_config.fmu is not None else backend,
+        "fmu_path": str(fmu) if fmu else "", "fmu_sha256": _sha256(fmu) if fmu else "",
+        "controller": exp.controller_id, "conditions": cond.name, "disturbance": disturbance,
+        "seed": str(seed), "period_s": repr(cond.period_s), "duration_s": repr(duration),
+        "u_min": _num(u_min), "u_max": _num(u_max),
+        "output_name": pc.output, "output_units": pc.output_units,
+        "settling_band": repr(settling_band(exp, loop)),
+        "afc_hil_version": afc_hil.__version__, "fmpy_version": fmpy.__version__, "numpy_version": np.__version__,
+        "paper_figure": exp.paper_figure,
+    }
+    skipped = sorted(set(cond.plant_params) - set(loop.plant_params))
+    if skipped:
+        meta["condition_params_not_in_fmu"] = ", ".join(skipped)
+    return meta
+
+
+def _num(x: float) -> str:
+    return "inf" if x == math.inf else "-inf" if x == -math.inf else repr(x)
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+__all__ = ["run_experiment", "metadata", "plant_seed", "settling_band"]
