@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from ..plant import PlantError
 from ..prng import Xoshiro256
@@ -82,8 +83,7 @@ def model3_derivatives(k: Model3Coefficients, u: float, x: Sequence[float]) -> l
 
 
 # --- the rig, models.md A.12 ----------------------------------------------------------------
-@dataclass(frozen=True, slots=True)
-class RigCoefficients:
+class RigCoefficients(NamedTuple):
     """Constants of the Furuta rig's equations of motion (models.md A.12), tip load included.
 
     With a tip load m_t = ``tip_mass`` (disturbance != 0) split into a moving part
@@ -92,6 +92,7 @@ class RigCoefficients:
     motor torque tau_m = motor_gain (k_a u - emf theta_rate) with motor_gain = N K_t / R_m and
     emf = N K_b; water spring k_s = m_m w^2 and damper c_s = 2 zeta m_m w (w = 2 pi slosh_freq);
     bolts' filter q'' = wc2 (drive - q) - filter_damping q' (wc = 2 pi bolt_wobble_cutoff).
+    A named tuple (immutable), so that the derivative function can unpack it at once.
     """
 
     arm_inertia: float
@@ -124,6 +125,7 @@ class RigCoefficients:
 
     @classmethod
     def from_parameters(cls, p) -> RigCoefficients:
+        """The constants from the parameter values ``p`` (a mapping by name)."""
         disturbance = p["disturbance"]
         m_t = p["tip_mass"] if disturbance != NO_DISTURBANCE else 0.0
         m_m = p["tip_moving_fraction"] * m_t
@@ -210,34 +212,35 @@ def rig_derivatives(k: RigCoefficients, u: float, x: Sequence[float], drive: flo
     prescribe q'' = wc^2 (drive - q) - 2 zeta wc q' and solve the first two rows with it;
     without a disturbance m_m = 0 and q stays 0 (the rigid rig of A.12).
     """
+    (arm_inertia, Jp, ml, ml_r, m_m, mm_r, mm_L, r, r2, L, L2, C, g, b0, motor_gain, k_a, emf, coulomb,
+     disturbance, spring, damper, _stop, wc2, filter_damping, _wv, _ir, _idv) = k
     alpha, alpha_rate, theta_rate, q, q_rate = x[0], x[1], x[3], x[4], x[5]
     s = _sin(alpha)
     c = _cos(alpha)
-    m_m = k.m_m
-    P = k.L * s + q * c
-    Z = k.L * c - q * s
-    M11 = k.arm_inertia + k.Jp * s * s + m_m * (k.r2 + P * P)
-    M12 = k.ml_r * c + k.mm_r * Z
-    M22 = k.Jp + m_m * (k.L2 + q * q)
-    M13 = k.mm_r * c
-    M23 = k.mm_L
-    G = k.Jp * s * c + m_m * P * Z
-    H = k.ml * s + m_m * P
-    torque = k.motor_gain * (k.k_a * u - k.emf * theta_rate) - k.b0 * theta_rate
-    if k.coulomb != 0.0:
-        torque = torque - k.coulomb * _tanh(theta_rate / COULOMB_RATE_SCALE)
+    P = L * s + q * c
+    Z = L * c - q * s
+    M11 = arm_inertia + Jp * s * s + m_m * (r2 + P * P)
+    M12 = ml_r * c + mm_r * Z
+    M22 = Jp + m_m * (L2 + q * q)
+    M13 = mm_r * c
+    M23 = mm_L
+    G = Jp * s * c + m_m * P * Z
+    H = ml * s + m_m * P
+    torque = motor_gain * (k_a * u - emf * theta_rate) - b0 * theta_rate
+    if coulomb != 0.0:
+        torque = torque - coulomb * _tanh(theta_rate / COULOMB_RATE_SCALE)
     f1 = torque - (
         2.0 * G * theta_rate * alpha_rate
         + 2.0 * m_m * P * c * theta_rate * q_rate
-        - k.r * alpha_rate * alpha_rate * H
-        - 2.0 * k.mm_r * s * alpha_rate * q_rate
+        - r * alpha_rate * alpha_rate * H
+        - 2.0 * mm_r * s * alpha_rate * q_rate
     )
-    f2 = -k.C * alpha_rate + G * theta_rate * theta_rate - 2.0 * m_m * q * alpha_rate * q_rate + k.g * H
-    if k.disturbance == WATER and m_m > 0.0:
-        f3 = -k.spring * q - k.damper * q_rate + m_m * (P * c * theta_rate * theta_rate + q * alpha_rate * alpha_rate) + m_m * k.g * s
+    f2 = -C * alpha_rate + G * theta_rate * theta_rate - 2.0 * m_m * q * alpha_rate * q_rate + g * H
+    if disturbance == WATER and m_m > 0.0:
+        f3 = -spring * q - damper * q_rate + m_m * (P * c * theta_rate * theta_rate + q * alpha_rate * alpha_rate) + m_m * g * s
         theta_acc, alpha_acc, q_acc = solve_sym3(M11, M12, M13, M22, M23, m_m, f1, f2, f3)
-    elif k.disturbance == BOLTS:
-        q_acc = k.wc2 * (drive - q) - k.filter_damping * q_rate
+    elif disturbance == BOLTS:
+        q_acc = wc2 * (drive - q) - filter_damping * q_rate
         theta_acc, alpha_acc = solve_sym2(M11, M12, M22, f1 - M13 * q_acc, f2 - M23 * q_acc)
     else:
         q_acc = 0.0
