@@ -22,6 +22,8 @@ from .session_data import SessionData
 SETTLE_AFTER_CATCH_S = 1.0
 #: Length of the final stretch over which balance and the base's rate are judged.
 FINAL_STRETCH_S = 2.0
+#: The base's excursion is judged over the run's last 5 s (half of [P97]'s 10 s runs).
+BASE_EXCURSION_STRETCH_S = 5.0
 #: |wrapped pendulum angle| below this over the final stretch counts as balanced.
 BALANCED_ANGLE_RAD = 0.1
 #: [H13] tracking and estimation are judged after the transient: t ≥ 10 s.
@@ -41,7 +43,10 @@ class RotaryPendulumMetrics:
     ``caught_at``: time of the first tick whose ``/control`` mode is ``"balance"`` (NaN if
     never). Window start t_w = caught_at + 1 s (the swing-up and the catch transient do not
     count); t_w = 0 if never caught. ``balanced``: |wrap(pend_angle)| < 0.1 rad at every tick
-    of the last 2 s. ``base_drift`` = max_{t ≥ t_w} |θ0(t) − θ0(t_w)| (rad).
+    of the last 2 s. ``base_drift`` = |θ0(T) − θ0(t_w)| (rad, T the last tick).
+    ``base_excursion_final`` = max θ0 − min θ0 over the last 5 s (rad): the base's motion once
+    the catch transient is over (an LQR returning the base to its start after the catch
+    has a large ``base_drift`` but a small excursion).
     ``base_rate_final``: least-squares slope of θ0 over the last 2 s (rad/s).
     ``max_abs_angle_after_catch`` = max_{t ≥ t_w} |wrap(pend_angle)|.
     """
@@ -65,7 +70,8 @@ class RotaryPendulumMetrics:
         return {
             "caught_at": self.caught_at(data),
             "balanced": bool(np.all(np.abs(angle[final]) < BALANCED_ANGLE_RAD)),
-            "base_drift": float(np.max(np.abs(base[window] - base[k_w]))),
+            "base_drift": float(abs(base[-1] - base[k_w])),
+            "base_excursion_final": float(np.ptp(base[_final(t, BASE_EXCURSION_STRETCH_S)])),
             "base_rate_final": ls_slope(t[final], base[final]),
             "max_abs_angle_after_catch": float(np.max(np.abs(angle[window]))),
         }

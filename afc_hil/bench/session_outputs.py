@@ -20,7 +20,7 @@ _UNITS = {
     "iae": "out·s", "ise": "out²·s", "rms_error": "out", "max_abs_error": "out", "settling_time": "s",
     "overshoot": "of step", "steady_state_error": "out", "control_energy": "in²·s", "max_abs_u": "in",
     "mean_u": "in", "saturated_fraction": "of ticks", "time_to_first_saturation": "s", "caught_at": "s",
-    "base_drift": "rad", "base_rate_final": "rad/s", "window_start": "s", "max_abs_angle_after_catch": "rad",
+    "base_drift": "rad", "base_excursion_final": "rad", "base_rate_final": "rad/s", "window_start": "s", "max_abs_angle_after_catch": "rad",
 }
 
 

@@ -79,6 +79,7 @@ def test_pendulum_metrics_count_from_one_second_after_the_catch():
     assert m["window_start"] == pytest.approx(3.0)
     assert m["balanced"] is True
     assert m["base_drift"] == pytest.approx(0.3 * 7.0)
+    assert m["base_excursion_final"] == pytest.approx(0.3 * 5.0)
     assert m["base_rate_final"] == pytest.approx(0.3)
     # error window [3, 10] only: the catch's 0.3 rad does not count, the decayed tail does
     s = np.arange(100, 801) * 0.01
