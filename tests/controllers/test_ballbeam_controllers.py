@@ -114,3 +114,12 @@ def test_bad_parameters_are_named():
         CONTROLLERS.get("ballbeam_fuzzy").from_config({"rule_base": {"n_pts": 3}}, 0.01)
     c = CONTROLLERS.get("ballbeam_dafc").from_config({"eta_c": 3e-3, "k0": 2}, 0.01)
     assert c.params.eta_c == 3e-3 and c.params.k0 == 2.0
+
+
+def test_dafc_one_tick_is_the_euler_step_of_c_dot():
+    c = CONTROLLERS.get("ballbeam_dafc")(period=0.01)
+    c0 = c.centres.copy()
+    xi = np.array(c.system.basis((2.0, 0.0)))  # first tick: ẏ = 0, so e = 2, ė = 0
+    u = c.update(0, 0.0, {"ball_diode": 10.0}, Reference(12.0))
+    assert u == pytest.approx(float(xi @ c0), rel=1e-12)
+    assert c.centres == pytest.approx(c0 + 0.01 * 1e-3 * xi * (0.0 + 1.5 * 2.0), rel=1e-12)

@@ -117,3 +117,27 @@ def test_bad_parameters_are_named():
         CONTROLLERS.get("tank_fl").from_config({"prior": {"kk": 1.0}}, PERIOD_S)
     c = CONTROLLERS.get("tank_iafc").from_config({"eta": 0.1, "prior": {"k1": 0.0114}}, PERIOD_S)
     assert c.params.prior.k1 == 0.0114 and c.params.eta == 0.1
+
+
+def test_fl_output_is_the_hand_computed_inverse():
+    c = CONTROLLERS.get("tank_fl")(period=PERIOD_S)
+    V, ref = 4.0, Reference(4.5, 0.01)
+    d = 0.006 * (5.0 + 0.4 * V - 3.0)  # d(V) of eq. (24) with the model constants
+    q = 0.01 + 0.05 * 0.5 + d
+    assert c.update(0, 0.0, {"volume": V}, ref) == pytest.approx(2.0 + q / 0.012, rel=1e-12)
+
+
+def test_iafc_one_tick_is_the_euler_step_of_the_adaptation_law():
+    c = CONTROLLERS.get("tank_iafc")(period=PERIOD_S)
+    V, ref = 2.5, Reference(3.0, 0.02)  # V = 2.5 lies halfway between centres 10/6 and 20/6
+    u = c.update(0, 0.0, {"volume": V}, ref)
+    xi = np.zeros(7)
+    xi[1] = xi[2] = 0.5
+    e = 0.5
+    u_ce = (0.02 + 0.05 * e - 0.0) / 0.012  # θ(0) = 0: α̂ = 0, β̂ = k1
+    u_sd = (0.005 + 0.001 * abs(u_ce)) / 0.006
+    assert u == pytest.approx(u_ce + u_sd, rel=1e-12)
+    assert c.theta_alpha == pytest.approx(-PERIOD_S * 0.01 * xi * e, rel=1e-12)
+    assert c.theta_beta == pytest.approx(-PERIOD_S * 1e-4 * xi * e * u_ce, rel=1e-12)
+    d = c.diagnostics()
+    assert d["u_ce"] == pytest.approx(u_ce) and d["u_sd"] == pytest.approx(u_sd)
