@@ -124,3 +124,14 @@ def test_reset_restores_initial_state():
     np.testing.assert_array_equal(ctl.e_hat, [0.0, 0.0])
     np.testing.assert_array_equal(ctl.Y, np.zeros(5))
     np.testing.assert_array_equal(ctl.theta_g, np.full(5, 1.0 / 41.0))
+
+
+def test_zero_adaptation_gains_freeze_the_parameters():
+    ctl = make(eta1=0.0, eta2=0.0)
+    for k in range(20):
+        ctl.update(k, k * T, {"pole_angle": 0.3}, REF0)
+    np.testing.assert_array_equal(ctl.Y, np.zeros(5))
+    np.testing.assert_array_equal(ctl.theta_g, np.full(5, 1.0 / 41.0))
+    assert np.abs(ctl.e_hat).max() > 0  # the observer still runs
+    with pytest.raises(ValueError, match="eta1"):
+        DflsParams(eta1=-1.0)

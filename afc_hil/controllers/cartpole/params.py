@@ -48,7 +48,7 @@ class DflsParams:
     alpha : float
         DFLS pole α = 9 [seed, Step 5 "α1 = 9"; α2 is a MIMO leftover, D.5 #15].
     eta1, eta2 : float
-        Adaptation gains η1 = η2 = 1 [seed, Step 5].
+        Adaptation gains η1 = η2 = 1 [seed, Step 5]; 0 freezes Y resp. θ_g.
     theta_g0 : float
         Every entry of θ_g(0): the prior's nominal g(0) = 1/41 of (10, 1, 3)
         [proposed, fixes #10; the printed 0 divides by zero]. Must be > 0.
@@ -95,8 +95,12 @@ class DflsParams:
         for name in ("k_c", "k_o", "q_diag"):
             if not all(v > 0 for v in getattr(self, name)):
                 raise ValueError(f"cartpole_dfls: {name} must be > 0 element-wise, got {getattr(self, name)}")
-        for name in ("rho", "lam", "alpha", "eta1", "eta2", "theta_g0", "u_max_N"):
+        for name in ("rho", "lam", "alpha", "theta_g0", "u_max_N"):
             _check_positive(name, getattr(self, name), allow_inf=name == "u_max_N")
+        for name in ("eta1", "eta2"):  # 0 switches the adaptation off (a comparison run)
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise ValueError(f"cartpole_dfls: {name} must be a finite number >= 0, got {value!r}")
         if not (0.0 <= self.g_min_fraction < 1.0):
             raise ValueError(f"cartpole_dfls: g_min_fraction must be in [0, 1), got {self.g_min_fraction!r}")
         self._check_fixes()
