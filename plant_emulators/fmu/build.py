@@ -28,7 +28,6 @@ import fmpy
 from ..variables import FMU_SOURCE_DIR, PlantSpec, read_table
 from . import codegen
 
-FRAMEWORK_DIR = FMU_SOURCE_DIR / "framework"
 FMI_HEADERS_DIR = Path(fmpy.__file__).resolve().parent / "c-code"
 #: Compiler flags: no fused multiply-add (Python cannot do it), no -ffast-math.
 CFLAGS = ("-O2", "-ffp-contract=off", "-fPIC", "-shared", "-std=c99", "-Wall")
@@ -56,9 +55,9 @@ class BuildResult:
     built: bool
 
 
-def plant_names() -> list[str]:
-    """The plants with C sources: every ``fmus/<Name>/`` holding a ``variables.toml``."""
-    return sorted(p.parent.name for p in FMU_SOURCE_DIR.glob("*/variables.toml"))
+def plant_names(source_dir: Path = FMU_SOURCE_DIR) -> list[str]:
+    """The plants with C sources: every ``<source_dir>/<Name>/`` holding a ``variables.toml``."""
+    return sorted(p.parent.name for p in Path(source_dir).glob("*/variables.toml"))
 
 
 def fmu_file(out_dir: Path, name: str, fmi_version: int) -> Path:
@@ -72,11 +71,11 @@ def _check_version(fmi_version: int) -> None:
         raise ValueError(f"fmi_version must be one of {FMI_VERSIONS}, got {fmi_version!r}")
 
 
-def _model_dir(name: str) -> Path:
-    folder = FMU_SOURCE_DIR / name
+def _model_dir(name: str, source_dir: Path) -> Path:
+    folder = Path(source_dir) / name
     if not (folder / "variables.toml").is_file():
         raise KeyError(f"no plant {name!r}: {folder / 'variables.toml'} does not exist "
-                       f"(plants with sources: {plant_names()})")
+                       f"(plants with sources: {plant_names(source_dir)})")
     return folder
 
 
@@ -85,18 +84,19 @@ def _c_files(folder: Path, exclude: Iterable[str] = ()) -> list[Path]:
     return sorted(p for p in folder.glob("*.[ch]") if p.name not in skip and p.name != "variables.h")
 
 
-def source_files(name: str, fmi_version: int) -> list[Path]:
+def source_files(name: str, fmi_version: int, source_dir: Path = FMU_SOURCE_DIR) -> list[Path]:
     """The hand-written C files of one FMU: the framework's (with one FMI version's entry
     points) and the model folder's ``*.c``/``*.h``."""
     other = _ENTRY_POINTS[5 - fmi_version]
-    return _c_files(FRAMEWORK_DIR, exclude=[other]) + _c_files(_model_dir(name))
+    framework = Path(source_dir) / "framework"
+    return _c_files(framework, exclude=[other]) + _c_files(_model_dir(name, source_dir))
 
 
-def sources_digest(name: str, fmi_version: int) -> str:
+def sources_digest(name: str, fmi_version: int, source_dir: Path = FMU_SOURCE_DIR) -> str:
     """SHA-256 over everything that goes into one FMU: the table, the C sources, the code
     generator and this module, the compiler flags and the FMI headers."""
     h = hashlib.sha256()
-    inputs = [_model_dir(name) / "variables.toml", *source_files(name, fmi_version),
+    inputs = [_model_dir(name, source_dir) / "variables.toml", *source_files(name, fmi_version, source_dir),
               Path(codegen.__file__), Path(__file__),
               *(FMI_HEADERS_DIR / f for f in _HEADERS[fmi_version])]
     for path in inputs:
@@ -109,11 +109,11 @@ def _stamp(fmu: Path) -> Path:
     return fmu.with_name(fmu.name + ".stamp")
 
 
-def is_up_to_date(name: str, out_dir: Path, fmi_version: int) -> bool:
+def is_up_to_date(name: str, out_dir: Path, fmi_version: int, source_dir: Path = FMU_SOURCE_DIR) -> bool:
     """True if ``out_dir/fmi<v>/<name>.fmu`` exists and was built from the current sources."""
     fmu = fmu_file(out_dir, name, fmi_version)
     stamp = _stamp(fmu)
-    return fmu.is_file() and stamp.is_file() and stamp.read_text().strip() == sources_digest(name, fmi_version)
+    return fmu.is_file() and stamp.is_file() and stamp.read_text().strip() == sources_digest(name, fmi_version, source_dir)
 
 
 @contextmanager
@@ -128,8 +128,12 @@ def _locked(out_dir: Path) -> Iterator[None]:
             fcntl.flock(lock, fcntl.LOCK_UN)
 
 
-def build_fmu(name: str, out_dir: Path, fmi_version: int = 2, force: bool = False) -> BuildResult:
+def build_fmu(name: str, out_dir: Path, fmi_version: int = 2, force: bool = False,
+              source_dir: Path = FMU_SOURCE_DIR) -> BuildResult:
     """Build ``out_dir/fmi<fmi_version>/<name>.fmu`` unless it is up to date.
+
+    ``source_dir`` holds ``framework/`` and ``<name>/`` (default: the repository's ``fmus/``);
+    ``force`` rebuilds even an up-to-date FMU.
 
     Raises
     ------
@@ -141,13 +145,15 @@ def build_fmu(name: str, out_dir: Path, fmi_version: int = 2, force: bool = Fals
     out_dir = Path(out_dir)
     fmu = fmu_file(out_dir, name, fmi_version)
     with _locked(out_dir):
-        if not force and is_up_to_date(name, out_dir, fmi_version):
+        if not force and is_up_to_date(name, out_dir, fmi_version, source_dir):
             return BuildResult(name, fmi_version, fmu, built=False)
-        digest = sources_digest(name, fmi_version)
-        spec = read_table(_model_dir(name) / "variables.toml")
+        digest = sources_digest(name, fmi_version, source_dir)
+        spec = read_table(_model_dir(name, source_dir) / "variables.toml")
+        if spec.name != name:
+            raise FmuBuildError(f"{spec.source}: [model] name {spec.name!r} differs from its folder {name!r}")
         fmu.parent.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryDirectory(prefix=f"afc-hil-{name}-") as tmp:
-            staged = _stage(spec, Path(tmp), fmi_version, digest)
+            staged = _stage(spec, Path(tmp), fmi_version, digest, source_dir)
             _compile(staged, spec.name, fmi_version)
             partial = fmu.with_name(fmu.name + f".{os.getpid()}.part")
             _zip(staged, partial)
@@ -156,17 +162,18 @@ def build_fmu(name: str, out_dir: Path, fmi_version: int = 2, force: bool = Fals
     return BuildResult(name, fmi_version, fmu, built=True)
 
 
-def build_all(out_dir: Path, names: Sequence[str] | None = None,
-              fmi_versions: Sequence[int] = FMI_VERSIONS) -> list[BuildResult]:
+def build_all(out_dir: Path, names: Sequence[str] | None = None, fmi_versions: Sequence[int] = FMI_VERSIONS,
+              source_dir: Path = FMU_SOURCE_DIR) -> list[BuildResult]:
     """Build every plant of ``names`` (default: all with sources) for each FMI version."""
-    return [build_fmu(n, out_dir, v) for n in (names or plant_names()) for v in fmi_versions]
+    names = names or plant_names(source_dir)
+    return [build_fmu(n, out_dir, v, source_dir=source_dir) for n in names for v in fmi_versions]
 
 
-def _stage(spec: PlantSpec, root: Path, fmi_version: int, digest: str) -> Path:
+def _stage(spec: PlantSpec, root: Path, fmi_version: int, digest: str, source_dir: Path) -> Path:
     """Lay out the FMU's tree under ``root``: sources/ (with generated files) and the XML."""
     sources = root / "sources"
     sources.mkdir(parents=True)
-    for path in source_files(spec.name, fmi_version):
+    for path in source_files(spec.source.parent.name, fmi_version, source_dir):
         shutil.copy2(path, sources / path.name)
     for header in _HEADERS[fmi_version]:
         shutil.copy2(FMI_HEADERS_DIR / header, sources / header)
