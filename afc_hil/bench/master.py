@@ -125,7 +125,10 @@ def run_loop(loop: Loop, observers: Sequence[Observer], metadata: Mapping[str, s
         If the plant, the controller, an instrument or an observer fails; the message names
         the tick and the time. Every observer's ``finish()`` is called in any case.
     """
-    reset_loop(loop)
+    try:
+        reset_loop(loop)
+    except Exception as exc:
+        raise RunError(f"run could not start (reset before tick 0): {type(exc).__name__}: {exc}") from exc
     fields = channel_fields(loop)
     started: list[Observer] = []
     try:

@@ -176,6 +176,7 @@ class MappedFmuPlant:
         self.fmi3 = md.fmiVersion.startswith("3")
         self._vars = variables
         self._param_map = dict(param_map or {})
+        self._output_map = dict(output_map)
         inverse = {v: b for b, v in self._param_map.items()}
         (self._input_bench, self._input_var), = input_map.items()
         rows = [(self._input_bench, variables[self._input_var])]
@@ -200,10 +201,15 @@ class MappedFmuPlant:
             raise PlantError(f"{self.spec.name} ({self.path.name}) has no parameter {bench!r}")
         return var
 
+    def _initial_name(self, output: str) -> str:
+        """The FMU parameter holding output ``output``'s initial value: ``<fmu output>_0``."""
+        if output in self._output_map and f"{self._output_map[output]}_0" in self._vars:
+            return f"{self._output_map[output]}_0"
+        return self._fmu_name(f"{output}_0")
+
     def reset(self, params=None, x0=None) -> None:
-        values = dict(params or {})
-        values.update({f"{k}_0": v for k, v in (x0 or {}).items()})
-        fmu_values = {self._fmu_name(k): v for k, v in values.items()}
+        fmu_values = {self._fmu_name(k): v for k, v in (params or {}).items()}
+        fmu_values.update({self._initial_name(k): v for k, v in (x0 or {}).items()})
         self._instantiate()
         if not self.fmi3:
             self._fmu.setupExperiment(startTime=0.0)

@@ -1,0 +1,131 @@
+"""A user's own FMU (its own variable names, mapped to bench signals) and a controller from
+outside the package run exactly as the bench's own (docs/user_models.md)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from afc_hil.bench.experiment import ExperimentError, load_experiment
+from afc_hil.bench.runner import run_experiment
+
+HERE = Path(__file__).resolve().parent
+
+
+@pytest.fixture(scope="module")
+def cartpole_fmu() -> Path:
+    fmu_locate = pytest.importorskip("plant_emulators.fmu.locate")
+    return fmu_locate.fmu_path("CartPole", 2)
+
+
+def _user_file(tmp_path: Path, fmu: Path, outputs: str = 'theta = "pole_angle", omega = "pole_rate"') -> Path:
+    path = tmp_path / "my_pole.toml"
+    path.write_text(f'''
+name = "my_pole"
+paper_figure = "none: a user's own plant"
+duration_s = 3.0
+seed = 5
+
+[plant]
+name = "MyPole"
+fmu = "{fmu}"
+
+[plant.map]
+input = {{ push = "force" }}
+outputs = {{ {outputs} }}
+reference_output = "theta"
+reference_units = "rad"
+period_s = 0.01
+
+[plant.initial]
+theta = 0.3
+
+[controller]
+class = "user_controller_example:UserPd"
+python_path = "{HERE}"
+
+[controller.params]
+kp = 400.0
+kd = 150.0
+sensor = "theta"
+
+[reference]
+kind = "constant"
+value = 0.0
+
+[conditions.implementation]
+sensors = {{ theta = [ {{ kind = "encoder", counts_per_rev = 4096 }} ] }}
+actuator = [ {{ kind = "saturation", lo = -200.0, hi = 200.0 }} ]
+''')
+    return path
+
+
+def _bench_file(tmp_path: Path) -> Path:
+    path = tmp_path / "bench_pole.toml"
+    path.write_text(f'''
+name = "bench_pole"
+paper_figure = "none"
+duration_s = 3.0
+seed = 5
+
+[plant]
+name = "CartPole"
+backend = "fmu2"
+
+[plant.initial]
+pole_angle = 0.3
+
+[controller]
+class = "user_controller_example:UserPd"
+python_path = "{HERE}"
+
+[controller.params]
+sensor = "pole_angle"
+
+[reference]
+kind = "constant"
+value = 0.0
+
+[conditions.implementation]
+period_s = 0.01
+''')
+    return path
+
+
+def test_user_fmu_and_controller_run_as_the_bench_runs_its_own(tmp_path, cartpole_fmu):
+    # same encoder and ±200 N limit as the bench's cart-pole implementation condition
+    user = run_experiment(load_experiment(_user_file(tmp_path, cartpole_fmu)), "implementation")
+    bench = run_experiment(load_experiment(_bench_file(tmp_path)), "implementation")
+    theta = user.channel("/plant/state")["theta"]
+    assert np.array_equal(theta, bench.channel("/plant/state")["pole_angle"])
+    assert abs(theta[0]) == pytest.approx(0.3) and np.max(np.abs(theta[-50:])) < 0.02  # the PD balances it
+    assert user.metadata["plant"] == "MyPole" and user.metadata["plant_backend"] == "fmu2"
+    assert user.metadata["controller"] == "user_controller_example:UserPd"
+    assert len(user.metadata["fmu_sha256"]) == 64
+
+
+def test_user_plant_takes_instruments_from_the_file(tmp_path, cartpole_fmu):
+    exp = load_experiment(_user_file(tmp_path, cartpole_fmu))
+    data = run_experiment(exp, "implementation", duration=0.5)
+    step = 2 * np.pi / 4096
+    counts = (data.channel("/sensors")["theta"] - 0.3) / step
+    assert np.allclose(counts, np.round(counts), atol=1e-9)
+    assert data.metadata["u_max"] == "200.0"
+    ideal = run_experiment(exp, "ideal", duration=0.5)  # no instruments given: exact outputs, no limit
+    assert np.array_equal(ideal.channel("/sensors")["theta"], ideal.channel("/plant/state")["theta"])
+    assert ideal.metadata["u_max"] == "inf"
+
+
+def test_a_mapped_variable_the_fmu_lacks_is_an_error_before_the_run(tmp_path, cartpole_fmu):
+    path = _user_file(tmp_path, cartpole_fmu, outputs='theta = "pole_angel"')
+    with pytest.raises(ExperimentError, match=r"my_pole.toml: \[plant.map.outputs\] 'theta' -> 'pole_angel'.*no variable"):
+        load_experiment(path)
+
+
+def test_a_class_that_is_not_a_controller_is_refused(tmp_path, cartpole_fmu):
+    path = _user_file(tmp_path, cartpole_fmu)
+    path.write_text(path.read_text().replace("user_controller_example:UserPd", "user_controller_example:PdParams"))
+    with pytest.raises(ExperimentError, match="is not a subclass of afc_hil.controllers.Controller"):
+        load_experiment(path)
