@@ -6,13 +6,13 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from afc_hil.controllers.base import Controller, Reference
-from plant_emulators.plant import make_plant
+from plant_emulators.models.rotary_pendulum import RotaryPendulum
 
 COUNTS_PER_REV = 4096
 HANGING = {"pend_angle": math.pi, "pend_rate": 0.0, "base_angle": 0.0, "base_rate": 0.0}
@@ -54,12 +54,14 @@ def quantize(angle_rad: float) -> float:
 
 def run_loop(controller: Controller, duration_s: float, plant_params: Mapping[str, float] | None = None,
              x0: Mapping[str, float] | None = None, implementation: bool = False,
-             corrupt: Mapping[int, float] | None = None) -> LoopResult:
+             corrupt: Mapping[int, float] | None = None,
+             before_tick: Callable[[Controller, int, tuple[float, ...]], None] | None = None) -> LoopResult:
     """Run ``controller`` against the emulator for ``duration_s``.
 
-    ``corrupt`` maps tick -> value given to every sensor at that tick (NaN injection).
+    ``corrupt`` maps tick -> value given to every sensor at that tick (NaN injection);
+    ``before_tick(controller, k, true_outputs)`` is called before each tick's update.
     """
-    plant = make_plant("RotaryPendulum", backend="python")
+    plant = RotaryPendulum()  # the "python" back end of make_plant, without loading the others
     plant.reset(params=dict(plant_params or {"model": 1}), x0=dict(x0 or HANGING))
     period = controller.period
     n = round(duration_s / period)
@@ -69,6 +71,8 @@ def run_loop(controller: Controller, duration_s: float, plant_params: Mapping[st
     for k in range(n):
         y = plant.outputs()
         xk[k] = y
+        if before_tick is not None:
+            before_tick(controller, k, y)
         sensors = _sensors(y, implementation)
         if corrupt and k in corrupt:
             sensors = {name: corrupt[k] for name in sensors}
