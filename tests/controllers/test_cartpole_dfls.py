@@ -135,3 +135,13 @@ def test_zero_adaptation_gains_freeze_the_parameters():
     assert np.abs(ctl.e_hat).max() > 0  # the observer still runs
     with pytest.raises(ValueError, match="eta1"):
         DflsParams(eta1=-1.0)
+
+
+def test_unbounded_command_needs_an_explicit_u_set_range():
+    with pytest.raises(ValueError, match="fix2_u_set_range_N"):
+        make(u_max_N=math.inf)
+    ctl = make(u_max_N=math.inf, fix2_u_set_range_N=2000.0)
+    u = ctl.update(0, 0.0, {"pole_angle": 0.5}, REF0)
+    assert u == ctl.diagnostics()["u_unsaturated"] == pytest.approx(41.0 * 9.0 * math.pi / 30)
+    with pytest.raises(KeyError, match="pole_angle"):
+        ctl.update(1, T, {"pend_angle": 0.5}, REF0)

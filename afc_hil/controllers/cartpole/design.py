@@ -3,6 +3,7 @@ P of (29), the fuzzy basis and the chosen reading (models.md D.3–D.7)."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -55,6 +56,10 @@ def make_design(params: DflsParams) -> DflsDesign:
     else:
         p = PRINTED_P.copy()
     u_range = params.u_max_N if fixes.fix2_u_set_range_N is None else fixes.fix2_u_set_range_N
+    if not math.isfinite(u_range):
+        raise ValueError(
+            "cartpole_dfls: u_max_N = inf needs fix2_u_set_range_N, the range of the u-sets of (47)"
+        )
     return DflsDesign(
         corrections=fixes,
         a_obs=a0 if fixes.fix9_brunovsky_observer else a_c,

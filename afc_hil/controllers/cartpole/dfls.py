@@ -97,6 +97,8 @@ class CartPoleDfls(Controller):
             return math.nan  # the base class outputs the safe 0 N and flags the tick
         self.mode = "run"
         y_d = np.array(ref[:2])
+        if SENSOR not in sensors:
+            raise KeyError(f"cartpole_dfls needs the sensor {SENSOR!r}, got {sorted(sensors)}")
         terms = self._terms(float(sensors[SENSOR]), y_d, ref[2])
         self._record(terms)
         self._diag["projection_active"] = float(self._advance(terms))
@@ -112,13 +114,17 @@ class CartPoleDfls(Controller):
         u_r = (-bpe if fx.fix11_ur_negative else bpe) / self.params.lam  # (27)
         u_s = -float(d.k_o @ pe)  # (28)
         kce = float(d.k_c @ self.e_hat)
-        f_hat = -self.params.alpha * x_hat[-1] + float(self.Y @ phi_x0)
+        f_hat = -self.params.alpha * float(x_hat[-1]) + float(self.Y @ phi_x0)
         g_hat = float(self.theta_g @ phi_x)  # (20)
         v = u_r + u_s - (kce if fx.fix8_kc_in_control else 0.0)
-        u_raw = (ydd - f_hat + v) / g_hat if g_hat != 0.0 else math.copysign(math.inf, ydd - f_hat + v)
+        numerator = ydd - f_hat + v
+        u_raw = numerator / g_hat if g_hat != 0.0 else math.copysign(math.inf, numerator)
         u_max = self.params.u_max_N
         u = min(max(u_raw, -u_max), u_max) if math.isfinite(u_raw) else self.safe_output
-        return TickTerms(y - y_d[0], float(y_d[0]), x_hat, phi_x, phi_x0, s_x, bpe, u_r, u_s, kce, g_hat, u_raw, u)
+        return TickTerms(
+            e1=y - float(y_d[0]), y_d=float(y_d[0]), x_hat=x_hat, phi_x=phi_x, phi_x0=phi_x0,
+            s_x=s_x, bpe=bpe, u_r=u_r, u_s=u_s, kce=kce, g_hat=g_hat, u_unsaturated=float(u_raw), u=u,
+        )
 
     def _advance(self, tt: TickTerms) -> bool:
         """One Euler step of (25), (30), (31) and the projection; True if it clamped θ_g."""
