@@ -131,6 +131,7 @@ class Controller(ABC):
         self.params = params if params is not None else self.Params()
         self.period = period
         self.mode = "run"
+        self._mode_before_safe = "run"
         self._invalid = 0
         self.reset()
 
@@ -154,16 +155,21 @@ class Controller(ABC):
     def update(self, k: int, t: float, sensors: Mapping[str, float], reference: Reference) -> float:
         """One tick: check the measurements, run :meth:`compute`, check its output."""
         if not all(map(math.isfinite, sensors.values())):
-            self._invalid = 1
-            self.mode = "safe"
-            return self.safe_output
+            return self._go_safe()
+        if self.mode == "safe":
+            self.mode = self._mode_before_safe
         u = self.compute(k, t, sensors, reference)
         if not math.isfinite(u):
-            self._invalid = 1
-            self.mode = "safe"
-            return self.safe_output
+            return self._go_safe()
         self._invalid = 0
         return u
+
+    def _go_safe(self) -> float:
+        if self.mode != "safe":
+            self._mode_before_safe = self.mode
+        self._invalid = 1
+        self.mode = "safe"
+        return self.safe_output
 
     @property
     def invalid_measurement(self) -> int:
