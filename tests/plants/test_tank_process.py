@@ -152,3 +152,55 @@ def test_bad_input_and_untunable_changes_are_refused(tank):
         tank.step(float("nan"), DT)
     with pytest.raises(PlantError, match="k1"):
         tank.set_parameters({"k1": 0.02})
+
+
+# --- the FMUs (FMI 2 and 3) against the Python emulator ----------------------------------
+
+def run_with_event(plant, u_V: np.ndarray, params: dict, x0: dict, event: dict, k_event: int) -> np.ndarray:
+    """Volumes at k = 0..len(u_V); the tunable ``event`` is set before step ``k_event``."""
+    plant.reset(params, x0)
+    volumes = [plant.outputs()[0]]
+    for k, u in enumerate(u_V):
+        if k == k_event:
+            plant.set_parameters(event)
+        plant.step(float(u), DT)
+        volumes.append(plant.outputs()[0])
+    return np.array(volumes)
+
+
+# params, x0, tunable event, its step, the wall the run must reach (None: neither)
+FMU_CASES = {
+    "nominal": ({}, {"volume": 5.0}, {}, -1, None),
+    "degraded pump, near empty": ({"pump_degraded": 1}, {"volume": 0.2}, {}, -1, 0.0),
+    "P3 switched on at 100 s, near full": ({}, {"volume": 9.5}, {"pump_degraded": 1, "u3_gain": 0.5}, 400, 10.0),
+}
+
+
+@pytest.mark.parametrize("case", FMU_CASES)
+def test_fmus_match_the_emulator_over_400_s(fmu_file, case):
+    params, x0, event, k_event, wall = FMU_CASES[case]
+    u_V = chirp_voltage(DT * np.arange(1600))
+    expected = run_with_event(make_plant("TankProcess"), u_V, params, x0, event, k_event)
+    assert wall is None or np.count_nonzero(expected == wall) > 10  # the wall is exercised
+    for version in (2, 3):
+        fmu = make_plant("TankProcess", backend=f"fmu{version}", path=fmu_file("TankProcess", version))
+        try:
+            actual = run_with_event(fmu, u_V, params, x0, event, k_event)
+        finally:
+            fmu.close()
+        np.testing.assert_allclose(actual, expected, rtol=1e-9, atol=1e-9, err_msg=f"FMI {version}, {case}")
+
+
+@pytest.mark.parametrize("version", [2, 3])
+@pytest.mark.parametrize("params, name", [({"k1": -0.01}, "k1"), ({"delta1": 10.0}, "delta1"),
+                                          ({"pump_degraded": 2}, "pump_degraded")])
+def test_fmus_refuse_bad_parameters(fmu_file, version, params, name):
+    fmu = make_plant("TankProcess", backend=f"fmu{version}", path=fmu_file("TankProcess", version))
+    try:
+        with pytest.raises(PlantError, match=name):
+            fmu.reset(params)
+        fmu.reset()
+        with pytest.raises(PlantError, match="voltage"):
+            fmu.step(float("nan"), DT)
+    finally:
+        fmu.close()
