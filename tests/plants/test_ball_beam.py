@@ -150,3 +150,62 @@ def test_bad_input_and_untunable_changes_are_refused(plant):
         plant.set_parameters({"K_P": 2.0})
     plant.set_parameters({"level_offset": 0.01})
     assert plant.p["level_offset"] == 0.01
+
+
+# --- the FMUs (FMI 2 and 3) against the Python emulator ----------------------------------
+
+def beam_chirp(amplitude_rad: float, n_steps: int, dt: float) -> np.ndarray:
+    """theta_r = A sin(2 pi (0.2 t + 0.4 t^2 / 20)): 0.2 Hz rising to 0.6 Hz over 10 s."""
+    t_s = dt * np.arange(n_steps)
+    return amplitude_rad * np.sin(2 * np.pi * (0.2 * t_s + 0.4 * t_s**2 / 20.0))
+
+
+def run_chirp(plant, theta_r: np.ndarray, params: dict, dt: float) -> np.ndarray:
+    plant.reset(params)
+    return record(plant, lambda k: theta_r[k], len(theta_r), dt)
+
+
+# amplitude (rad), parameters; the second drives the beam onto its stops and the ball to an end
+FMU_CASES = {"nominal": (0.03, {}), "level offset, stops": (0.15, {"level_offset": 0.01})}
+
+
+@pytest.mark.parametrize("case", FMU_CASES)
+def test_fmus_match_the_emulator_over_10_s(fmu_file, case):
+    amplitude_rad, params = FMU_CASES[case]
+    dt = 0.01
+    theta_r = beam_chirp(amplitude_rad, 1000, dt)
+    expected = run_chirp(make_plant("BallBeam"), theta_r, params, dt)
+    if amplitude_rad > 0.1:  # the stops' branches are compared too
+        assert np.count_nonzero(np.abs(expected[:, 2]) == 0.1) > 10
+        assert np.count_nonzero((expected[:, 0] == 0.0) | (expected[:, 0] == 0.59055)) > 10
+    for version in (2, 3):
+        fmu = make_plant("BallBeam", backend=f"fmu{version}", path=fmu_file("BallBeam", version))
+        try:
+            actual = run_chirp(fmu, theta_r, params, dt)
+        finally:
+            fmu.close()
+        np.testing.assert_allclose(actual, expected, rtol=1e-9, atol=1e-9, err_msg=f"FMI {version}, {case}")
+
+
+@pytest.mark.parametrize("version", [2, 3])
+@pytest.mark.parametrize("params, name", [({"K_P": -1.0}, "K_P"), ({"beam_length": 0.0}, "beam_length"),
+                                          ({"eps": 0.0}, "eps"), ({"ball_position_0": 0.7}, "ball_position_0")])
+def test_fmus_refuse_bad_parameters(fmu_file, version, params, name):
+    fmu = make_plant("BallBeam", backend=f"fmu{version}", path=fmu_file("BallBeam", version))
+    try:
+        with pytest.raises(PlantError, match=name):
+            fmu.reset(params)
+        fmu.reset()
+        with pytest.raises(PlantError, match="beam_angle_ref"):
+            fmu.step(float("nan"), 0.01)
+        with pytest.raises(PlantError, match="K_P"):
+            fmu.set_parameters({"K_P": 2.0})
+    finally:
+        fmu.close()
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_fmus_pass_fmpy_validation(fmu_file, version):
+    from fmpy.validation import validate_fmu
+
+    assert validate_fmu(str(fmu_file("BallBeam", version))) == []

@@ -204,3 +204,10 @@ def test_fmus_refuse_bad_parameters(fmu_file, version, params, name):
             fmu.step(float("nan"), DT)
     finally:
         fmu.close()
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_fmus_pass_fmpy_validation(fmu_file, version):
+    from fmpy.validation import validate_fmu
+
+    assert validate_fmu(str(fmu_file("TankProcess", version))) == []
