@@ -35,29 +35,30 @@ class PendulumBasis:
 
 
 def ts_value(A: Matrix, xi: Sequence[float], z: Sequence[float]) -> float:
-    """z^T A^T xi (models.md A.8, eqs. (13)-(14), (21) of [P97])."""
+    """z^T A^T xi for four-entry regressors (models.md A.8, eqs. (13)-(14), (21) of [P97]);
+    rules with xi_i = 0 (all but two of the triangles) are skipped."""
+    z0, z1, z2, z3 = z
     total = 0.0
     for xi_i, row in zip(xi, A):
         if xi_i != 0.0:
-            total += xi_i * sum(a * zj for a, zj in zip(row, z))
+            total += xi_i * (row[0] * z0 + row[1] * z1 + row[2] * z2 + row[3] * z3)
     return total
 
 
-def gradient_step(A: Matrix, xi: Sequence[float], z: Sequence[float], scale: float) -> None:
-    """Forward-Euler step A <- A + scale xi z^T in place (scale = -Ts eta e_s ...)."""
+def projected_step(A: Matrix, xi: Sequence[float], z: Sequence[float], scale: float,
+                   lower: Sequence[float], upper: Sequence[float]) -> None:
+    """One forward-Euler step A <- A + scale xi z^T, then each changed entry projected onto
+    [lower_j, upper_j], in place (rows with xi_i = 0 do not change and stay in the box).
+
+    With ``scale`` and ``z`` finite the result is finite: an overflow to +-inf is clamped.
+    """
     for xi_i, row in zip(xi, A):
         if xi_i != 0.0:
             s = scale * xi_i
-            for j, zj in enumerate(z):
-                row[j] += s * zj
-
-
-def clamp_box(A: Matrix, lower: Sequence[float], upper: Sequence[float]) -> None:
-    """Project every row of A onto the box lower <= A[i][j] <= upper[j], in place."""
-    for row in A:
-        for j, (lo, hi) in enumerate(zip(lower, upper)):
-            value = row[j]
-            row[j] = lo if value < lo else hi if value > hi else value
+            for j in range(len(row)):
+                value = row[j] + s * z[j]
+                lo, hi = lower[j], upper[j]
+                row[j] = lo if value < lo else hi if value > hi else value
 
 
 def frobenius(A: Matrix) -> float:
@@ -73,11 +74,6 @@ def distance_squared(A: Matrix, B: Sequence[Sequence[float]]) -> float:
 def repeated_rows(row: Sequence[float], rules: int) -> Matrix:
     """1_R (x) row: R identical rows (initializations (16), (23) of [P97])."""
     return [list(map(float, row)) for _ in range(rules)]
-
-
-def all_finite(A: Matrix) -> bool:
-    """True if no entry is NaN or infinite."""
-    return all(math.isfinite(a) for row in A for a in row)
 
 
 def sgn(value: float) -> float:

@@ -29,8 +29,7 @@ import math
 from dataclasses import dataclass, field, replace
 
 from ..base import register_controller
-from .adaptive import (PendulumBasis, all_finite, clamp_box, distance_squared, frobenius,
-                       gradient_step, repeated_rows, sgn, ts_value)
+from .adaptive import PendulumBasis, distance_squared, frobenius, projected_step, repeated_rows, sgn, ts_value
 from .fl import FlPoles, fl_voltage
 from .lqr import lqr_design
 from .prior import PendulumPrior
@@ -197,15 +196,14 @@ class DirectAdaptiveFuzzy(PendulumController):
         return u_k + u_hat + u_sd + u_bd
 
     def _adapt(self, xi: tuple[float, ...], z: tuple[float, ...], e_s: float) -> None:
-        """Forward Euler of (22) then the box projection; a step that is not finite is dropped."""
-        new = [row[:] for row in self.A_u]
-        if self.params.sigma > 0:
-            shrink = 1.0 - self.period * self.eta_u * self.params.sigma
-            new = [[a * shrink for a in row] for row in new]
-        gradient_step(new, xi, z, -self.period * self.eta_u * e_s)
-        clamp_box(new, *self._box)
-        if all_finite(new):
-            self.A_u = new
+        """Forward Euler of (22) then the box projection; a step that is not finite is skipped."""
+        sigma = self.params.sigma
+        if sigma > 0:  # the leakage term -eta_u sigma A_u, on every rule
+            shrink = 1.0 - self.period * self.eta_u * sigma
+            self.A_u = [[a * shrink for a in row] for row in self.A_u]
+        scale = -self.period * self.eta_u * e_s
+        if math.isfinite(scale):
+            projected_step(self.A_u, xi, z, scale, *self._box)
 
     def parameter_matrices(self) -> dict[str, list[list[float]]]:
         """A copy of the adapted matrix, ``{"A_u": ...}``."""

@@ -36,8 +36,7 @@ import math
 from dataclasses import dataclass, field, replace
 
 from ..base import register_controller
-from .adaptive import (PendulumBasis, all_finite, clamp_box, distance_squared, frobenius,
-                       gradient_step, repeated_rows, sgn, ts_value)
+from .adaptive import PendulumBasis, distance_squared, frobenius, projected_step, repeated_rows, sgn, ts_value
 from .prior import PendulumPrior
 from .supervisor import PendulumController, State, SupervisorParams
 
@@ -170,16 +169,13 @@ class IndirectAdaptiveFuzzy(PendulumController):
         return u_ce + u_sd + u_bd
 
     def _adapt(self, xi: tuple[float, ...], z: tuple[float, ...], e_s: float, u_ce: float) -> None:
-        """Forward Euler of (18) then the projection; a step that is not finite is dropped."""
+        """Forward Euler of (18) then the projection; a step that is not finite is skipped."""
         p = self.params
-        new_alpha = [row[:] for row in self.A_alpha]
-        new_beta = [row[:] for row in self.A_beta]
-        gradient_step(new_alpha, xi, z, -self.period * p.eta_alpha * e_s)
-        gradient_step(new_beta, xi, z, -self.period * p.eta_beta * e_s * u_ce)
-        clamp_box(new_alpha, *self._alpha_box)
-        clamp_box(new_beta, *self._beta_box)
-        if all_finite(new_alpha) and all_finite(new_beta):
-            self.A_alpha, self.A_beta = new_alpha, new_beta
+        scale_alpha = -self.period * p.eta_alpha * e_s
+        scale_beta = -self.period * p.eta_beta * e_s * u_ce
+        if math.isfinite(scale_alpha) and math.isfinite(scale_beta):
+            projected_step(self.A_alpha, xi, z, scale_alpha, *self._alpha_box)
+            projected_step(self.A_beta, xi, z, scale_beta, *self._beta_box)
 
     def parameter_matrices(self) -> dict[str, list[list[float]]]:
         """Copies of the adapted matrices, ``{"A_alpha": ..., "A_beta": ...}``."""
