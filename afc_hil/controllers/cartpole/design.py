@@ -8,6 +8,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..base import ConfigError
 from .basis import DiagonalBasis, h13_basis
 from .params import DflsParams
 from .readings import Corrections, resolve
@@ -57,7 +58,7 @@ def make_design(params: DflsParams) -> DflsDesign:
         p = PRINTED_P.copy()
     u_range = params.u_max_N if fixes.fix2_u_set_range_N is None else fixes.fix2_u_set_range_N
     if not math.isfinite(u_range):
-        raise ValueError(
+        raise ConfigError(
             "cartpole_dfls: u_max_N = inf needs fix2_u_set_range_N, the range of the u-sets of (47)"
         )
     return DflsDesign(

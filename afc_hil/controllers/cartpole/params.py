@@ -1,6 +1,7 @@
 """Parameters of the ``cartpole_dfls`` controller ([H13] Sec. 5, models.md D.3–D.6).
 
-Every default carries its provenance tag: [seed] is Hamdy's printed value, [proposed] is
+Bad values raise :class:`~afc_hil.controllers.base.ConfigError` (a ValueError) naming the
+field. Every default carries its provenance tag: [seed] is Hamdy's printed value, [proposed] is
 ours (models.md D.6–D.7). The ``fix*`` fields override single corrections of the chosen
 ``reading`` (see :mod:`.readings`); None keeps the reading's value.
 """
@@ -10,6 +11,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
+from ..base import ConfigError
 from .readings import FIELD_NAMES, READINGS
 
 
@@ -89,20 +91,20 @@ class DflsParams:
 
     def __post_init__(self) -> None:
         if self.reading not in READINGS:
-            raise ValueError(f"cartpole_dfls: reading must be one of {sorted(READINGS)}, got {self.reading!r}")
+            raise ConfigError(f"cartpole_dfls: reading must be one of {sorted(READINGS)}, got {self.reading!r}")
         for name in ("k_c", "k_o", "q_diag", "e_hat0"):
             _check_vector(name, getattr(self, name), length=2)
         for name in ("k_c", "k_o", "q_diag"):
             if not all(v > 0 for v in getattr(self, name)):
-                raise ValueError(f"cartpole_dfls: {name} must be > 0 element-wise, got {getattr(self, name)}")
+                raise ConfigError(f"cartpole_dfls: {name} must be > 0 element-wise, got {getattr(self, name)}")
         for name in ("rho", "lam", "alpha", "theta_g0", "u_max_N"):
             _check_positive(name, getattr(self, name), allow_inf=name == "u_max_N")
         for name in ("eta1", "eta2"):  # 0 switches the adaptation off (a comparison run)
             value = getattr(self, name)
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"cartpole_dfls: {name} must be a finite number >= 0, got {value!r}")
+                raise ConfigError(f"cartpole_dfls: {name} must be a finite number >= 0, got {value!r}")
         if not (0.0 <= self.g_min_fraction < 1.0):
-            raise ValueError(f"cartpole_dfls: g_min_fraction must be in [0, 1), got {self.g_min_fraction!r}")
+            raise ConfigError(f"cartpole_dfls: g_min_fraction must be in [0, 1), got {self.g_min_fraction!r}")
         self._check_fixes()
 
     def _check_fixes(self) -> None:
@@ -113,7 +115,7 @@ class DflsParams:
             if name in ("fix2_u_set_range_N", "fix16_h"):
                 _check_positive(name, value, allow_inf=False)
             elif not isinstance(value, bool):
-                raise ValueError(f"cartpole_dfls: {name} must be true or false, got {value!r}")
+                raise ConfigError(f"cartpole_dfls: {name} must be true or false, got {value!r}")
 
     def overrides(self) -> dict[str, object]:
         """The ``fix*`` fields by name (None where the reading decides)."""
@@ -122,10 +124,10 @@ class DflsParams:
 
 def _check_vector(name: str, values: tuple, length: int) -> None:
     if len(values) != length or not all(isinstance(v, (int, float)) and math.isfinite(v) for v in values):
-        raise ValueError(f"cartpole_dfls: {name} must be {length} finite numbers, got {values!r}")
+        raise ConfigError(f"cartpole_dfls: {name} must be {length} finite numbers, got {values!r}")
 
 
 def _check_positive(name: str, value: object, allow_inf: bool) -> None:
     ok = isinstance(value, (int, float)) and not isinstance(value, bool) and value > 0
     if not ok or (not allow_inf and not math.isfinite(value)):
-        raise ValueError(f"cartpole_dfls: {name} must be a finite number > 0, got {value!r}")
+        raise ConfigError(f"cartpole_dfls: {name} must be a finite number > 0, got {value!r}")

@@ -22,6 +22,8 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
+from ..base import ConfigError
+
 
 @dataclass(frozen=True)
 class Corrections:
@@ -107,13 +109,13 @@ def resolve(reading: str, overrides: dict[str, object]) -> Corrections:
 
     Raises
     ------
-    ValueError
+    ConfigError
         For an unknown reading or field name.
     """
     if reading not in READINGS:
-        raise ValueError(f"cartpole_dfls: unknown reading {reading!r} (known: {', '.join(READINGS)})")
+        raise ConfigError(f"cartpole_dfls: unknown reading {reading!r} (known: {', '.join(READINGS)})")
     unknown = sorted(set(overrides) - set(FIELD_NAMES))
     if unknown:
-        raise ValueError(f"cartpole_dfls: unknown corrections {unknown}")
+        raise ConfigError(f"cartpole_dfls: unknown corrections {unknown}")
     chosen = {k: v for k, v in overrides.items() if v is not None}
     return dataclasses.replace(READINGS[reading], **chosen)

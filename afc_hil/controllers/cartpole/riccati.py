@@ -22,12 +22,14 @@ from __future__ import annotations
 import numpy as np
 import scipy.linalg
 
+from ..base import ConfigError
+
 #: The P printed in [H13] Step 3 [seed]. It does not satisfy (29) in any reading
 #: (models.md D.3, inconsistency #13): the residual is O(10³).
 PRINTED_P = np.array([[11.75, -5.0], [-5.0, 2.22]])
 
 
-class RiccatiError(ValueError):
+class RiccatiError(ConfigError):
     """Equation (29) has no positive-definite solution for the given constants."""
 
 
