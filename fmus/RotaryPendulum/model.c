@@ -21,7 +21,7 @@ enum { MODEL3 = 1, RIG = 2 };
 enum { NO_DISTURBANCE = 0, BOLTS = 1, WATER = 2 };
 
 #define TWO_PI 6.283185307179586
-/* Velocity scale of the smoothed Coulomb friction tanh(theta_rate / 0.05) (rad/s). [models.md A.12] */
+/* Velocity scale of the smoothed Coulomb friction tanh(theta_rate / 0.05) (rad/s). [proposed] (models.md A.12) */
 #define COULOMB_RATE_SCALE 0.05
 /* Damping ratio of the 2nd-order Butterworth filter that shapes the bolts' wobble. [proposed] */
 #define BOLT_FILTER_DAMPING 0.7071067811865476

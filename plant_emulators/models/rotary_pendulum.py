@@ -27,7 +27,7 @@ from .base import PythonPlant
 _sin, _cos, _tanh, _exp, _sqrt = math.sin, math.cos, math.tanh, math.exp, math.sqrt
 
 TWO_PI = 6.283185307179586  # as TWO_PI in model.c
-#: Velocity scale of the smoothed Coulomb friction tanh(theta_rate / 0.05) (rad/s). [seed: models.md A.12]
+#: Velocity scale of the smoothed Coulomb friction tanh(theta_rate / 0.05) (rad/s). [proposed] (models.md A.12)
 COULOMB_RATE_SCALE = 0.05
 #: Damping ratio of the 2nd-order Butterworth filter that shapes the bolts' wobble. [proposed]
 BOLT_FILTER_DAMPING = 0.7071067811865476
@@ -54,6 +54,7 @@ class Model3Coefficients:
 
     @classmethod
     def from_parameters(cls, p) -> Model3Coefficients:
+        """The constants from the parameter values ``p`` (a mapping by name)."""
         J, tau = p["J"], p["tau"]
         return cls(
             a1=p["C"] / J,
