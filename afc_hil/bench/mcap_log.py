@@ -82,9 +82,19 @@ class _ChannelCodec:
     def of(cls, fields: tuple[str, ...]) -> "_ChannelCodec":
         return cls(fields, tuple(f",{json.dumps(f)}:" for f in fields))
 
-    def encode(self, t_text: str, message: TickMessage) -> bytes:
-        body = "".join(p + _json_value(message[f]) for p, f in zip(self.prefixes, self.fields))
-        return ('{"t":' + t_text + body + "}").encode()
+    def encode(self, t: float, message: TickMessage) -> bytes:
+        """``{"t": t, field: value, ...}`` as compact JSON (NaN and inf as null)."""
+        row = {"t": t}
+        for f in self.fields:
+            row[f] = message[f]
+        try:  # the C encoder; it refuses NaN/inf (not JSON), which the slow path writes as null
+            return _DUMPS(row).encode()
+        except (ValueError, TypeError):
+            body = "".join(p + _json_value(message[f]) for p, f in zip(self.prefixes, self.fields))
+            return ('{"t":' + _json_value(t) + body + "}").encode()
+
+
+_DUMPS = json.JSONEncoder(separators=(",", ":"), allow_nan=False).encode
 
 
 def json_schema(channel: str, fields: tuple[str, ...], first: TickMessage) -> dict:
@@ -207,12 +217,12 @@ class McapSessionWriter:
         queue, writer, n = self._queue, self._writer, 0
         while queue and n < 5000:
             t, messages = queue.popleft()
-            t_text, stamp = float.__repr__(float(t)), round(t * 1e9)
+            stamp = round(t * 1e9)
             for name, message in messages.items():
                 cid = channel_ids.get(name)
                 if cid is None:
                     cid = channel_ids[name] = self._register(name, codecs, message)
-                writer.add_message(cid, stamp, codecs[name].encode(t_text, message), stamp, self.ticks_written)
+                writer.add_message(cid, stamp, codecs[name].encode(t, message), stamp, self.ticks_written)
             self.ticks_written += 1
             n += 1
         return n
