@@ -64,10 +64,12 @@ class ControllerConfig:
     python_path: Path | None
     params: Mapping[str, Any]
     prior: Mapping[str, Any] | None
+    by_conditions: Mapping[str, Mapping[str, Any]] = field(default_factory=frozen)
 
-    def values(self) -> dict[str, Any]:
-        """What ``Controller.from_config`` gets: params, plus ``prior`` when the file has one."""
-        values = dict(self.params)
+    def values(self, conditions: str | None = None) -> dict[str, Any]:
+        """What ``Controller.from_config`` gets: params (with ``[controller.conditions.<name>]``
+        over them in that condition), plus ``prior`` when the file has one."""
+        values = {**self.params, **self.by_conditions.get(conditions, {})}
         if self.prior is not None:
             values["prior"] = dict(self.prior)
         return values
@@ -184,7 +186,8 @@ def load_experiment(path: str | Path, *, check_controller: bool = True) -> Exper
     try:
         exp = _parse(path, text, data)
         if check_controller:
-            make_controller(exp, exp.conditions_available[0])
+            for conditions in exp.conditions_available:
+                make_controller(exp, conditions)
         return exp
     except (SchemaError, ConfigError, InstrumentError, ReferenceError, ConditionsError) as exc:
         raise ExperimentError(f"{path}: {exc}") from None
@@ -201,7 +204,7 @@ def make_controller(exp: Experiment, conditions: str) -> Controller:
     if cls.plant and exp.plant_config.mapping is None and cls.plant != exp.plant:
         raise SchemaError(f"[controller] {exp.controller_id!r} controls {cls.plant}, not {exp.plant}")
     try:
-        return cls.from_config(exp.controller.values(), exp.condition(conditions).period_s)
+        return cls.from_config(exp.controller.values(conditions), exp.condition(conditions).period_s)
     except ConfigError as exc:
         raise SchemaError(f"[controller.params] {exc}") from None
 
@@ -287,7 +290,7 @@ def _base_conditions(plant: PlantConfig, path: Path) -> PlantConditions:
 
 
 def _controller(table: Mapping[str, Any], path: Path) -> ControllerConfig:
-    check_keys(table, "[controller]", ("id", "class", "python_path", "params", "prior"))
+    check_keys(table, "[controller]", ("id", "class", "python_path", "params", "prior", "conditions"))
     cid, cls = get_str(table, "id", "[controller]"), get_str(table, "class", "[controller]")
     if (cid is None) == (cls is None):
         raise SchemaError("[controller] needs exactly one of 'id' (a registered controller) or 'class' ('package.module:Class')")
@@ -299,7 +302,14 @@ def _controller(table: Mapping[str, Any], path: Path) -> ControllerConfig:
         id=cid, class_path=cls, python_path=(path.parent / pp) if pp is not None else None,
         params=MappingProxyType(dict(get_table(table, "params", "[controller]"))),
         prior=MappingProxyType(dict(prior)) if prior is not None else None,
+        by_conditions=_by_conditions(get_table(table, "conditions", "[controller]")),
     )
+
+
+def _by_conditions(table: Mapping[str, Any]) -> Mapping[str, Mapping[str, Any]]:
+    check_keys(table, "[controller.conditions]", ("ideal", "implementation"))
+    return MappingProxyType({name: MappingProxyType(dict(get_table(table, name, "[controller.conditions]")))
+                             for name in table})
 
 
 def _with_overrides(base: PlantConditions, data: Mapping[str, Any], plant: PlantConfig) -> PlantConditions:

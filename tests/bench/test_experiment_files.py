@@ -119,3 +119,11 @@ def test_missing_file_and_broken_toml(tmp_path):
     (tmp_path / "broken.toml").write_text("name = \n")
     with pytest.raises(ExperimentError, match=r"broken\.toml: not valid TOML"):
         load_experiment(tmp_path / "broken.toml")
+
+
+def test_condition_specific_controller_params_reach_that_condition_only():
+    from afc_hil.bench.experiment import make_controller
+
+    exp = load_experiment(ROOT / "experiments" / "h13_cartpole_dfls.toml")
+    assert make_controller(exp, "implementation").params.u_max_N == 200.0
+    assert make_controller(exp, "ideal").params.u_max_N == 2000.0

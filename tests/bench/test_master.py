@@ -162,3 +162,9 @@ def test_diagnostics_and_mode_are_recorded():
     data = _run(_loop()).data()
     assert data.channel("/controller/diagnostics")["error"][0] == pytest.approx(1.0)
     assert set(data.channel("/control")["mode"]) == {"run"}
+
+
+def test_progress_goes_from_zero_to_one():
+    seen = []
+    run_loop(_loop(n=250), [Recorder()], {}, progress=seen.append)
+    assert seen[0] == 0.0 and seen[-1] == 1.0 and seen == sorted(seen)
