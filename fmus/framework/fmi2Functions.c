@@ -114,11 +114,13 @@ fmi2Status fmi2Reset(fmi2Component c) {
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
     size_t i;
     REQUIRE_INSTANCE(c);
-    for (i = 0; i < nvr; i++)
-        if (vr[i] == 0 || fw_get_real(INSTANCE, vr[i], &value[i]) != OK) {
-            if (vr[i] == 0) logError(INSTANCE, "%s: no variable has value reference 0", MODEL_IDENTIFIER_STRING);
+    for (i = 0; i < nvr; i++) {
+        if (vr[i] == 0) { /* FMI 3's `time`; FMI 2 has no variable 0 */
+            logError(INSTANCE, "%s: no variable has value reference 0", MODEL_IDENTIFIER_STRING);
             return fmi2Error;
         }
+        if (fw_get_real(INSTANCE, vr[i], &value[i]) != OK) return fmi2Error;
+    }
     return fmi2OK;
 }
 

@@ -183,3 +183,26 @@ def test_changed_source_is_rebuilt_unchanged_one_is_not(tmp_path):
     after = [build_fmu(n, out, 2, source_dir=src) for n in ("CartPole", "CartPoleTwin")]
     assert [r.built for r in after] == [True, False]
     assert validate_fmu(str(after[0].path)) == []
+
+
+def test_fmus_build_command_builds_then_skips(tmp_path, capsys):
+    from afc_hil.cli import main
+
+    assert main(["fmus", "build", "--out", str(tmp_path), "--plant", "CartPole"]) == 0
+    first = capsys.readouterr().out.splitlines()
+    assert main(["fmus", "build", "--out", str(tmp_path), "--plant", "CartPole"]) == 0
+    second = capsys.readouterr().out.splitlines()
+    assert [line.split()[0] for line in first] == ["built", "built"]
+    assert [line.split()[:3] for line in second] == [["up", "to", "date"]] * 2
+    assert (tmp_path / "fmi2" / "CartPole.fmu").is_file() and (tmp_path / "fmi3" / "CartPole.fmu").is_file()
+
+
+def test_a_variable_name_that_is_no_c_identifier_is_refused(tmp_path):
+    from plant_emulators.fmu.codegen import variables_header
+    from plant_emulators.variables import VariablesTableError, read_table
+
+    table = tmp_path / "variables.toml"
+    table.write_text('[model]\nname = "Bad"\n[[variables]]\nname = "pole-angle"\ncausality = "output"\n'
+                     'type = "Real"\nstart = 0.0\n')
+    with pytest.raises(VariablesTableError, match="pole-angle"):
+        variables_header(read_table(table), "{x}")
