@@ -60,4 +60,8 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # Run through the installed module so that the commands register in the same COMMANDS
+    # that ``main`` reads (as ``__main__`` this file would be a second copy of the module).
+    from afc_hil.cli import main as installed_main
+
+    sys.exit(installed_main())
