@@ -15,6 +15,7 @@ base bounded              ``base_excursion_final`` < 0.5 rad (changed from ``bas
 base keeps rotating       ``|base_rate_final|`` > 0.2 rad/s
 input near zero           ``|mean_u|`` < 0.2 V
 input settles non-zero    ``|mean_u|`` ≥ 0.2 V
+input peaks above 5 V     ``max_abs_u_balance`` > 5 V (from the catch on: the catch transient)
 no saturation             ``saturated_fraction`` ≤ 1 %
 limit within 6 s          ``time_to_first_saturation`` ≤ 6 s
 tracks better             ``iae`` lower by at least 10 %
@@ -94,9 +95,31 @@ class Line:
 # ----------------------------------------------------------------------------- checks
 
 
+#: The comparison operators in words, as the report prints a rule ("want at least 1.3 × ...").
+_WORDS: dict[str, str] = {"<": "below", "<=": "at most", ">": "above", ">=": "at least", "==": ""}
+
+#: Metrics that are yes/no (``all_finite`` is stored as 1.0 / 0.0).
+BOOLEAN_METRICS = frozenset({"balanced", "all_finite"})
+
+
+def _show(metric: str, value: float) -> str:
+    """A metric's value as the report prints it: yes/no for booleans, 4 significant digits."""
+    if metric in BOOLEAN_METRICS:
+        return "yes" if value else "no"
+    return "never" if math.isinf(value) and metric in NAN_IS_NEVER else f"{value:.4g}"
+
+
+def _want(op: str, target: str) -> str:
+    return f"want {(_WORDS[op] + ' ') if _WORDS[op] else ''}{target}"
+
+
 @dataclass(frozen=True)
 class Threshold:
-    """``metric(run) op value`` (``absolute``: compare ``|metric|``)."""
+    """``metric(run) op value`` (``absolute``: compare ``|metric|``).
+
+    Printed as ``metric[run] = <value> (want <op in words> <value>)``, booleans as yes/no:
+    ``balanced[rip_lqr/implementation/bolts] = yes (want no)``.
+    """
 
     run: Run
     metric: str
@@ -108,12 +131,16 @@ class Threshold:
         v = _value(results, self.run, self.metric, self.absolute)
         name = f"|{self.metric}|" if self.absolute else self.metric
         ok = _OPS[self.op](v, self.value)
-        return [Line(f"{name}[{self.run}] = {v:.4g} {self.op} {self.value:g}", ok)]
+        target = _show(self.metric, self.value) if self.metric in BOOLEAN_METRICS else f"{self.value:g}"
+        return [Line(f"{name}[{self.run}] = {_show(self.metric, v)} ({_want(self.op, target)})", ok)]
 
 
 @dataclass(frozen=True)
 class Ratio:
-    """``metric(a) op factor · metric(b)`` (and ``metric(a) != metric(b)`` when ``strict``)."""
+    """``metric(a) op factor · metric(b)`` (and ``metric(a) != metric(b)`` when ``strict``).
+
+    Printed as ``metric[a] = <va> (want at most 0.9 × metric[b] = 0.9 × <vb> = <product>)``.
+    """
 
     a: Run
     b: Run
@@ -127,8 +154,9 @@ class Ratio:
         ok = _OPS[self.op](va, self.factor * vb) and (va != vb or not self.strict)
         if math.isinf(va) and math.isinf(vb):
             ok = False  # "never" against "never" is no improvement and no degradation
-        return [Line(f"{self.metric}[{self.a}] = {va:.4g} {self.op} {self.factor:g} × "
-                     f"{self.metric}[{self.b}] = {self.factor * vb:.4g}", ok)]
+        target = (f"{self.factor:g} × {self.metric}[{self.b}] = {self.factor:g} × {_show(self.metric, vb)}"
+                  f" = {_show(self.metric, self.factor * vb)}" + (", and a change" if self.strict else ""))
+        return [Line(f"{self.metric}[{self.a}] = {_show(self.metric, va)} ({_want(self.op, target)})", ok)]
 
 
 @dataclass(frozen=True)
@@ -273,7 +301,7 @@ CLAIMS: tuple[Claim, ...] = (
     Claim("P97-2", "P97", "FL balances the nominal pendulum while the base keeps rotating at a nearly constant rate; "
           "its input settles at a non-zero value; in ideal conditions its input peaks above 5 V.",
           AllOf((balanced(_r("rip_fl")), base_rotates(_r("rip_fl")), input_nonzero(_r("rip_fl")),
-                 Threshold(_r("rip_fl", IDEAL), "max_abs_u", ">", 5.0)))),
+                 Threshold(_r("rip_fl", IDEAL), "max_abs_u_balance", ">", 5.0)))),
     Claim("P97-3", "P97", "AFL works nominally; with bolts its input reaches the 5 V limit within 6 s.",
           AllOf((balanced(_r("rip_afl")), limit_within_6s(_r("rip_afl", dist=BOLTS))))),
     Claim("P97-4", "P97", "IAFC without plant knowledge behaves like AFL: fine nominally, hits the input limit with bolts.",

@@ -3,7 +3,10 @@
 (commanded and applied, with the actuator limits) at the bottom; time on a shared axis.
 
 [P97] plots the pendulum's first 6 s, swing-up included (models.md A.1); a plant sets such
-choices by registering a :class:`FigureStyle` in ``FIGURE_STYLES``.
+choices by registering a :class:`FigureStyle` in ``FIGURE_STYLES``. Every axis is labelled
+with its variable and unit (from the plant's variables table; the output in the reference's
+units, e.g. diode for the ball). The ball and beam also shows the measured photodiode index
+(``/sensors`` ``ball_diode``) over the true position, so its quantization and spikes show.
 """
 
 from __future__ import annotations
@@ -34,15 +37,47 @@ class FigureStyle:
         Draw only ``t <= horizon_s`` (None: the whole run).
     wrapped : tuple of str
         ``/plant/state`` fields drawn wrapped to (−π, π] (continuous angles).
+    measured : tuple of str
+        ``/sensors`` fields drawn (as held samples) on the output's axes, in its units.
     """
 
     horizon_s: float | None = None
     wrapped: tuple[str, ...] = ()
+    measured: tuple[str, ...] = ()
 
 
 #: Figure styles by plant name; a plant without one gets ``FigureStyle()``.
 FIGURE_STYLES: Registry = Registry("figure style")
 FIGURE_STYLES.register("RotaryPendulum")(FigureStyle(horizon_s=6.0, wrapped=("pend_angle",)))
+FIGURE_STYLES.register("BallBeam")(FigureStyle(measured=("ball_diode",)))
+
+
+@dataclass(frozen=True)
+class PlantLabels:
+    """Units of a plant's variables by name and the name of its input, from its variables table."""
+
+    units: dict[str, str]
+    input_name: str = "u"
+
+    @classmethod
+    def of(cls, plant: str) -> "PlantLabels":
+        """The labels of ``plant`` (no units, input "u", for a plant without a variables table)."""
+        from plant_emulators.variables import plant_spec
+
+        try:
+            spec = plant_spec(plant)
+        except (KeyError, FileNotFoundError, ValueError):
+            return cls({})
+        inputs = spec.input_names
+        return cls({v.name: v.unit for v in spec.variables if v.unit}, inputs[0] if inputs else "u")
+
+    def label(self, name: str) -> str:
+        return axis_label(name, self.units.get(name, ""))
+
+
+def axis_label(name: str, unit: str) -> str:
+    """``name (unit)``, or the bare name when the unit is unknown."""
+    return f"{name} ({unit})" if unit else name
 
 
 def figure_title(data: SessionData) -> str:
@@ -69,23 +104,34 @@ def _plot_output(ax, data: SessionData, keep: np.ndarray, style: FigureStyle) ->
     ref = data.channel("/reference")
     name, units = data.metadata.get("output_name", "y"), data.metadata.get("output_units", "")
     y = wrap_angle(ref["y"]) if name in style.wrapped else ref["y"]
-    ax.plot(ref["t"][keep], y[keep], lw=1.2, label=f"{name}")
+    ax.plot(ref["t"][keep], y[keep], lw=1.2, label=f"{name} (true)")
+    _plot_measured(ax, data, style)
     ax.plot(ref["t"][keep], ref["value"][keep], "--", lw=1.0, label="reference")
-    ax.set_ylabel(f"{name} ({units})" if units else name)
+    ax.set_ylabel(axis_label(name, units), fontsize=8)
     ax.legend(loc="best", fontsize=7)
 
 
-def _plot_states(axes, data: SessionData, style: FigureStyle) -> None:
+def _plot_measured(ax, data: SessionData, style: FigureStyle) -> None:
+    """The sensors of ``style.measured`` as held samples (what the controller received)."""
+    sensors = data.channel("/sensors") if "/sensors" in data.channels else {}
+    keep = _keep(sensors["t"], style) if "t" in sensors else None
+    for name in style.measured:
+        if name in sensors:
+            ax.plot(sensors["t"][keep], sensors[name][keep], lw=0.7, drawstyle="steps-post", alpha=0.8,
+                    label=f"{name} (measured)")
+
+
+def _plot_states(axes, data: SessionData, style: FigureStyle, labels: PlantLabels) -> None:
     state = data.channel("/plant/state")
     keep = _keep(state["t"], style)
     others = [f for f in state if f not in ("t", data.metadata.get("output_name"))]
     for ax, name in zip(axes, others):
         values = wrap_angle(state[name]) if name in style.wrapped else state[name]
         ax.plot(state["t"][keep], values[keep], lw=1.0)
-        ax.set_ylabel(name, fontsize=8)
+        ax.set_ylabel(labels.label(name), fontsize=8)
 
 
-def _plot_input(ax, data: SessionData, style: FigureStyle) -> None:
+def _plot_input(ax, data: SessionData, style: FigureStyle, labels: PlantLabels) -> None:
     control = data.channel("/control")
     keep = _keep(control["t"], style)
     t = control["t"][keep]
@@ -96,7 +142,7 @@ def _plot_input(ax, data: SessionData, style: FigureStyle) -> None:
         if math.isfinite(limit):
             ax.axhline(limit, color="0.5", lw=0.6, ls=":")
     _shade_modes(ax, t, control["mode"][keep])
-    ax.set_ylabel("input")
+    ax.set_ylabel(labels.label(labels.input_name), fontsize=8)
     ax.set_xlabel("time (s)")
     ax.legend(loc="best", fontsize=7)
 
@@ -130,8 +176,9 @@ def session_figure(data: SessionData, path: str | Path) -> Path:
     try:
         ref_t = data.channel("/reference")["t"]
         _plot_output(axes[0], data, _keep(ref_t, style), style)
-        _plot_states(axes[1:-1], data, style)
-        _plot_input(axes[-1], data, style)
+        labels = PlantLabels.of(data.metadata.get("plant", ""))
+        _plot_states(axes[1:-1], data, style, labels)
+        _plot_input(axes[-1], data, style, labels)
         for ax in axes:
             ax.grid(True, lw=0.3)
         fig.suptitle(figure_title(data), fontsize=9)

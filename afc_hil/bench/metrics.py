@@ -26,8 +26,10 @@ from afc_hil.registry import Registry
 
 from .session_data import SessionData
 
-#: Fraction of the step interval at its end over which the steady-state error is averaged.
+#: Fraction of a step segment at its end over which the steady-state error is averaged.
 STEADY_STATE_FRACTION = 0.1
+#: Per-step metrics are written for at most this many step segments (the aggregates cover all).
+MAX_STEPS_REPORTED = 10
 
 
 class MetricsError(ValueError):
@@ -142,32 +144,40 @@ def error_metrics(t: np.ndarray, e: np.ndarray) -> dict[str, float]:
     }
 
 
-def last_step_index(value: np.ndarray, rate: np.ndarray, dt: float, k_start: int) -> int:
-    """Index of the last jump of the reference at or after ``k_start`` (``k_start`` if none).
+def step_starts(value: np.ndarray, rate: np.ndarray, dt: float, k_start: int) -> list[int]:
+    """Tick indices where the reference's step segments start: ``k_start``, then every jump after it.
 
     A jump is a change between ticks that the reference's own rate does not explain:
-    ``|Δr| > 1e-9 (1 + |r|) + 10 |ṙ| dt``.
+    ``|Δr| > 1e-9 (1 + |r|) + 10 |ṙ| dt``. A smooth reference (the tank's exponential rise,
+    the cart-pole's sine) has no jump inside it, so it is one segment.
     """
     dv = np.abs(np.diff(value[k_start:]))
     allowed = 1e-9 * (1.0 + np.abs(value[k_start + 1:])) + 10.0 * np.abs(rate[k_start + 1:]) * dt
-    jumps = np.nonzero(dv > allowed)[0]
-    return k_start + int(jumps[-1]) + 1 if len(jumps) else k_start
+    return [k_start] + [k_start + int(j) + 1 for j in np.nonzero(dv > allowed)[0]]
 
 
-def step_metrics(t: np.ndarray, value: np.ndarray, y: np.ndarray, k_step: int, band: float) -> dict[str, float]:
-    """Settling time, overshoot and steady-state error of the step that starts at ``k_step``.
+def last_step_index(value: np.ndarray, rate: np.ndarray, dt: float, k_start: int) -> int:
+    """Index of the last jump of the reference at or after ``k_start`` (``k_start`` if none)."""
+    return step_starts(value, rate, dt, k_start)[-1]
 
-    With e = r − y and the step Δ = r(t_s) − y(t_s) at t_s = t[k_step]:
+
+def step_metrics(t: np.ndarray, value: np.ndarray, y: np.ndarray, k_step: int, band: float, *,
+                 k_end: int | None = None) -> dict[str, float]:
+    """Settling time, overshoot and steady-state error of the step segment [k_step, k_end).
+
+    With e = r − y and the step Δ = r(t_s) − y(t_s) at t_s = t[k_step], over the segment's
+    ticks (to ``k_end``, exclusive; the run's end if None):
 
     * ``settling_time`` = t_k − t_s for the first tick k ≥ k_step such that |e(t_j)| ≤ band
-      for every j ≥ k to the end of the run (NaN if the last tick is outside the band);
-    * ``overshoot`` = max(0, max_{t ≥ t_s} (y − r) sgn Δ) / |Δ|, a fraction of the step
-      (NaN if |Δ| ≤ band: no step to overshoot);
-    * ``steady_state_error`` = |mean e| over the last ``STEADY_STATE_FRACTION`` (10 %) of
-      [t_s, end].
+      for every later tick j of the segment (NaN if its last tick is outside the band; 0 if
+      no tick is);
+    * ``overshoot`` = max(0, max (y − r) sgn Δ) / |Δ|, a fraction of the step (NaN if
+      |Δ| ≤ band: no step to overshoot, e.g. a reference that starts at the output);
+    * ``steady_state_error`` = |mean e| over the last ``STEADY_STATE_FRACTION`` (10 %) of the
+      segment's span [t_s, t_last].
     """
-    e = value[k_step:] - y[k_step:]
-    ts = t[k_step:]
+    e = value[k_step:k_end] - y[k_step:k_end]
+    ts = t[k_step:k_end]
     outside = np.nonzero(np.abs(e) > band)[0]
     if len(outside) == 0:
         settling = 0.0
@@ -181,6 +191,38 @@ def step_metrics(t: np.ndarray, value: np.ndarray, y: np.ndarray, k_step: int, b
         overshoot = max(0.0, float(np.max(-e * math.copysign(1.0, delta)))) / abs(delta)
     tail = ts >= ts[-1] - STEADY_STATE_FRACTION * (ts[-1] - ts[0]) - 1e-12
     return {"settling_time": settling, "overshoot": overshoot, "steady_state_error": float(abs(e[tail].mean()))}
+
+
+def _worst(values: list[float], nan_is_never: bool) -> float:
+    """The largest value; NaN if ``nan_is_never`` and one is NaN ("never"), else NaN only if all are."""
+    if nan_is_never and any(math.isnan(v) for v in values):
+        return math.nan
+    finite = [v for v in values if not math.isnan(v)]
+    return max(finite) if finite else math.nan
+
+
+def segmented_step_metrics(t: np.ndarray, value: np.ndarray, rate: np.ndarray, y: np.ndarray, dt: float,
+                           k_start: int, band: float) -> dict[str, float]:
+    """:func:`step_metrics` of every step segment of the reference from ``k_start`` on, and the worst.
+
+    Segments are those of :func:`step_starts` (the first starts at ``k_start``, so a reference
+    that differs from the output there is a step). For segment i (1-based) the result holds
+    ``step<i>_at`` (t_s, s), ``settling_time_step<i>``, ``overshoot_step<i>`` and
+    ``steady_state_error_step<i>`` (first ``MAX_STEPS_REPORTED`` segments), ``steps`` (their
+    number), and the aggregates of the metrics contract over all segments:
+    ``overshoot`` = the largest overshoot (NaN if no segment is a step),
+    ``settling_time`` = the largest settling time (NaN, "never", if any segment never settles),
+    ``steady_state_error`` = the largest steady error.
+    """
+    starts = step_starts(value, rate, dt, k_start)
+    per_step = [step_metrics(t, value, y, k0, band, k_end=k1) for k0, k1 in zip(starts, starts[1:] + [None])]
+    out: dict[str, float] = {"steps": float(len(starts))}
+    for i, (k0, m) in enumerate(zip(starts[:MAX_STEPS_REPORTED], per_step), start=1):
+        out[f"step{i}_at"] = float(t[k0])
+        out.update({f"{name}_step{i}": v for name, v in m.items()})
+    for name in ("settling_time", "overshoot", "steady_state_error"):
+        out[name] = _worst([m[name] for m in per_step], nan_is_never=name == "settling_time")
+    return out
 
 
 # ----------------------------------------------------------------------------- input metrics
@@ -227,11 +269,11 @@ def compute_metrics(data: SessionData) -> dict[str, float]:
     Error metrics (``iae``, ``ise``, ``rms_error``, ``max_abs_error``) and input metrics
     (``control_energy``, ``max_abs_u``, ``mean_u``, ``input_total_variation``,
     ``saturated_fraction``, ``time_to_first_saturation``) count over the window
-    t ≥ t_w (t_w = 0 unless the plant's registered metrics move it); the step metrics
-    (``settling_time``, ``overshoot``, ``steady_state_error``) are those of the last jump of
-    the reference in the window (or of the window's start if the reference never jumps),
-    into ``settling_band`` (half-width, in the output's units); ``all_finite``; then the
-    plant's extras.
+    t ≥ t_w (t_w = 0 unless the plant's registered metrics move it); the step metrics are
+    computed per step segment of the reference in the window (:func:`segmented_step_metrics`:
+    ``settling_time``, ``overshoot``, ``steady_state_error`` are the worst over the segments,
+    ``*_step<i>`` each segment's), into ``settling_band`` (half-width, in the output's
+    units); ``all_finite``; then the plant's extras.
 
     Raises
     ------
@@ -251,9 +293,9 @@ def compute_metrics(data: SessionData) -> dict[str, float]:
     band = _meta_float(data, "settling_band")
     dt = _meta_float(data, "period_s", float(t[1] - t[0]) if len(t) > 1 else 1.0)
     k_w = int(np.argmax(m))
-    k_step = last_step_index(_field(data, "/reference", "value"), _field(data, "/reference", "rate"), dt, k_w)
     metrics = {"window_start": window.t_start, **error_metrics(t[m], e[m])}
-    metrics.update(step_metrics(t, ref["value"], _field(data, "/reference", "y"), k_step, band))
+    metrics.update(segmented_step_metrics(t, _field(data, "/reference", "value"), _field(data, "/reference", "rate"),
+                                          _field(data, "/reference", "y"), dt, k_w, band))
     metrics.update(input_metrics(t[m], u[m], _meta_float(data, "u_min", -math.inf), _meta_float(data, "u_max", math.inf)))
     metrics["all_finite"] = all_finite(data)
     if extra:

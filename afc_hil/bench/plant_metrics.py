@@ -1,7 +1,8 @@
 """Per-plant metrics, registered by plant (FMU) name in ``metrics.PLANT_METRICS``.
 
 * ``RotaryPendulum`` ([P97] Sec. II): the window starts 1 s after the catch; ``caught_at``,
-  ``balanced``, ``base_drift``, ``base_rate_final``, ``max_abs_angle_after_catch``.
+  ``balanced``, ``base_drift``, ``base_rate_final``, ``max_abs_angle_after_catch``,
+  ``max_abs_u_balance`` (the input's peak from the catch on, catch transient included).
 * ``CartPole`` ([H13]): tracking after the transient and the observer's estimation errors.
 * ``TankProcess`` ([P97] Sec. III): the final input-gain estimate against the true pump gain.
 
@@ -49,6 +50,10 @@ class RotaryPendulumMetrics:
     has a large ``base_drift`` but a small excursion).
     ``base_rate_final``: least-squares slope of θ0 over the last 2 s (rad/s).
     ``max_abs_angle_after_catch`` = max_{t ≥ t_w} |wrap(pend_angle)|.
+    ``max_abs_u_balance`` = max_{t ≥ caught_at} |u_applied| (V): the balancing law's peak,
+    its catch transient included, the swing-up's input excluded (NaN if never caught); the
+    window's ``max_abs_u`` misses the catch, which is where [P97]'s "peak of 6 V" of FL in
+    simulation is.
     """
 
     def caught_at(self, data: SessionData) -> float:
@@ -74,7 +79,16 @@ class RotaryPendulumMetrics:
             "base_excursion_final": float(np.ptp(base[_final(t, BASE_EXCURSION_STRETCH_S)])),
             "base_rate_final": ls_slope(t[final], base[final]),
             "max_abs_angle_after_catch": float(np.max(np.abs(angle[window]))),
+            "max_abs_u_balance": self.max_abs_u_balance(data),
         }
+
+    def max_abs_u_balance(self, data: SessionData) -> float:
+        """max |u_applied| over the ticks from the catch on (NaN if never caught)."""
+        control = data.channel("/control")
+        caught = self.caught_at(data)
+        if math.isnan(caught):
+            return math.nan
+        return float(np.max(np.abs(control["u_applied"][control["t"] >= caught - 1e-12])))
 
 
 @register_plant_metrics("CartPole")

@@ -19,8 +19,12 @@ from afc_hil.bench.session_data import SessionData
 
 def session_from_arrays(t, y, ref, u, u_applied=None, mode="run", plant="TankProcess",
                         u_min=-10.0, u_max=10.0, band=0.02, state=None, diagnostics=None,
-                        extra_metadata=None) -> SessionData:
-    """A SessionData with every channel of design.md, built from arrays over ticks."""
+                        extra_metadata=None, rate=0.0, sensors=None) -> SessionData:
+    """A SessionData with every channel of design.md, built from arrays over ticks.
+
+    ``rate`` is the reference's own rate ṙ (0: a piecewise-constant reference); ``sensors``
+    replaces the default ``/sensors`` fields (``y_meas`` = y).
+    """
     t = np.asarray(t, dtype=float)
     n = len(t)
     u = np.asarray(u, dtype=float) * np.ones(n)
@@ -32,8 +36,9 @@ def session_from_arrays(t, y, ref, u, u_applied=None, mode="run", plant="TankPro
     diagnostics = {"theta_norm": np.linspace(0.0, 1.0, n)} if diagnostics is None else diagnostics
     channels = {
         "/plant/state": {"t": t, **{k: np.asarray(v, dtype=float) for k, v in state.items()}},
-        "/sensors": {"t": t, "y_meas": y.copy()},
-        "/reference": {"t": t, "value": ref, "rate": np.zeros(n), "accel": np.zeros(n), "y": y, "error": ref - y},
+        "/sensors": {"t": t, **({"y_meas": y.copy()} if sensors is None else sensors)},
+        "/reference": {"t": t, "value": ref, "rate": np.asarray(rate, dtype=float) * np.ones(n), "accel": np.zeros(n),
+                       "y": y, "error": ref - y},
         "/control": {"t": t, "u": u, "u_applied": u_applied, "mode": modes},
         "/controller/diagnostics": {"t": t, **{k: np.asarray(v, dtype=float) for k, v in diagnostics.items()}},
     }

@@ -25,7 +25,7 @@ def test_claim_1_holds_only_when_lqr_fails_with_both_disturbances():
     # a faithful rig: the LQR survives the bolts (models.md A.12) -> the claim fails
     verdict = evaluate(CLAIM["P97-1"], lqr_results(True, 0.2))
     assert verdict.verdict == "fails"
-    assert any("balanced[rip_lqr/implementation/bolts] = 1" in ln.text and ln.passed is False
+    assert any(ln.text.strip() == "balanced[rip_lqr/implementation/bolts] = yes (want no)" and ln.passed is False
                for ln in verdict.lines)
     # saturation of 5 % exactly is not "fails"; 6 % is
     assert evaluate(CLAIM["P97-1"], lqr_results(False, 0.05)).verdict == "fails"
@@ -112,3 +112,24 @@ def test_every_claim_names_its_runs():
     assert Run("cartpole_dfls", IDEAL, variant="printed") in runs
     assert {r.controller for r in runs} >= {"rip_dafc_lqr", "tank_iafc", "ballbeam_dafc"}
     assert all(v.verdict == "not measured" for v in evaluate_all({}))
+
+
+def _fl(peak_from_catch: float) -> dict:
+    nominal = {**GOOD_BALANCE, "base_rate_final": 1.2, "mean_u": -0.3}
+    # the window (from 1 s after the catch) sees 0.6 V; the catch transient is what [P97] calls the peak
+    ideal = {**GOOD_BALANCE, "max_abs_u": 0.6, "max_abs_u_balance": peak_from_catch}
+    return {Run("rip_fl"): nominal, Run("rip_fl", IDEAL): ideal}
+
+
+def test_claim_2_reads_the_input_peak_from_the_catch_on():
+    assert evaluate(CLAIM["P97-2"], _fl(6.0)).verdict == "holds"
+    verdict = evaluate(CLAIM["P97-2"], _fl(4.9))
+    assert verdict.verdict == "fails"
+    assert verdict.lines[-1].text.strip() == "max_abs_u_balance[rip_fl/ideal/nominal] = 4.9 (want above 5)"
+
+
+def test_ratio_lines_say_the_rule_in_words():
+    verdict = evaluate(CLAIM["P97-8"], _tank(212.3, 61.9, 52.9, 44.0, 0.5))
+    texts = [ln.text.strip() for ln in verdict.lines]
+    assert "iae[tank_iafc/implementation/pump] = 44 (want at most 1.3 × iae[tank_fl/implementation/pump] = " \
+           "1.3 × 61.9 = 80.47)" in texts

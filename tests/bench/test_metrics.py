@@ -46,6 +46,79 @@ def test_underdamped_step_overshoot_and_last_step():
     assert 2.0 < m["settling_time"] < 3.2
 
 
+def _second_order(zeta, wn, s):
+    """Unit step response of ω_n²/(s² + 2ζω_n s + ω_n²) at times s ≥ 0."""
+    wd = wn * math.sqrt(1 - zeta**2)
+    return 1 - np.exp(-zeta * wn * s) * (np.cos(wd * s) + zeta / math.sqrt(1 - zeta**2) * np.sin(wd * s))
+
+
+def _peak_overshoot(zeta):
+    return math.exp(-zeta * math.pi / math.sqrt(1 - zeta**2))
+
+
+def test_overshoot_is_per_step_and_the_worst_counts():
+    # the ball's pattern (models.md C.7): a large overshoot on the first step, little on the last;
+    # step 1: 5 -> 12 with zeta 0.3, step 2 at 10 s: 12 -> 8 with zeta 0.7
+    dt, wn = 1e-3, 4.0
+    t = np.arange(0, 20 + dt / 2, dt)
+    ref = np.where(t < 10, 12.0, 8.0)
+    y = np.where(t < 10, 5.0 + 7.0 * _second_order(0.3, wn, t), 12.0 - 4.0 * _second_order(0.7, wn, np.clip(t - 10, 0, None)))
+    m = compute_metrics(session_from_arrays(t, y, ref, 0.0, band=1.0))
+    assert m["steps"] == 2 and m["step1_at"] == 0.0 and m["step2_at"] == pytest.approx(10.0)
+    assert m["overshoot_step1"] == pytest.approx(_peak_overshoot(0.3), rel=2e-3)
+    assert m["overshoot_step2"] == pytest.approx(_peak_overshoot(0.7), rel=2e-2)
+    assert m["overshoot"] == m["overshoot_step1"]
+
+
+def test_settling_and_steady_error_per_step_match_first_order_closed_forms():
+    # step 1: 0 -> 2 (tau 1.5 s); step 2 at 10 s: y(10) -> 1 (tau 0.5 s) with a steady offset 0.01
+    dt, tau1, tau2, b = 1e-3, 1.5, 0.5, 0.04
+    t = np.arange(0, 20 + dt / 2, dt)
+    y10 = 2.0 * (1 - math.exp(-10 / tau1))
+    s = np.clip(t - 10, 0, None)
+    y = np.where(t < 10, 2.0 * (1 - np.exp(-t / tau1)), 1.01 + (y10 - 1.01) * np.exp(-s / tau2))
+    m = compute_metrics(session_from_arrays(t, y, np.where(t < 10, 2.0, 1.0), 0.0, band=b))
+    assert m["settling_time_step1"] == pytest.approx(tau1 * math.log(2.0 / b), abs=1.001e-3)
+    # |e| = 0.01 + (y10 - 1.01) e^{-s/tau2} <= b  <=>  s >= tau2 ln((y10 - 1.01)/(b - 0.01))
+    assert m["settling_time_step2"] == pytest.approx(tau2 * math.log((y10 - 1.01) / (b - 0.01)), abs=1.001e-3)
+    assert m["settling_time"] == m["settling_time_step1"]
+    # steady error: the mean over the last 10 % of each segment
+    tail1 = np.arange(9.0, 10.0 - dt / 2, dt)
+    assert m["steady_state_error_step1"] == pytest.approx(np.mean(2.0 * np.exp(-tail1 / tau1)), rel=1e-3)
+    assert m["steady_state_error_step2"] == pytest.approx(0.01, rel=1e-3)
+    assert m["steady_state_error"] == m["steady_state_error_step2"]  # the worst of the two
+
+
+def test_a_step_that_never_settles_makes_the_aggregate_never():
+    dt = 1e-2
+    t = np.arange(0, 20 + dt / 2, dt)
+    ref = np.where(t < 10, 2.0, 1.0)
+    y = np.where(t < 10, 2.0, 1.5)  # the first segment starts settled, the second never reaches the band
+    m = compute_metrics(session_from_arrays(t, y, ref, 0.0, band=0.1))
+    assert m["settling_time_step1"] == 0.0 and math.isnan(m["overshoot_step1"])  # no step at t = 0
+    assert math.isnan(m["settling_time_step2"]) and math.isnan(m["settling_time"])
+
+
+def test_tank_profile_exponential_rise_is_one_segment_then_the_step():
+    # models.md B.2: V_r = 3 + 3(1 - e^{-t/40}) on [0, 200) s, then 4 gal; y tracks the rise exactly,
+    # then follows the step first-order (tau 20 s); 0.25 s ticks, the reference's rate given
+    dt, tau, b = 0.25, 20.0, 0.06
+    t = np.arange(0, 400 + dt / 2, dt)
+    rise = t < 200
+    ref = np.where(rise, 3 + 3 * (1 - np.exp(-t / 40)), 4.0)
+    rate = np.where(rise, 3 / 40 * np.exp(-t / 40), 0.0)
+    v200 = 3 + 3 * (1 - math.exp(-200 / 40))
+    y = np.where(rise, ref, 4.0 + (v200 - 4.0) * np.exp(-np.clip(t - 200, 0, None) / tau))
+    m = compute_metrics(session_from_arrays(t, y, ref, 0.0, band=b, rate=rate))
+    assert m["steps"] == 2 and m["step2_at"] == 200.0
+    assert m["settling_time_step1"] == 0.0 and math.isnan(m["overshoot_step1"])
+    assert m["overshoot_step2"] == 0.0 and m["overshoot"] == 0.0
+    assert m["settling_time_step2"] == pytest.approx(tau * math.log((v200 - 4.0) / b), abs=dt + 1e-9)
+    # without its rate the exponential would read as a jump at every tick
+    m_no_rate = compute_metrics(session_from_arrays(t, y, ref, 0.0, band=b))
+    assert m_no_rate["steps"] > 700
+
+
 def test_saturation_fraction_and_first_time():
     dt = 1e-3
     t = np.arange(0, 2 * math.pi * 5 + dt / 2, dt)
@@ -86,6 +159,21 @@ def test_pendulum_metrics_count_from_one_second_after_the_catch():
     assert m["max_abs_error"] == pytest.approx(np.max(np.abs(0.3 * np.exp(-s / 0.2) * np.cos(8 * s))), rel=1e-9)
     assert m["max_abs_error"] < 0.3 * math.exp(-5)
     assert m["mean_u"] == pytest.approx(-1.2)
+
+
+def test_pendulum_input_peak_from_the_catch_on():
+    # swing-up at 4.9 V, a catch transient peaking at 3 V at 2.2 s, then 0.2 V: the window (from 3 s)
+    # sees 0.2 V only, the balance peak from the catch on is 3 V
+    data = _pendulum()
+    t = data.channel("/control")["t"]
+    u = np.where(t < 2.0, 4.9, 0.2)
+    u = np.where(np.isclose(t, 2.2), 3.0, u)
+    data.channels["/control"]["u"] = data.channels["/control"]["u_applied"] = u
+    m = compute_metrics(data)
+    assert m["max_abs_u_balance"] == pytest.approx(3.0) and m["max_abs_u"] == pytest.approx(0.2)
+    never = _pendulum()
+    never.channels["/control"]["mode"] = np.full(len(t), "swing_up", dtype=object)
+    assert math.isnan(compute_metrics(never)["max_abs_u_balance"])
 
 
 def test_pendulum_that_falls_is_not_balanced():
