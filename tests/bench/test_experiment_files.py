@@ -127,3 +127,14 @@ def test_condition_specific_controller_params_reach_that_condition_only():
     exp = load_experiment(ROOT / "experiments" / "h13_cartpole_dfls.toml")
     assert make_controller(exp, "implementation").params.u_max_N == 200.0
     assert make_controller(exp, "ideal").params.u_max_N == 2000.0
+
+
+@pytest.mark.parametrize("stem", ["p97_rip_iafc", "p97_rip_iafc_known", "p97_rip_dafc_fl", "p97_rip_dafc_lqr"])
+def test_adaptive_pendulum_files_use_the_lab_column_in_implementation_only(stem):
+    # models.md A.8-A.9, A.11: the laboratory values, as the controllers' own implementation_defaults()
+    from afc_hil.bench.experiment import make_controller
+
+    exp = load_experiment(ROOT / "experiments" / f"{stem}.toml")
+    lab, sim = make_controller(exp, "implementation").params, make_controller(exp, "ideal").params
+    assert lab == type(lab).implementation_defaults()
+    assert sim == type(sim)() and sim != lab
