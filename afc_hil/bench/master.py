@@ -16,6 +16,7 @@ One tick k (t = k·dt, the tick index is the clock, never a running float sum):
 
 from __future__ import annotations
 
+import operator
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -119,6 +120,10 @@ def run_loop(loop: Loop, observers: Sequence[Observer], metadata: Mapping[str, s
              progress: Callable[[float], None] | None = None) -> None:
     """Run ``loop.n_ticks`` ticks, recording to ``observers``.
 
+    An observer with a ``record_rows`` method (:class:`~afc_hil.bench.session_data.RowObserver`)
+    gets each tick as one tuple of value tuples, in the order of :func:`channel_fields`; any
+    other gets ``record(t, messages)`` with a dict per channel.
+
     Raises
     ------
     RunError
@@ -135,9 +140,33 @@ def run_loop(loop: Loop, observers: Sequence[Observer], metadata: Mapping[str, s
         for obs in observers:
             obs.start(metadata, fields)
             started.append(obs)
-        _ticks(loop, observers, frozenset(fields["/controller/diagnostics"]), progress)
+        _ticks(loop, tuple(_row_recorder(obs, fields) for obs in observers), fields, progress)
     finally:
         _finish(started)
+
+
+def _row_recorder(obs: Observer, fields: Mapping[str, tuple[str, ...]]) -> Callable[[float, tuple], None]:
+    """``obs.record_rows``, or an adapter that turns the rows into the dicts ``obs.record`` takes."""
+    record_rows = getattr(obs, "record_rows", None)
+    if record_rows is not None:
+        return record_rows
+    layout = tuple(fields.items())
+    record = obs.record
+
+    def as_messages(t: float, rows: tuple) -> None:
+        record(t, {name: dict(zip(names, row)) for (name, names), row in zip(layout, rows)})
+
+    return as_messages
+
+
+def _values_getter(names: tuple[str, ...]) -> Callable[[Mapping], tuple]:
+    """mapping -> its values at ``names``, always a tuple (KeyError for a missing name)."""
+    if len(names) == 1:
+        name = names[0]
+        return lambda mapping: (mapping[name],)
+    if not names:
+        return lambda mapping: ()
+    return operator.itemgetter(*names)
 
 
 def _finish(observers: Sequence[Observer]) -> None:
@@ -151,16 +180,18 @@ def _finish(observers: Sequence[Observer]) -> None:
         raise RunError(f"an observer failed to finish: {errors[0]}") from errors[0]
 
 
-def _ticks(loop: Loop, observers: Sequence[Observer], diag_keys: frozenset,
-           progress: Callable[[float], None] | None) -> None:
-    # The hot path: locals only, no numpy, a handful of small dicts per tick.
+def _ticks(loop: Loop, record: tuple[Callable[[float, tuple], None], ...],
+           fields: Mapping[str, tuple[str, ...]], progress: Callable[[float], None] | None) -> None:
+    # The hot path: locals only, no numpy, one small dict per tick (the sensors the controller
+    # reads); every channel is recorded as a tuple of values in channel_fields order.
     plant, ctrl, scenario = loop.plant, loop.controller, loop.scenario
     dt, n = loop.period_s, loop.n_ticks
-    out_names = tuple(plant.spec.output_names)
-    sensors = tuple((s.name, s.output_index, s.chain) for s in loop.sensors)
+    sensors = tuple((s.name, s.output_index, _callable(s.chain)) for s in loop.sensors)
+    sensor_values = _values_getter(fields["/sensors"])
+    diag_names = fields["/controller/diagnostics"]
+    diag_values, n_diag = _values_getter(diag_names), len(diag_names)
     ref_fn, ref_idx, to_units = loop.reference, loop.reference_output_index, loop.to_reference_units
-    actuator = loop.actuator
-    record = tuple(obs.record for obs in observers)
+    actuator = _callable(loop.actuator)
     next_event = scenario.next_tick
     every = max(n // 100, 1)
     k, t = 0, 0.0
@@ -175,19 +206,18 @@ def _ticks(loop: Loop, observers: Sequence[Observer], diag_keys: frozenset,
             r_value, r_rate, r_accel = ref_fn(t)
             u = ctrl.update(k, t, measured, Reference(r_value, r_rate, r_accel))
             u_applied = actuator(u, t)
-            diag = dict(ctrl.diagnostics())
-            if diag.keys() != diag_keys:
-                raise RunError(f"controller {ctrl.id!r} changed its diagnostics keys to {sorted(diag)}")
+            diag = ctrl.diagnostics()
+            try:
+                if len(diag) != n_diag:
+                    raise KeyError
+                diag_row = diag_values(diag)
+            except KeyError:
+                raise RunError(f"controller {ctrl.id!r} changed its diagnostics keys to {sorted(diag)}") from None
             y_ref = to_units(y[ref_idx])
-            messages = {
-                "/plant/state": dict(zip(out_names, y)),
-                "/sensors": measured,
-                "/reference": {"value": r_value, "rate": r_rate, "accel": r_accel, "y": y_ref, "error": r_value - y_ref},
-                "/control": {"u": u, "u_applied": u_applied, "mode": ctrl.mode},
-                "/controller/diagnostics": diag,
-            }
+            rows = (y if type(y) is tuple else tuple(y), sensor_values(measured),
+                    (r_value, r_rate, r_accel, y_ref, r_value - y_ref), (u, u_applied, ctrl.mode), diag_row)
             for rec in record:
-                rec(t, messages)
+                rec(t, rows)
             plant.step(u_applied, dt)
             if progress is not None and k % every == 0:
                 progress(k / n)
@@ -195,6 +225,11 @@ def _ticks(loop: Loop, observers: Sequence[Observer], diag_keys: frozenset,
         raise RunError(f"run stopped at tick {k} (t = {t:.6g} s): {type(exc).__name__}: {exc}") from exc
     if progress is not None:
         progress(1.0)
+
+
+def _callable(chain: Chain) -> Callable[[float, float], float]:
+    """The chain itself, or its one instrument (the same numbers, one call fewer per tick)."""
+    return chain.instruments[0] if len(chain) == 1 else chain
 
 
 __all__ = ["Loop", "RunError", "SensorPath", "chain_paths", "channel_fields", "reset_loop", "run_loop"]

@@ -51,27 +51,47 @@ class Observer(Protocol):
     def finish(self) -> None: ...
 
 
-class Recorder:
-    """Observer that keeps every tick, column by column, and hands back a :class:`SessionData`.
+class RowObserver(Observer, Protocol):
+    """An observer that also takes a tick as rows, the master's fast path (no dict per channel).
 
-    It copies each field's value at ``record`` time, so the master may reuse message dicts.
+    ``record_rows(t, rows)``: ``rows`` holds one tuple of values per channel, channels in the
+    order of the ``fields`` mapping given to ``start`` and values in the order of its field
+    names. The tuples are immutable, so the observer may keep them as they are.
+    """
+
+    def record_rows(self, t: float, rows: tuple[tuple[float | int | str, ...], ...]) -> None: ...
+
+
+class Recorder:
+    """Observer that keeps every tick and hands back a :class:`SessionData`.
+
+    It keeps each channel's values as a tuple per tick (copied from the messages at
+    ``record`` time, so the master may reuse message dicts) and makes the columns in
+    :meth:`data`.
     """
 
     def __init__(self) -> None:
         self._t: list[float] = []
-        self._cols: dict[str, dict[str, list]] = {}
+        self._fields: dict[str, tuple[str, ...]] = {}
+        self._rows: dict[str, list[tuple]] = {}
         self._metadata: dict[str, str] = {}
 
     def start(self, metadata: Mapping[str, str], fields: Mapping[str, tuple[str, ...]]) -> None:
         self._metadata = dict(metadata)
         self._t = []
-        self._cols = {name: {f: [] for f in names} for name, names in fields.items()}
+        self._fields = {name: tuple(names) for name, names in fields.items()}
+        self._rows = {name: [] for name in fields}
+        self._appenders = tuple(rows.append for rows in self._rows.values())
 
     def record(self, t: float, messages: Mapping[str, Message]) -> None:
         self._t.append(t)
         for name, message in messages.items():
-            for f, column in self._cols[name].items():
-                column.append(message[f])
+            self._rows[name].append(tuple([message[f] for f in self._fields[name]]))
+
+    def record_rows(self, t: float, rows: tuple[tuple[float | int | str, ...], ...]) -> None:
+        self._t.append(t)
+        for append, row in zip(self._appenders, rows):
+            append(row)
 
     def finish(self) -> None:
         pass
@@ -80,10 +100,12 @@ class Recorder:
         """The ticks recorded so far, as arrays (string fields become object arrays)."""
         t = np.asarray(self._t, dtype=float)
         channels = {}
-        for name, cols in self._cols.items():
-            n = min((len(c) for c in cols.values()), default=len(t))
+        for name, names in self._fields.items():
+            rows = self._rows[name]
+            n = len(rows) if names else len(t)
             out: dict[str, np.ndarray] = {"t": t[:n]}
-            for f, values in cols.items():
-                out[f] = np.asarray(values[:n], dtype=object if values and isinstance(values[0], str) else float)
+            columns = zip(*rows) if rows else ((),) * len(names)
+            for f, values in zip(names, columns):
+                out[f] = np.asarray(values, dtype=object if values and isinstance(values[0], str) else float)
             channels[name] = out
         return SessionData(channels, dict(self._metadata))
