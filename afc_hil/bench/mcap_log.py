@@ -1,11 +1,13 @@
 """MCAP sessions: write a run as JSON-schema channels (readable by Foxglove), read one back.
 
-Writing never happens on the tick path. :meth:`McapSessionWriter.record` only appends the
-tick to a queue; a background thread encodes the messages as JSON and hands them to the
-``mcap`` writer, whose chunk flushes (compression, a write of up to a megabyte) would stall
-the loop by milliseconds. Chunks are sized to about ``chunk_seconds`` of experiment time,
-and the file is flushed to the operating system after every batch, so a session whose
-process is killed mid-run stays readable up to its last complete chunk.
+Writing never happens on the tick path, nor in the run's process. The observer keeps each
+tick as the master's value tuples and every few ticks sends a batch down a pipe to a writer
+process forked at ``start()``; that process encodes the messages as JSON (a template per
+channel) and hands them to the ``mcap`` writer, whose chunk flushes (compression, a write of
+up to a megabyte) would stall the loop by milliseconds, on the machine's other core. Chunks
+are sized to about ``chunk_seconds`` of experiment time, and the file is flushed to the
+operating system after every batch, so a session whose process is killed mid-run stays
+readable up to its last complete chunk.
 
 Layout of a session file (design.md, "MCAP session"):
 
@@ -22,12 +24,15 @@ Layout of a session file (design.md, "MCAP session"):
 
 from __future__ import annotations
 
+import gc
 import json
 import math
+import operator
+import os
+import pickle
+import signal
 import struct
-import threading
-from collections import deque
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -71,12 +76,67 @@ def _json_value(value: float | int | str | None) -> str:
     return float.__repr__(number) if math.isfinite(number) else "null"
 
 
+def _json_string(value: str) -> str:
+    """A string field as JSON text; TypeError for anything else (the row takes the general path)."""
+    if type(value) is not str:
+        raise TypeError(value)
+    return json.dumps(value)
+
+
 @dataclass(frozen=True)
+class _RowTemplate:
+    """A channel's precompiled JSON text, ``'{"t":%s,"u":%s,"mode":%s}'``, typed from its first row.
+
+    Numbers are written with ``float.__repr__`` and strings with ``json.dumps``, exactly as
+    the general encoder writes them; a row it cannot write the same way (a NaN or inf, an int,
+    a bool, a field whose type changed) is left to the general encoder.
+    """
+
+    template: str
+    numbers: Callable[[tuple], tuple] | None  # None: every field is a number
+    convert: tuple[Callable[[object], str], ...]
+
+    @classmethod
+    def of(cls, fields: tuple[str, ...], first: tuple) -> "_RowTemplate":
+        template = '{"t":%s' + "".join(f",{json.dumps(f)}:%s" for f in fields) + "}"
+        text = tuple(isinstance(v, str) for v in first)
+        numeric = tuple(i for i, is_text in enumerate(text) if not is_text)
+        numbers = None if len(numeric) == len(fields) else _values_at(numeric)
+        return cls(template, numbers, tuple(_json_string if is_text else float.__repr__ for is_text in text))
+
+    def encode(self, t: float, row: tuple) -> bytes | None:
+        """The row as JSON bytes, or None if it needs the general encoder."""
+        try:
+            total = sum(row if self.numbers is None else self.numbers(row), t)
+            if total - total != 0.0:  # a NaN or an inf (or an overflowing sum): nulls to write
+                return None
+            if self.numbers is None:
+                return (self.template % (float.__repr__(t), *map(float.__repr__, row))).encode()
+            return (self.template % (float.__repr__(t), *map(_call, self.convert, row))).encode()
+        except TypeError:
+            return None
+
+
+def _call(convert: Callable[[object], str], value: object) -> str:
+    return convert(value)
+
+
+def _values_at(positions: tuple[int, ...]) -> Callable[[tuple], tuple]:
+    """row -> the values at ``positions``, always a tuple."""
+    if len(positions) == 1:
+        i = positions[0]
+        return lambda row: (row[i],)
+    return operator.itemgetter(*positions) if positions else (lambda row: ())
+
+
+@dataclass
 class _ChannelCodec:
-    """How one channel's messages are encoded: its field names and the JSON key prefixes."""
+    """How one channel's messages are encoded: its field names, the JSON key prefixes, and the
+    row template (made from the channel's first row)."""
 
     fields: tuple[str, ...]
     prefixes: tuple[str, ...]
+    rows: _RowTemplate | None = None
 
     @classmethod
     def of(cls, fields: tuple[str, ...]) -> "_ChannelCodec":
@@ -92,6 +152,13 @@ class _ChannelCodec:
         except (ValueError, TypeError):
             body = "".join(p + _json_value(message[f]) for p, f in zip(self.prefixes, self.fields))
             return ('{"t":' + _json_value(t) + body + "}").encode()
+
+    def encode_row(self, t: float, row: tuple) -> bytes:
+        """The same bytes as :meth:`encode` of ``dict(zip(fields, row))``, through the template."""
+        if self.rows is None:
+            self.rows = _RowTemplate.of(self.fields, row)
+        data = self.rows.encode(t, row)
+        return data if data is not None else self.encode(t, dict(zip(self.fields, row)))
 
 
 _DUMPS = json.JSONEncoder(separators=(",", ":"), allow_nan=False).encode
@@ -113,7 +180,7 @@ def json_schema(channel: str, fields: tuple[str, ...], first: TickMessage) -> di
 
 
 class McapSessionWriter:
-    """Observer that writes a run to an MCAP file from a background thread.
+    """Observer that writes a run to an MCAP file from a writer process of its own.
 
     Parameters
     ----------
@@ -127,8 +194,12 @@ class McapSessionWriter:
 
     Notes
     -----
-    ``record`` costs a shallow copy of the tick's small dicts and one ``deque.append``
-    (about 1–2 µs); the caller may reuse its message dicts.
+    ``start`` writes the header and the metadata, then forks the writer process
+    (:class:`_WriterProcess`), which encodes the messages as JSON and adds them to the MCAP
+    writer on the other core. ``record_rows`` (the master's path) appends the tick's value
+    tuples to a batch, ``record`` a copy of its dicts; every ``batch_ticks`` ticks (at most
+    half a chunk of experiment time) the batch goes down a pipe. So the tick path never
+    encodes, never writes a file and never waits on the writer's lock.
     """
 
     def __init__(self, path: str | Path, chunk_seconds: float = 1.0, compression: str = "zstd") -> None:
@@ -139,110 +210,226 @@ class McapSessionWriter:
         self.path = Path(path)
         self.chunk_seconds = float(chunk_seconds)
         self.compression = compression
-        self._queue: deque[tuple[float, Mapping[str, TickMessage]]] = deque()
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
-        self._error: BaseException | None = None
+        self._process: _WriterProcess | None = None
+        self._batch: list[tuple[float, object]] = []
+        self.batch_ticks = 1
         self.ticks_written = 0
 
     # Observer protocol ---------------------------------------------------------------
 
     def start(self, metadata: Mapping[str, str], fields: Mapping[str, tuple[str, ...]]) -> None:
-        """Open the file, write the header and the metadata, start the writer thread."""
-        if self._thread is not None:
+        """Open the file, write the header and the metadata, start the writer process."""
+        if self._process is not None:
             raise SessionFileError(f"{self.path}: McapSessionWriter.start called twice")
         bad = {k: type(v).__name__ for k, v in metadata.items() if not isinstance(v, str)}
         if bad:
             raise SessionFileError(f"{self.path}: metadata values must be strings, got {bad}")
         codecs = {name: _ChannelCodec.of(tuple(f)) for name, f in fields.items()}
         try:
-            self._file = open(self.path, "wb")
+            file = open(self.path, "wb")
         except OSError as exc:
             raise SessionFileError(f"cannot create session file {self.path}: {exc.strerror}") from None
-        self._writer = Writer(
-            self._file,
-            chunk_size=_chunk_bytes(codecs, metadata, self.chunk_seconds),
-            compression=_COMPRESSION[self.compression],
-        )
-        self._writer.start(profile="", library=f"afc-hil {__version__}")
-        self._writer.add_metadata(METADATA_RECORD, dict(metadata))
-        self._file.flush()
-        self._thread = threading.Thread(target=self._run, args=(codecs,), name="mcap-writer", daemon=True)
-        self._thread.start()
+        writer = Writer(file, chunk_size=_chunk_bytes(codecs, metadata, self.chunk_seconds),
+                        compression=_COMPRESSION[self.compression])
+        writer.start(profile="", library=f"afc-hil {__version__}")
+        writer.add_metadata(METADATA_RECORD, dict(metadata))
+        file.flush()
+        self.batch_ticks = _batch_ticks(metadata, self.chunk_seconds)
+        self._batch = []
+        self._process = _WriterProcess.fork(_SessionSink(file, writer, codecs))
 
     def record(self, t: float, messages: Mapping[str, TickMessage]) -> None:
-        """Queue a copy of one tick (the thread encodes and writes it; the caller may reuse
-        its message dicts)."""
-        self._queue.append((t, {name: dict(m) for name, m in messages.items()}))
+        """Queue a copy of one tick (the caller may reuse its message dicts)."""
+        self._batch.append((t, {name: dict(m) for name, m in messages.items()}))
+        if len(self._batch) >= self.batch_ticks:
+            self._send()
+
+    def record_rows(self, t: float, rows: tuple[tuple[float | int | str, ...], ...]) -> None:
+        """Queue one tick given as value tuples in the order of ``start``'s fields."""
+        self._batch.append((t, rows))
+        if len(self._batch) >= self.batch_ticks:
+            self._send()
 
     def finish(self) -> None:
-        """Write what is queued, the summary and the footer; close the file.
+        """Send what is queued; the writer process writes it, the summary and the footer.
 
         Raises
         ------
         SessionFileError
-            If the writer thread failed (the message names the file and the cause).
+            If the writer process failed (the message names the file and the cause).
         """
-        if self._thread is None:
+        if self._process is None:
             return
-        self._stop.set()
-        self._thread.join()
-        self._thread = None
-        try:
-            if self._error is None:
-                self._writer.finish()
-        finally:
-            self._file.close()
-        if self._error is not None:
-            raise SessionFileError(f"{self.path}: writing the session failed: {self._error!r}") from self._error
+        process, self._process = self._process, None
+        if self._batch:
+            self._send(process)
+        problem = process.finish()
+        if problem:
+            raise SessionFileError(f"{self.path}: writing the session failed: {problem}")
 
-    # The writer thread ----------------------------------------------------------------
+    def _send(self, process: "_WriterProcess | None" = None) -> None:
+        (process or self._process).send(self._batch)
+        self.ticks_written += len(self._batch)
+        self._batch = []
 
-    def _run(self, codecs: dict[str, _ChannelCodec]) -> None:
-        channel_ids: dict[str, int] = {}
-        try:
-            while True:
-                stopping = self._stop.is_set()
-                wrote = self._drain(codecs, channel_ids)
-                if wrote:
-                    self._file.flush()  # complete chunks reach the OS: a killed run keeps them
-                elif stopping:
-                    return
-                else:
-                    self._stop.wait(0.005)
-        except BaseException as exc:  # reported by finish(), never lost
-            self._error = exc
 
-    def _drain(self, codecs: dict[str, _ChannelCodec], channel_ids: dict[str, int]) -> int:
-        queue, writer, n = self._queue, self._writer, 0
-        while queue and n < 5000:
-            t, messages = queue.popleft()
+def _batch_ticks(metadata: Mapping[str, str], chunk_seconds: float) -> int:
+    """Ticks per batch: half a chunk of experiment time, at most 64 ticks, at least 1."""
+    return max(1, min(64, int(0.5 * chunk_seconds / _period_s(metadata))))
+
+
+def _period_s(metadata: Mapping[str, str]) -> float:
+    """The run's controller period from its metadata (0.01 s if absent or not a number)."""
+    try:
+        period_s = float(metadata.get("period_s", "0.01"))
+    except ValueError:
+        return 0.01
+    return period_s if math.isfinite(period_s) and period_s > 0 else 0.01
+
+
+class _SessionSink:
+    """The writer process's side: ticks in, MCAP messages out (one per tick per channel)."""
+
+    def __init__(self, file, writer: Writer, codecs: dict[str, _ChannelCodec]) -> None:
+        self.file, self.writer, self.codecs = file, writer, codecs
+        self.order = tuple(codecs)  # the channels of a row tick, in start()'s order
+        self.channel_ids: dict[str, int] = {}
+        self.ticks = 0
+        self._rows_registered = False
+
+    def write(self, batch: list[tuple[float, object]]) -> None:
+        """Add every tick of ``batch`` to the MCAP writer, then flush complete chunks to the OS."""
+        add = self.writer.add_message
+        for t, payload in batch:
             stamp = round(t * 1e9)
-            for name, message in messages.items():
-                cid = channel_ids.get(name)
-                if cid is None:
-                    cid = channel_ids[name] = self._register(name, codecs, message)
-                writer.add_message(cid, stamp, codecs[name].encode(t, message), stamp, self.ticks_written)
-            self.ticks_written += 1
-            n += 1
-        return n
+            if isinstance(payload, tuple):
+                if not self._rows_registered:
+                    self._register_rows(payload)
+                for name, row in zip(self.order, payload):
+                    add(self.channel_ids[name], stamp, self.codecs[name].encode_row(t, row), stamp, self.ticks)
+            else:
+                for name, message in payload.items():
+                    cid = self.channel_ids.get(name) or self._register(name, message)
+                    add(cid, stamp, self.codecs[name].encode(t, message), stamp, self.ticks)
+            self.ticks += 1
+        self.file.flush()  # complete chunks reach the OS: a killed run keeps them
 
-    def _register(self, name: str, codecs: dict[str, _ChannelCodec], first: TickMessage) -> int:
-        if name not in codecs:
-            codecs[name] = _ChannelCodec.of(tuple(first))
-        schema = json.dumps(json_schema(name, codecs[name].fields, first)).encode()
-        schema_id = self._writer.register_schema(name, "jsonschema", schema)
-        return self._writer.register_channel(name, "json", schema_id)
+    def finish(self) -> None:
+        """The last chunk, the summary and the footer; close the file."""
+        self.writer.finish()
+        self.file.close()
+
+    def abandon(self) -> None:
+        """The run died without finish(): write out the open chunk, leave the footer off."""
+        self.writer.flush()
+        self.file.close()
+
+    def _register_rows(self, rows: tuple) -> None:
+        for name, row in zip(self.order, rows):
+            if name not in self.channel_ids:
+                self._register(name, dict(zip(self.codecs[name].fields, row)))
+        self._rows_registered = True
+
+    def _register(self, name: str, first: TickMessage) -> int:
+        if name not in self.codecs:
+            self.codecs[name] = _ChannelCodec.of(tuple(first))
+        schema = json.dumps(json_schema(name, self.codecs[name].fields, first)).encode()
+        schema_id = self.writer.register_schema(name, "jsonschema", schema)
+        cid = self.channel_ids[name] = self.writer.register_channel(name, "json", schema_id)
+        return cid
+
+
+_FRAME = struct.Struct("<I")  # length of the pickled batch that follows; 0 = finish
+
+
+class _WriterProcess:
+    """A forked child that owns the session file; the run's process only sends it batches.
+
+    Protocol on the pipe: frames of a 4-byte little-endian length and a pickled list of
+    ``(t, rows or messages)``; a zero length asks for the summary and footer. The child
+    answers on a second pipe with ``b"ok"`` or the error that stopped it. If the pipe closes
+    without the zero frame (the run's process was killed), the child writes out the chunk in
+    progress and exits, leaving a file without footer that :func:`read_session` recovers.
+    """
+
+    def __init__(self, pid: int, to_child: int, from_child: int) -> None:
+        self.pid, self._to_child, self._from_child = pid, to_child, from_child
+        self._broken = False
+
+    @classmethod
+    def fork(cls, sink: _SessionSink) -> "_WriterProcess":
+        data_r, data_w = os.pipe()
+        status_r, status_w = os.pipe()
+        pid = os.fork()
+        if pid == 0:  # the child: never returns into the caller's code
+            code = 1
+            try:
+                os.close(data_w)
+                os.close(status_r)
+                code = _serve(sink, data_r, status_w)
+            finally:
+                os._exit(code)
+        os.close(data_r)
+        os.close(status_w)
+        sink.file.close()  # the child owns the file now (the parent flushed it before the fork)
+        return cls(pid, data_w, status_r)
+
+    def send(self, batch: list) -> None:
+        """Send one batch; if the child has died, keep going (finish() reports why)."""
+        if self._broken:
+            return
+        data = pickle.dumps(batch, protocol=pickle.HIGHEST_PROTOCOL)
+        self._write(_FRAME.pack(len(data)) + data)
+
+    def finish(self) -> str:
+        """Ask for the footer, wait for the child; ``""`` or what went wrong."""
+        self._write(_FRAME.pack(0))
+        os.close(self._to_child)
+        _, status = os.waitpid(self.pid, 0)
+        with open(self._from_child, "rb") as answer:
+            text = answer.read().decode("utf-8", "replace")
+        if text == "ok" and status == 0:
+            return ""
+        return text or f"the writer process exited with status {status}"
+
+    def _write(self, frame: bytes) -> None:
+        view = memoryview(frame)
+        try:
+            while view and not self._broken:
+                view = view[os.write(self._to_child, view):]
+        except BrokenPipeError:
+            self._broken = True
+
+
+def _serve(sink: _SessionSink, data_r: int, status_w: int) -> int:
+    """The child's loop: batches in until the zero frame (or the end of the pipe), then exit."""
+    gc.disable()  # a collection here could run finalizers of the parent's objects
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C stops the run; the run then calls finish()
+    answer, code = b"ok", 0
+    try:
+        with open(data_r, "rb") as pipe:
+            while True:
+                head = pipe.read(_FRAME.size)
+                if len(head) < _FRAME.size:
+                    sink.abandon()
+                    break
+                (size,) = _FRAME.unpack(head)
+                if size == 0:
+                    sink.finish()
+                    break
+                sink.write(pickle.loads(pipe.read(size)))
+    except BaseException as exc:  # reported to the parent by finish()
+        answer, code = repr(exc).encode("utf-8", "replace"), 1
+    try:
+        os.write(status_w, answer)
+    finally:
+        os.close(status_w)
+    return code
 
 
 def _chunk_bytes(codecs: Mapping[str, _ChannelCodec], metadata: Mapping[str, str], seconds: float) -> int:
     """Chunk size for ~``seconds`` of experiment: estimated bytes per tick × ticks."""
-    try:
-        period_s = float(metadata.get("period_s", "0.01"))
-    except ValueError:
-        period_s = 0.01
-    if not (math.isfinite(period_s) and period_s > 0):
-        period_s = 0.01
+    period_s = _period_s(metadata)
     per_tick = sum(_MESSAGE_OVERHEAD + 2 + _BYTES_PER_FIELD * (1 + len(c.fields)) for c in codecs.values())
     ticks = max(1, round(seconds / period_s))
     return int(min(_MAX_CHUNK_BYTES, max(_MIN_CHUNK_BYTES, per_tick * ticks)))
