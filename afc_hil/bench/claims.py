@@ -131,7 +131,8 @@ class Threshold:
         v = _value(results, self.run, self.metric, self.absolute)
         name = f"|{self.metric}|" if self.absolute else self.metric
         ok = _OPS[self.op](v, self.value)
-        target = _show(self.metric, self.value) if self.metric in BOOLEAN_METRICS else f"{self.value:g}"
+        target = _show(self.metric, self.value) if self.metric in BOOLEAN_METRICS or math.isinf(self.value) \
+            else f"{self.value:g}"
         return [Line(f"{name}[{self.run}] = {_show(self.metric, v)} ({_want(self.op, target)})", ok)]
 
 

@@ -49,6 +49,8 @@ class RotaryPendulumMetrics:
     the catch transient is over (an LQR returning the base to its start after the catch
     has a large ``base_drift`` but a small excursion).
     ``base_rate_final``: least-squares slope of θ0 over the last 2 s (rad/s).
+    ``mean_u_final``: mean of u_applied over the ticks of the last 2 s (V), the input that
+    holds the final base rate.
     ``max_abs_angle_after_catch`` = max_{t ≥ t_w} |wrap(pend_angle)|.
     ``max_abs_u_balance`` = max_{t ≥ caught_at} |u_applied| (V): the balancing law's peak,
     its catch transient included, the swing-up's input excluded (NaN if never caught); the
@@ -80,7 +82,13 @@ class RotaryPendulumMetrics:
             "base_rate_final": ls_slope(t[final], base[final]),
             "max_abs_angle_after_catch": float(np.max(np.abs(angle[window]))),
             "max_abs_u_balance": self.max_abs_u_balance(data),
+            "mean_u_final": self.mean_u_final(data),
         }
+
+    def mean_u_final(self, data: SessionData) -> float:
+        """Mean of u_applied over the ticks of the last 2 s."""
+        control = data.channel("/control")
+        return float(np.mean(control["u_applied"][_final(control["t"], FINAL_STRETCH_S)]))
 
     def max_abs_u_balance(self, data: SessionData) -> float:
         """max |u_applied| over the ticks from the catch on (NaN if never caught)."""
