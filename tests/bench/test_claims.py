@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import pytest
+
 from afc_hil.bench.claims import BOLTS, CLAIMS, IDEAL, PUMP, WATER, Run, evaluate, evaluate_all, runs_needed
 
 CLAIM = {c.id: c for c in CLAIMS}
@@ -133,3 +135,19 @@ def test_ratio_lines_say_the_rule_in_words():
     texts = [ln.text.strip() for ln in verdict.lines]
     assert "iae[tank_iafc/implementation/pump] = 44 (want at most 1.3 × iae[tank_fl/implementation/pump] = " \
            "1.3 × 61.9 = 80.47)" in texts
+
+
+def test_failed_checks_skip_what_a_not_wants_to_fail():
+    from afc_hil.bench.report import failed_checks
+
+    verdict = evaluate(CLAIM["P97-7"], _pendulum_all({"rip_dafc_lqr", "rip_lqr"}))
+    # only "rip_lqr also has all of it" is wrong; the other designs' inner failures are what the claim wants
+    assert failed_checks(verdict) == ["not (rip_lqr also has all of it)"]
+
+
+def test_rig_volts_per_base_rate_is_the_steady_torque_balance():
+    # (N K_t/R_m)(k_a u - N K_b w) = b0 w with A.12's constants: N 6, K_t = K_b 0.045, R_m 2, k_a 2.4, b0 2e-3
+    from afc_hil.bench.report import rig_volts_per_base_rate
+
+    motor_gain, emf = 6 * 0.045 / 2.0, 6 * 0.045
+    assert rig_volts_per_base_rate() == pytest.approx((2e-3 / motor_gain + emf) / 2.4, rel=1e-12)

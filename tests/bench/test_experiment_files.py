@@ -138,3 +138,24 @@ def test_adaptive_pendulum_files_use_the_lab_column_in_implementation_only(stem)
     lab, sim = make_controller(exp, "implementation").params, make_controller(exp, "ideal").params
     assert lab == type(lab).implementation_defaults()
     assert sim == type(sim)() and sim != lab
+
+
+def test_variants_change_only_what_they_name():
+    # the static-tilt alternative turns the pendulum encoder's upright by STATIC_TILT_RAD in implementation only;
+    # a controller variant goes over [controller.conditions.implementation] too
+    import math
+
+    from afc_hil.bench.experiment import make_controller
+    from afc_hil.bench.sweep import STATIC_TILT_RAD, with_variant
+
+    exp = load_experiment(ROOT / "experiments" / "p97_rip_iafc_known.toml")
+    tilted = with_variant(exp, "static_tilt")
+    sensors = {s.name: s for s in tilted.condition("implementation").sensors}
+    assert sensors["pend_angle"].instruments[0]["start_reading"] == pytest.approx(math.pi + STATIC_TILT_RAD)
+    assert tilted.condition("ideal") == exp.condition("ideal")
+    assert make_controller(tilted, "implementation").params == make_controller(exp, "implementation").params
+    prior = with_variant(load_experiment(ROOT / "experiments" / "p97_rip_iafc.toml"), "identified_prior")
+    lab = make_controller(prior, "implementation").params
+    assert lab.prior.a2 == 49.1 and lab.w_alpha == 2.0  # the lab column kept, the prior replaced
+    fl = with_variant(load_experiment(ROOT / "experiments" / "p97_rip_fl.toml"), "catch_0.6")
+    assert make_controller(fl, "ideal").params.supervisor.theta_sw_rad == 0.6

@@ -37,3 +37,14 @@ def test_review_refuses_what_is_not_a_session(tmp_path, capsys):
     junk.write_text("hello")
     assert main(["review", str(junk)]) == 2
     assert "junk.mcap is not a readable MCAP session" in capsys.readouterr().err
+
+
+def test_figure_axes_carry_the_variables_tables_units():
+    from afc_hil.bench.figures import FIGURE_STYLES, PlantLabels
+
+    ball = PlantLabels.of("BallBeam")
+    assert ball.label("ball_velocity") == "ball_velocity (m/s)" and ball.label(ball.input_name) == "beam_angle_ref (rad)"
+    assert PlantLabels.of("TankProcess").label("voltage") == "voltage (V)"
+    assert PlantLabels.of("CartPole").label("force") == "force (N)"
+    assert PlantLabels.of("NoSuchPlant").label("x") == "x"
+    assert FIGURE_STYLES.get("BallBeam").measured == ("ball_diode",)
