@@ -42,10 +42,12 @@ class SweepSpec:
 
 #: The sweeps: how strong must the bolts' rattle or the tip load be before a design fails
 #: (models.md A.11–A.12 found the LQR more robust than [P97] did). Levels start at the
-#: variables table's defaults (bolt_wobble_rms 4 mm, tip_mass 0.1 kg) [proposed].
+#: variables table's defaults (bolt_wobble_rms 4 mm, tip_mass 0.1 kg) [proposed]; the tip
+#: mass stops at 0.2 kg, where the swing-up catches late and every design loses it, and from
+#: 0.4 kg it never catches.
 SWEEPS: tuple[SweepSpec, ...] = (
     SweepSpec("RotaryPendulum", BOLTS, "bolt_wobble_rms", "m", (0.004, 0.01, 0.02, 0.04)),
-    SweepSpec("RotaryPendulum", WATER, "tip_mass", "kg", (0.1, 0.2, 0.4, 0.8)),
+    SweepSpec("RotaryPendulum", WATER, "tip_mass", "kg", (0.1, 0.12, 0.15, 0.2)),
 )
 
 #: Columns of the per-plant comparison table, by plant; others get ``DEFAULT_COLUMNS``.
@@ -189,6 +191,13 @@ def _fails(m: Mapping[str, float]) -> bool:
     return not m.get("balanced", False) or m.get("saturated_fraction", 0.0) > 0.05
 
 
+def _sweep_status(m: Mapping[str, float]) -> str:
+    """"not caught" (the swing-up never handed over), "fails" or "keeps balance"."""
+    if math.isnan(m.get("caught_at", math.nan)):
+        return "not caught"
+    return "fails" if _fails(m) else "keeps balance"
+
+
 def _sweep_section(doc: Doc, results: Sequence[JobResult]) -> None:
     for sweep in SWEEPS:
         runs = [r for r in results if dict(r.job.disturbance_params).get(sweep.parameter) is not None
@@ -200,8 +209,7 @@ def _sweep_section(doc: Doc, results: Sequence[JobResult]) -> None:
         cell = {(r.controller, dict(r.job.disturbance_params)[sweep.parameter]): r.metrics for r in runs}
         rows, lines = [], []
         for c in controllers:
-            rows.append([c] + [("keeps balance" if not _fails(cell[(c, x)]) else "fails") if (c, x) in cell else "—"
-                               for x in sweep.levels])
+            rows.append([c] + [_sweep_status(cell[(c, x)]) if (c, x) in cell else "—" for x in sweep.levels])
             failing = [x for x in sweep.levels if (c, x) in cell and _fails(cell[(c, x)])]
             lines.append(f"{c}: " + (f"first fails at {sweep.parameter} = {failing[0]:g} {sweep.unit}" if failing
                                      else f"keeps balance up to {max(sweep.levels):g} {sweep.unit}"))
