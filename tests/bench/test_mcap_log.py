@@ -145,3 +145,101 @@ def test_bad_input_is_named(tmp_path):
         read_session(tmp_path / "junk.mcap")
     with pytest.raises(SessionFileError, match="cannot open session"):
         read_session(tmp_path / "missing.mcap")
+
+
+# ----------------------------------------------------------------------------- the writer's internals
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+from mcap.exceptions import McapError  # noqa: E402
+from mcap.records import Chunk  # noqa: E402
+from mcap.stream_reader import StreamReader  # noqa: E402
+from mcap.writer import CompressionType, Writer  # noqa: E402
+
+from afc_hil.bench.mcap_log import _ChannelCodec, _McapFile  # noqa: E402
+
+
+def _same_calls(writer, finish: bool) -> bytes:
+    """One sequence of writer calls (metadata, schemas, channels, messages over many chunks)."""
+    writer.start(profile="", library="afc-hil test")
+    writer.add_metadata("afc_hil.session", {"plant": "CartPole", "period_s": "0.01"})
+    ids = [writer.register_channel(f"/c{i}", "json", writer.register_schema(f"/c{i}", "jsonschema", b'{"a":%d}' % i))
+           for i in range(3)]
+    for k in range(700):
+        cid = ids[k % 3] if k % 7 else ids[0]  # uneven channel use; a late first message on /c2
+        data = b'{"t":%d,"x":"%s"}' % (k, b"y" * (k % 37))
+        writer.add_message(cid, 10_000_000 * (k // 3) + (k % 5), data, 10_000_000 * (k // 3), k // 3)
+    (writer.finish if finish else writer.flush)()
+    return writer._test_stream.getvalue()
+
+
+@pytest.mark.parametrize("compression", [CompressionType.ZSTD, CompressionType.LZ4, CompressionType.NONE])
+@pytest.mark.parametrize("finish", [True, False])
+def test_session_file_writer_writes_the_bytes_of_the_mcap_library_writer(compression, finish):
+    import io
+
+    ours, theirs = io.BytesIO(), io.BytesIO()
+    a, b = _McapFile(ours, 4096, compression), Writer(theirs, chunk_size=4096, compression=compression)
+    a._test_stream, b._test_stream = ours, theirs
+    written = _same_calls(a, finish)
+    assert written == _same_calls(b, finish)
+    chunks = []
+    try:
+        for record in StreamReader(io.BytesIO(written), emit_chunks=True).records:
+            chunks += [record] if isinstance(record, Chunk) else []
+    except McapError:  # flush() leaves no footer: the stream ends after the last chunk
+        assert not finish
+    assert len(chunks) >= 4  # several chunks closed by size, and the last one
+
+
+_FIELD_VALUES = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True), st.integers(-2**40, 2**40), st.booleans(),
+    st.text(max_size=6), st.floats(allow_nan=False, allow_infinity=False).map(np.float64),
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.tuples(st.floats(0, 1e4), st.lists(_FIELD_VALUES, min_size=3, max_size=3)), min_size=1, max_size=4))
+def test_row_template_writes_the_bytes_of_the_general_encoder(ticks):
+    codec = _ChannelCodec.of(("u", "mode", "e"))
+    for t, row in ticks:  # the template is typed from the first row; later rows may differ
+        assert codec.encode_row(t, tuple(row)) == codec.encode(t, dict(zip(codec.fields, row)))
+
+
+def test_row_template_takes_finite_floats_and_strings_itself():
+    codec = _ChannelCodec.of(("u", "mode"))
+    assert codec.encode_row(0.25, (1e-7, 'sw"ing')) == b'{"t":0.25,"u":1e-07,"mode":"sw\\"ing"}'
+    assert codec.rows.encode(0.25, (-0.0, "run")) == b'{"t":0.25,"u":-0.0,"mode":"run"}'
+    assert codec.rows.encode(0.25, (np.nan, "run")) is None  # left to the general path: null
+    assert codec.encode_row(0.25, (np.nan, "run")) == b'{"t":0.25,"u":null,"mode":"run"}'
+
+
+def test_rows_through_the_writer_process_match_the_recorder(tmp_path):
+    path = tmp_path / "rows.mcap"
+    writer, recorder = McapSessionWriter(path, chunk_seconds=0.2), Recorder()
+    fields = {"/plant/state": ("y", "v"), "/control": ("u", "mode"), "/empty": ()}
+    for obs in (writer, recorder):
+        obs.start({"period_s": "0.01"}, fields)
+    for k in range(333):
+        y = np.nan if k == 17 else np.cos(k / 9.0)
+        rows = ((y, -np.inf if k == 40 else k / 3.0), (np.sin(k / 7.0), "balance" if k > 99 else "swing_up"), ())
+        writer.record_rows(k * 0.01, rows)
+        recorder.record_rows(k * 0.01, rows)
+    writer.finish()
+    back, status = read_session_status(path)
+    assert status.complete and status.ticks == 333
+    expected = recorder.data()
+    assert expected.channel("/plant/state")["v"][40] == -np.inf
+    expected.channel("/plant/state")["v"][40] = np.nan  # JSON has no inf: written as null, read as NaN
+    _assert_same(expected, back)
+    assert np.isnan(back.channel("/plant/state")["y"][17])
+
+
+def test_a_writer_process_failure_names_the_file(tmp_path):
+    path = tmp_path / "bad.mcap"
+    writer = McapSessionWriter(path)
+    writer.start({"period_s": "0.01"}, {"/a": ("x",)})
+    writer.record(0.0, {"/a": {"x": 1.0}})
+    writer.record(0.01, {"/a": {"x": object()}})  # neither JSON nor a number
+    with pytest.raises(SessionFileError, match=r"bad\.mcap: writing the session failed: TypeError"):
+        writer.finish()
