@@ -105,18 +105,18 @@ class FmuPlant:
     def step(self, u: float, dt: float) -> None:
         """Hold ``u`` on the input and advance ``dt`` seconds from the current time."""
         self._u[0] = u
-        if self._set_real_fn(*self._set_u_args) > _OK_OR_WARNING:
+        if self._step_set_u(*self._set_u_args) > _OK_OR_WARNING:
             raise PlantError(f"{self.spec.name} (FMI {self.fmi_version}): setting {self._input} = {u!r} "
                              f"failed: {self._log.take()}")
-        if self._do_step_fn(self._c, self._time, dt, *self._step_tail) > _OK_OR_WARNING:
+        if self._step_do(self._c_ptr, _c_double(self._time), _c_double(dt), *self._step_tail) > _OK_OR_WARNING:
             raise PlantError(f"{self.spec.name} (FMI {self.fmi_version}): doStep(t = {self._time!r}, "
                              f"h = {dt!r}) failed: {self._log.take()}")
         self._time = self._time + dt
 
     def outputs(self) -> tuple[float, ...]:
         """The outputs in ``spec.output_names`` order."""
-        self._check(self._get_real_fn(*self._get_out_args), "get outputs")
-        return tuple(self._out)
+        self._check(self._step_get(*self._get_out_args), "get outputs")
+        return tuple(self._out[:])
 
     def close(self) -> None:
         """Terminate and free the instance, unload the library, delete the unpacked files."""
@@ -162,6 +162,8 @@ class FmuPlant:
         self._set_int_fn = getattr(dll, "fmi2SetInteger" if p == "fmi2" else "fmi3SetInt32")
         self._do_step_fn = getattr(dll, f"{p}DoStep")
         self._reset_fn = getattr(dll, f"{p}Reset")
+        self._step_set_u, self._step_do, self._step_get = map(_bare, (self._set_real_fn, self._do_step_fn,
+                                                                      self._get_real_fn))
         self._input = self.spec.input_names[0]
         self._u_vr = (ctypes.c_uint32 * 1)(self.spec.variable(self._input).value_reference)
         self._u = (ctypes.c_double * 1)()
@@ -208,10 +210,12 @@ class FmuPlant:
     # --- values --------------------------------------------------------------------------
     def _bind_instance(self) -> None:
         """Argument tuples of the per-step C calls, once the instance exists."""
-        n_extra = (1,) if self.fmi_version == 3 else ()
-        self._set_u_args = (self._c, self._u_vr, 1, self._u, *n_extra)
-        self._get_out_args = (self._c, self._out_vrs, self._n_out, self._out, *((self._n_out,) if n_extra else ()))
-        self._step_tail = (1,) if self.fmi_version == 2 else (True, *self._flag_ptrs)
+        fmi3 = self.fmi_version == 3
+        one, n_out = ctypes.c_size_t(1), ctypes.c_size_t(self._n_out)
+        self._c_ptr = ctypes.c_void_p(self._c)
+        self._set_u_args = (self._c_ptr, self._u_vr, one, self._u, *((one,) if fmi3 else ()))
+        self._get_out_args = (self._c_ptr, self._out_vrs, n_out, self._out, *((n_out,) if fmi3 else ()))
+        self._step_tail = (ctypes.c_bool(True), *self._flag_ptrs) if fmi3 else (ctypes.c_int(1),)
 
     def _named_values(self, params: ParameterValues) -> dict[str, float | int]:
         known = self.spec.parameter_defaults
@@ -242,9 +246,27 @@ class FmuPlant:
             raise PlantError(f"{self.spec.name} (FMI {self.fmi_version}): {what} failed: {self._log.take()}")
 
 
+def _bare(function):
+    """The same C function as a bare prototype returning int, without ``argtypes``: a call
+    passes its ctypes arguments as they are, with no per-argument conversion (about 1 µs less
+    per step than fmpy's typed functions). Only for the per-step calls, whose arguments are
+    ctypes objects made once."""
+    return ctypes.CFUNCTYPE(ctypes.c_int)(ctypes.cast(function, ctypes.c_void_p).value)
+
+
+def _c_double(value: float) -> ctypes.c_double:
+    """``value`` as a C double (TypeError naming it if it is not a number)."""
+    return ctypes.c_double(value)
+
+
+def _needed(name: str) -> bool:
+    """The files an importer needs: not the C sources or the documentation."""
+    return not name.startswith(("sources/", "documentation/"))
+
+
 def _extract(path: Path) -> str:
     try:
-        return fmpy.extract(str(path))
+        return fmpy.extract(str(path), include=_needed)
     except (zipfile.BadZipFile, OSError) as exc:
         raise FmuFileError(f"{path}: cannot unpack the FMU: {exc}") from exc
 
