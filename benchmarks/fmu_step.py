@@ -1,8 +1,9 @@
 """Microseconds per 10 ms plant step (ten 1 ms RK4 substeps), printed as JSON.
 
-For every FMU in fmus/*/ and FMI version: the bare doStep through fmpy's loaded library
-(ctypes buffers allocated once), and the back end's whole ``step`` (setReal + doStep); for
-every Python emulator: ``step``. Targets (docs/fmus.md): FMI 2 doStep <= 3 us, Python <= 100 us.
+For every FMU in fmus/*/ and FMI version: the bare doStep through the back end's own C
+prototype (ctypes buffers allocated once), and the back end's whole ``step`` (setReal +
+doStep); for every Python emulator: ``step``, and the pendulum rig with the bolts (two PRNG
+draws per substep). Targets (docs/fmus.md): FMI 2 doStep <= 3 us, Python <= 100 us.
 
     .venv/bin/python benchmarks/fmu_step.py [--steps N]
 """
@@ -10,6 +11,7 @@ every Python emulator: ``step``. Targets (docs/fmus.md): FMI 2 doStep <= 3 us, P
 from __future__ import annotations
 
 import argparse
+import ctypes
 import json
 import time
 
@@ -38,11 +40,12 @@ def bench_fmu(name: str, version: int, n: int) -> dict:
     plant = FmuPlant(name, version, path)
     plant.reset({"substep": SUBSTEP})
     u = plant.spec.variable(plant.spec.input_names[0]).start
-    do_step, c, tail = plant._do_step_fn, plant._c, plant._step_tail
+    do_step, c, tail = plant._step_do, plant._c_ptr, plant._step_tail  # the back end's own per-step call
     clock = [0.0]
+    dt = ctypes.c_double(DT)
 
     def bare() -> None:
-        do_step(c, clock[0], DT, *tail)
+        do_step(c, ctypes.c_double(clock[0]), dt, *tail)
         clock[0] += DT
 
     bare_us = per_call_us(bare, n)
@@ -52,9 +55,9 @@ def bench_fmu(name: str, version: int, n: int) -> dict:
     return {"doStep_us": round(bare_us, 3), "step_us": round(step_us, 3)}
 
 
-def bench_python(name: str, n: int) -> float:
+def bench_python(name: str, n: int, params: dict | None = None) -> float:
     plant = make_plant(name, backend="python")
-    plant.reset({"substep": SUBSTEP})
+    plant.reset({"substep": SUBSTEP, **(params or {})})
     u = plant.spec.variable(plant.spec.input_names[0]).start
     return round(per_call_us(lambda: plant.step(u, DT), n), 3)
 
@@ -74,6 +77,9 @@ def main() -> None:
             result["python_step_us"][name] = bench_python(name, max(1, args.steps // 10))
         except KeyError as exc:  # no Python model registered under this name
             result["python_step_us"][name] = {"error": str(exc)}
+    # the rig with the bolts: two PRNG draws per substep (models.md A.12)
+    result["python_step_us"]["RotaryPendulum_rig_bolts"] = bench_python(
+        "RotaryPendulum", max(1, args.steps // 10), {"model": 2, "disturbance": 1, "seed": 7})
     print(json.dumps(result, indent=2))
 
 

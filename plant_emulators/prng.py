@@ -18,7 +18,10 @@ to the last bit too.
 
 from __future__ import annotations
 
-import math
+from math import cos as _cos
+from math import log as _log
+from math import sin as _sin
+from math import sqrt as _sqrt
 
 _MASK64 = 0xFFFFFFFFFFFFFFFF
 _TWO_POW_MINUS_53 = 2.0**-53  # 0x1.0p-53
@@ -38,10 +41,6 @@ def splitmix64(state: int) -> tuple[int, int]:
     return state, z ^ (z >> 31)
 
 
-def _rotl(x: int, k: int) -> int:
-    return ((x << k) & _MASK64) | (x >> (64 - k))
-
-
 class Xoshiro256:
     """xoshiro256** with uniform and Box–Muller normal draws (see the module docstring).
 
@@ -54,9 +53,18 @@ class Xoshiro256:
     ----------
     s : list[int]
         The four 64-bit state words (settable, e.g. to check published reference outputs).
+
+    Notes
+    -----
+    The hot methods are written out for speed, with the same arithmetic mod 2**64 as
+    ``prng.h``: the state lives in four slots, ``next``, ``uniform`` and ``normal`` each
+    carry the update inline (no call per draw), and a mask is taken only where bits above
+    64 could reach the low 64 (before a right shift, and on the stored words). The low 64
+    bits of a product depend only on the low 64 bits of its factors, so ``rotl(x, 7) * 9``
+    needs one mask, after the product.
     """
 
-    __slots__ = ("s", "_spare", "_has_spare")
+    __slots__ = ("_s0", "_s1", "_s2", "_s3", "_spare", "_has_spare")
 
     def __init__(self, seed: int = 0) -> None:
         self.seed(seed)
@@ -75,37 +83,56 @@ class Xoshiro256:
         words = [int(w) & _MASK64 for w in words]
         if len(words) != 4 or not any(words):
             raise ValueError(f"xoshiro256** needs four 64-bit words, not all zero; got {words!r}")
-        self.s = words
+        self._s0, self._s1, self._s2, self._s3 = words
         self._has_spare = False
         self._spare = 0.0
 
+    @property
+    def s(self) -> list[int]:
+        return [self._s0, self._s1, self._s2, self._s3]
+
+    @s.setter
+    def s(self, words) -> None:
+        self.set_state(words)
+
     def next(self) -> int:
-        """The next 64-bit output: rotl(s1 * 5, 7) * 9, then the xoshiro256 state update."""
-        s0, s1, s2, s3 = self.s
-        result = (_rotl((s1 * 5) & _MASK64, 7) * 9) & _MASK64
-        t = (s1 << 17) & _MASK64
+        """The next 64-bit output: rotl(s1 * 5, 7) * 9, then the xoshiro256 state update
+
+        t = s1 << 17; s2 ^= s0; s3 ^= s1; s1 ^= s2; s0 ^= s3; s2 ^= t; s3 = rotl(s3, 45).
+        """
+        s0, s1, s2, s3 = self._s0, self._s1, self._s2, self._s3
+        x = (s1 * 5) & _MASK64
         s2 ^= s0
         s3 ^= s1
-        s1 ^= s2
-        s0 ^= s3
-        s2 ^= t
-        s3 = _rotl(s3, 45)
-        self.s = [s0, s1, s2, s3]
-        return result
+        self._s0 = s0 ^ s3
+        self._s1 = s1 ^ s2
+        self._s2 = (s2 ^ (s1 << 17)) & _MASK64
+        self._s3 = ((s3 << 45) & _MASK64) | (s3 >> 19)
+        return (((x << 7) | (x >> 57)) * 9) & _MASK64
 
     def uniform(self) -> float:
-        """A double in [0, 1): (next() >> 11) * 2**-53."""
-        return (self.next() >> 11) * _TWO_POW_MINUS_53
+        """A double in [0, 1): (next() >> 11) * 2**-53 (``next`` written out)."""
+        s0, s1, s2, s3 = self._s0, self._s1, self._s2, self._s3
+        x = (s1 * 5) & _MASK64
+        s2 ^= s0
+        s3 ^= s1
+        self._s0 = s0 ^ s3
+        self._s1 = s1 ^ s2
+        self._s2 = (s2 ^ (s1 << 17)) & _MASK64
+        self._s3 = ((s3 << 45) & _MASK64) | (s3 >> 19)
+        return ((((x << 7) | (x >> 57)) * 9 & _MASK64) >> 11) * _TWO_POW_MINUS_53
 
     def normal(self) -> float:
-        """A standard normal draw, Box–Muller in pairs (cosine first, then the cached sine)."""
+        """A standard normal draw, Box–Muller in pairs (cosine first, then the cached sine):
+        z0 = sqrt(-2 ln u1) cos(2 pi u2), z1 = sqrt(-2 ln u1) sin(2 pi u2),
+        u1 = 1 - uniform(), u2 = uniform()."""
         if self._has_spare:
             self._has_spare = False
             return self._spare
         u1 = 1.0 - self.uniform()
         u2 = self.uniform()
-        radius = math.sqrt(-2.0 * math.log(u1))
+        radius = _sqrt(-2.0 * _log(u1))
         angle = _TWO_PI * u2
-        self._spare = radius * math.sin(angle)
+        self._spare = radius * _sin(angle)
         self._has_spare = True
-        return radius * math.cos(angle)
+        return radius * _cos(angle)

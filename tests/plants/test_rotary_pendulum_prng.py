@@ -8,6 +8,8 @@ import subprocess
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from plant_emulators.variables import FMU_SOURCE_DIR
 from plant_emulators.prng import Xoshiro256, splitmix64
@@ -88,3 +90,33 @@ def test_c_twin_draws_the_same_bits(tmp_path, seed):
     expected += [g.normal().hex() for _ in range(301)]
     c_values = lines[:300] + [float.fromhex(v).hex() for v in lines[300:]]
     assert c_values == expected
+
+
+def _textbook_next(s: list[int]) -> int:
+    """xoshiro256** 1.0 line by line as in Vigna's xoshiro256starstar.c (state updated in place)."""
+    mask = 2**64 - 1
+
+    def rotl(x: int, k: int) -> int:
+        return ((x << k) | (x >> (64 - k))) & mask
+
+    result = (rotl((s[1] * 5) & mask, 7) * 9) & mask
+    t = (s[1] << 17) & mask
+    s[2] ^= s[0]
+    s[3] ^= s[1]
+    s[1] ^= s[2]
+    s[0] ^= s[3]
+    s[2] ^= t
+    s[3] = rotl(s[3], 45)
+    return result
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.integers(0, 2**64 - 1), min_size=4, max_size=4).filter(any))
+def test_written_out_draws_equal_the_textbook_algorithm_from_any_state(words):
+    g = Xoshiro256()
+    g.set_state(words)
+    state = list(words)
+    outputs = [_textbook_next(state) for _ in range(40)]
+    assert [g.next() for _ in range(20)] == outputs[:20]
+    assert [g.uniform() for _ in range(20)] == [(o >> 11) * 2.0**-53 for o in outputs[20:]]
+    assert g.s == state
