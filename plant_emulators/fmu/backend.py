@@ -254,9 +254,8 @@ def _bare(function):
     return ctypes.CFUNCTYPE(ctypes.c_int)(ctypes.cast(function, ctypes.c_void_p).value)
 
 
-def _c_double(value: float) -> ctypes.c_double:
-    """``value`` as a C double (TypeError naming it if it is not a number)."""
-    return ctypes.c_double(value)
+#: ``value`` as a C double for the bare prototypes (TypeError if it is not a number).
+_c_double = ctypes.c_double
 
 
 def _needed(name: str) -> bool:

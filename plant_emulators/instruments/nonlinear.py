@@ -25,7 +25,10 @@ class Saturation(Instrument):
         self._require(self.lo < self.hi, f"lo must be < hi, got lo = {self.lo}, hi = {self.hi}")
 
     def __call__(self, value: float, t: float) -> float:
-        return min(max(value, self.lo), self.hi)
+        # min(max(u, lo), hi) written as comparisons: the same value (NaN and signed zeros
+        # included), without two builtin calls per sample
+        lo, hi = self.lo, self.hi
+        return lo if value < lo else hi if value > hi else value
 
 
 @register_instrument("dead_zone")

@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from plant_emulators.instruments import InstrumentError, build_instrument, instrument_rng
 
@@ -124,3 +126,12 @@ def test_float_bobbing_amplitude_grows_with_the_surface_speed():
 def test_bad_configuration_names_what_is_wrong(config, message):
     with pytest.raises(InstrumentError, match=message):
         build_instrument(config)
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.floats(allow_nan=True, allow_infinity=True) | st.sampled_from([0.0, -0.0, -5.0, 5.0]),
+       st.sampled_from([(-5.0, 5.0), (0.0, 1.0), (-0.0, 3.0), (-math.inf, 0.0), (-1.0, math.inf)]))
+def test_saturation_is_min_of_max_bit_for_bit(u, bounds):
+    lo, hi = bounds
+    got, want = _make("saturation", lo=lo, hi=hi)(u, 0.0), min(max(u, lo), hi)
+    assert (math.isnan(got) and math.isnan(want)) or (got == want and math.copysign(1, got) == math.copysign(1, want))
