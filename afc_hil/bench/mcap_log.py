@@ -47,7 +47,7 @@ from mcap.data_stream import RecordBuilder
 from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.records import (
-    Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Message, MessageIndex, Metadata, MetadataIndex, Schema,
+    Channel, Chunk, ChunkIndex, DataEnd, Footer, Header, Message, Metadata, MetadataIndex, Schema,
     Statistics, SummaryOffset,
 )
 from mcap.stream_reader import StreamReader
@@ -344,14 +344,21 @@ class _SessionSink:
         return cid
 
 
-_FRAME = struct.Struct("<I")  # length of the pickled batch that follows; 0 = finish
+_FRAME = struct.Struct("<I")  # length of the serialized batch that follows; 0 = finish
+
+
+def _frame(batch: list) -> bytes:
+    """A batch as a frame: its length, then the pickled batch. (Not marshal: it would write a
+    numpy scalar, which has the buffer interface, as bytes without a word.)"""
+    data = pickle.dumps(batch, protocol=pickle.HIGHEST_PROTOCOL)
+    return _FRAME.pack(len(data)) + data
 
 
 class _WriterProcess:
     """A forked child that owns the session file; the run's process only sends it batches.
 
-    Protocol on the pipe: frames of a 4-byte little-endian length and a pickled list of
-    ``(t, rows or messages)``; a zero length asks for the summary and footer. The child
+    Protocol on the pipe: frames of a 4-byte little-endian length and a serialized list of
+    ``(t, rows or messages)`` (:func:`_frame`); a zero length asks for the summary and footer. The child
     answers on a second pipe with ``b"ok"`` or the error that stopped it. If the pipe closes
     without the zero frame (the run's process was killed), the child writes out the chunk in
     progress and exits, leaving a file without footer that :func:`read_session` recovers.
@@ -360,6 +367,11 @@ class _WriterProcess:
     def __init__(self, pid: int, to_child: int, from_child: int) -> None:
         self.pid, self._to_child, self._from_child = pid, to_child, from_child
         self._broken = False
+        self.exit_status: int | None = None
+        # Reaps the child whenever it exits (it blocks in waitpid, holding no lock), so the
+        # run never waits for the kernel to tear down the child's memory.
+        self._reaper = threading.Thread(target=self._reap, name="mcap-writer-reaper", daemon=True)
+        self._reaper.start()
 
     @classmethod
     def fork(cls, sink: _SessionSink) -> "_WriterProcess":
@@ -383,24 +395,22 @@ class _WriterProcess:
         """Send one batch; if the child has died, keep going (finish() reports why)."""
         if self._broken:
             return
-        data = pickle.dumps(batch, protocol=pickle.HIGHEST_PROTOCOL)
-        self._write(_FRAME.pack(len(data)) + data)
+        self._write(_frame(batch))
 
     def finish(self) -> str:
-        """Ask for the footer and wait for the child's answer; ``""`` or what went wrong.
-
-        The answer comes once the file is closed; a child that answered ``ok`` is left to a
-        thread to reap, so the run does not wait for the kernel to tear down its memory.
-        """
+        """Ask for the footer and wait for the child's answer (given once the file is closed);
+        ``""`` or what went wrong."""
         self._write(_FRAME.pack(0))
         os.close(self._to_child)
         with open(self._from_child, "rb") as answer:
             text = answer.read().decode("utf-8", "replace")
         if text == "ok":
-            threading.Thread(target=os.waitpid, args=(self.pid, 0), name="mcap-writer-reaper", daemon=True).start()
             return ""
-        _, status = os.waitpid(self.pid, 0)
-        return text or f"the writer process exited with status {status}"
+        self._reaper.join()
+        return text or f"the writer process exited with status {self.exit_status}"
+
+    def _reap(self) -> None:
+        self.exit_status = os.waitpid(self.pid, 0)[1]
 
     def _write(self, frame: bytes) -> None:
         view = memoryview(frame)
@@ -521,8 +531,8 @@ class _McapFile:
         self._n_messages += 1
         index = self._index.get(channel_id)
         if index is None:
-            index = self._index[channel_id] = MessageIndex(channel_id=channel_id, records=[])
-        index.records.append((log_time, self._size))
+            index = self._index[channel_id] = []
+        index += (log_time, self._size)
         self._parts.append(_MESSAGE_HEAD.pack(Opcode.MESSAGE, 22 + len(data), channel_id, sequence, log_time,
                                               publish_time))
         self._parts.append(data)
@@ -563,7 +573,7 @@ class _McapFile:
     def _new_chunk(self) -> None:
         self._parts: list[bytes] = []
         self._size = 0
-        self._index: dict[int, MessageIndex] = {}
+        self._index: dict[int, list[int]] = {}  # channel -> log_time, offset, log_time, offset, ...
         self._n_messages = self._start_time = self._end_time = 0
 
     def _add_to_chunk(self, record) -> None:
@@ -586,11 +596,12 @@ class _McapFile:
         chunk_start = self._stream.tell()
         chunk_length = self._write(chunk)
         index_start = self._stream.tell()
-        builder, index_offsets = RecordBuilder(), {}
-        for channel_id, index in self._index.items():
-            index_offsets[channel_id] = index_start + builder.count
-            index.write(builder)
-        self._stream.write(builder.end())
+        records = [_message_index(channel_id, index) for channel_id, index in self._index.items()]
+        index_offsets, offset = {}, index_start
+        for channel_id, record in zip(self._index, records):
+            index_offsets[channel_id] = offset
+            offset += len(record)
+        self._stream.write(b"".join(records))
         self._chunk_indexes.append(ChunkIndex(
             message_start_time=chunk.message_start_time, message_end_time=chunk.message_end_time,
             chunk_start_offset=chunk_start, chunk_length=chunk_length, message_index_offsets=index_offsets,
@@ -605,6 +616,13 @@ class _McapFile:
         data = builder.end()
         self._stream.write(data)
         return len(data)
+
+
+def _message_index(channel_id: int, entries: list[int]) -> bytes:
+    """A message index record (``mcap.records.MessageIndex.write``'s bytes) from the flat
+    list ``[log_time, offset, log_time, offset, ...]``, packed in one call."""
+    body = struct.pack(f"<HI{len(entries)}Q", channel_id, 8 * len(entries), *entries)
+    return struct.pack("<BQ", Opcode.MESSAGE_INDEX, len(body)) + body
 
 
 def _compress(data: bytes, compression: CompressionType) -> tuple[bytes, str]:
