@@ -3,12 +3,16 @@ included) with MCAP logging on and off, against fmpy's own open-loop ``simulate_
 same FMU at the same communication step (0.01 s) with a tabulated input. Prints JSON.
 
 Targets (the bench issue): >= 200x real time with logging on; closed loop <= 3x the cost of
-fmpy's open-loop stepping. Run: ``nice .venv/bin/python benchmarks/cosim_speed.py``.
+fmpy's open-loop stepping. The logging-on run includes forking the MCAP writer process and
+waiting for it to close the file; that process encodes on the second core, so the figures hold
+for an idle machine (the JSON gives the load average). Run:
+``nice .venv/bin/python benchmarks/cosim_speed.py``.
 """
 
 from __future__ import annotations
 
 import json
+import os
 import tempfile
 import time
 from pathlib import Path
@@ -21,7 +25,7 @@ from afc_hil.bench.mcap_log import McapSessionWriter
 from afc_hil.bench.runner import run_experiment
 
 EXPERIMENT = Path(__file__).resolve().parents[1] / "experiments" / "p97_rip_iafc_known.toml"
-REPEATS = 3
+REPEATS = 5
 
 
 def _best(fn) -> tuple[float, object]:
@@ -54,6 +58,7 @@ def main() -> None:
         "real_time_factor_fmpy_open_loop": duration / t_fmpy,
         "ratio_closed_loop_logging_on_over_simulate_fmu": t_on / t_fmpy,
         "mcap_bytes": mcap_bytes, "repeats_best_of": REPEATS,
+        "cpus": os.cpu_count(), "load_average_1min_at_end": os.getloadavg()[0],
         "targets": {"real_time_factor_logging_on": ">= 200", "ratio": "<= 3"},
     }, indent=2))
 

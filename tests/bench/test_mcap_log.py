@@ -243,3 +243,16 @@ def test_a_writer_process_failure_names_the_file(tmp_path):
     writer.record(0.01, {"/a": {"x": object()}})  # neither JSON nor a number
     with pytest.raises(SessionFileError, match=r"bad\.mcap: writing the session failed: TypeError"):
         writer.finish()
+
+
+def test_the_writer_process_is_reaped_after_finish(tmp_path):
+    writer = McapSessionWriter(tmp_path / "r.mcap")
+    writer.start({"period_s": "0.01"}, {"/a": ("x",)})
+    process = writer._process
+    writer.record_rows(0.0, ((1.0,),))
+    writer.finish()
+    process._reaper.join(timeout=10)
+    assert process.exit_status == 0
+    with pytest.raises(ChildProcessError):
+        os.waitpid(process.pid, os.WNOHANG)  # already reaped: no zombie left behind
+    assert read_session(tmp_path / "r.mcap").channel("/a")["x"].tolist() == [1.0]
