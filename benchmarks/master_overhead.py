@@ -1,6 +1,7 @@
 """Time the co-simulation master: 10 s of the pendulum's implementation (1000 ticks), FMU back
-end, recorded to memory. Prints JSON: the loop's time, the plant's share, and the master's
-own per-tick overhead (loop minus plant minus controller).
+end, recorded to memory. Prints JSON: the loop's time, the plant's share, the controller's
+(``update`` and ``diagnostics``), and the master's own per-tick overhead (the rest, including
+the instruments, the reference and the recorder; each timed call adds ~0.3 us of its own).
 
     .venv/bin/python benchmarks/master_overhead.py [--backend fmu2] [--repeat 5]
 """
@@ -44,13 +45,15 @@ def measure(backend: str, file: str, conditions: str) -> dict:
     controller = make_controller(exp, conditions)
     loop = _loop(exp, cond, dist, plant, controller, exp.duration, exp.seed)
     step, outputs, ctrl = Timed(plant, "step"), Timed(plant, "outputs"), Timed(controller, "update")
+    diag = Timed(controller, "diagnostics")
     t0 = time.perf_counter()
     run_loop(loop, [Recorder()], {})
     total = time.perf_counter() - t0
     plant.close()
-    master = total - step.total - outputs.total - ctrl.total
+    master = total - step.total - outputs.total - ctrl.total - diag.total
     return {"loop_s": total, "plant_s": step.total + outputs.total, "controller_s": ctrl.total,
-            "master_s": master, "ticks": loop.n_ticks, "master_us_per_tick": 1e6 * master / loop.n_ticks}
+            "controller_diagnostics_s": diag.total, "master_s": master, "ticks": loop.n_ticks,
+            "master_us_per_tick": 1e6 * master / loop.n_ticks}
 
 
 def main() -> None:
