@@ -256,3 +256,34 @@ def test_the_writer_process_is_reaped_after_finish(tmp_path):
     with pytest.raises(ChildProcessError):
         os.waitpid(process.pid, os.WNOHANG)  # already reaped: no zombie left behind
     assert read_session(tmp_path / "r.mcap").channel("/a")["x"].tolist() == [1.0]
+
+
+_DYING_WRITER = textwrap.dedent("""
+    import os, sys
+    from afc_hil.bench.mcap_log import McapSessionWriter
+    w = McapSessionWriter(sys.argv[1], chunk_seconds=10.0)  # one chunk would hold 10 s: none closes by size
+    w.start({"plant": "CartPole", "period_s": "0.01"}, {"/a": ("x",)})
+    for k in range(64):
+        w.record_rows(k * 0.01, ((k * 0.25,),))  # two batches of 32 reach the writer process
+    print(w._process.pid, flush=True)
+    os._exit(0)  # the run's process dies without finish()
+""")
+
+
+def _gone(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0] == "Z"
+    except FileNotFoundError:
+        return True
+
+
+def test_a_writer_whose_run_died_writes_out_its_open_chunk_without_a_footer(tmp_path):
+    path = tmp_path / "orphan.mcap"
+    out = subprocess.run([sys.executable, "-c", _DYING_WRITER, str(path)], capture_output=True, text=True, check=True)
+    pid, deadline = int(out.stdout.split()[0]), time.monotonic() + 20
+    while not _gone(pid) and time.monotonic() < deadline:
+        time.sleep(0.01)
+    back, status = read_session_status(path)
+    assert not status.complete and status.ticks == 64
+    np.testing.assert_array_equal(back.channel("/a")["x"], 0.25 * np.arange(64))
