@@ -109,7 +109,8 @@ class _RowTemplate:
 
     @classmethod
     def of(cls, fields: tuple[str, ...], first: tuple) -> "_RowTemplate":
-        template = '{"t":%s' + "".join(f",{json.dumps(f)}:%s" for f in fields) + "}"
+        keys = (json.dumps(f).replace("%", "%%") for f in fields)  # a '%' in a name is text
+        template = '{"t":%s' + "".join(f",{key}:%s" for key in keys) + "}"
         text = tuple(isinstance(v, str) for v in first)
         numeric = tuple(i for i, is_text in enumerate(text) if not is_text)
         numbers = None if len(numeric) == len(fields) else _values_at(numeric)

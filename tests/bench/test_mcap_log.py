@@ -207,6 +207,9 @@ def test_row_template_writes_the_bytes_of_the_general_encoder(ticks):
 
 
 def test_row_template_takes_finite_floats_and_strings_itself():
+    odd = _ChannelCodec.of(("duty_%", 'say "%s"'))  # '%' and quotes in field names are text
+    assert odd.encode_row(0.5, (0.25, 1.5)) == b'{"t":0.5,"duty_%":0.25,"say \\"%s\\"":1.5}'
+    assert odd.rows.encode(0.5, (0.25, 1.5)) is not None
     codec = _ChannelCodec.of(("u", "mode"))
     assert codec.encode_row(0.25, (1e-7, 'sw"ing')) == b'{"t":0.25,"u":1e-07,"mode":"sw\\"ing"}'
     assert codec.rows.encode(0.25, (-0.0, "run")) == b'{"t":0.25,"u":-0.0,"mode":"run"}'
