@@ -278,7 +278,10 @@ class McapSessionWriter:
             raise SessionFileError(f"{self.path}: writing the session failed: {problem}")
 
     def _send(self, process: "_WriterProcess | None" = None) -> None:
-        (process or self._process).send(self._batch)
+        process = process or self._process
+        if process is None:
+            raise SessionFileError(f"{self.path}: a tick was recorded before start() or after finish()")
+        process.send(self._batch)
         self.ticks_written += len(self._batch)
         self._batch = []
 

@@ -140,6 +140,8 @@ def test_bad_input_is_named(tmp_path):
         McapSessionWriter(tmp_path / "x.mcap", chunk_seconds=0)
     with pytest.raises(SessionFileError, match="metadata values must be strings.*seed"):
         McapSessionWriter(tmp_path / "x.mcap").start({"seed": 3}, {})
+    with pytest.raises(SessionFileError, match="recorded before start"):
+        McapSessionWriter(tmp_path / "x.mcap", chunk_seconds=0.01).record_rows(0.0, ((1.0,),))
     (tmp_path / "junk.mcap").write_bytes(b"not an mcap file at all")
     with pytest.raises(SessionFileError, match="junk.mcap is not a readable MCAP session"):
         read_session(tmp_path / "junk.mcap")
