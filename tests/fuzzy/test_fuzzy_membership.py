@@ -83,7 +83,13 @@ def test_scalar_fast_path_equals_vectorized(x, shoulders):
     p = TriangularPartition([-7.0, -2.5, 0.0, 1.0, 6.0], shoulders=shoulders)
     assert p.grades(x) == tuple(p.grades_array(np.array([x]))[0])
     gp = GaussianPartition([-1.0, 0.0, 2.0], [0.5, 1.0, 2.0])
-    assert gp.grades(x) == pytest.approx(tuple(gp.grades_array(np.array(x))), rel=1e-13, abs=0)
+    # libm's exp and numpy's differ by ulps of the exponent -((x - c)/w)^2, which is large in
+    # the far tails: compare the exponents (log of the grades), relative to their size.
+    for scalar, vector in zip(gp.grades(x), gp.grades_array(np.array(x))):
+        if min(scalar, vector) < 1e-300:  # at underflow, subnormals carry no relative precision
+            assert abs(scalar - vector) < 1e-300
+        else:
+            assert abs(math.log(scalar) - math.log(vector)) <= 1e-13 * max(1.0, abs(math.log(vector)))
 
 
 def test_grades_array_keeps_leading_shape():
