@@ -1,4 +1,5 @@
-"""Microseconds per ``Controller.update`` for every controller in the registry; prints JSON.
+"""Microseconds per ``Controller.update`` and per ``Controller.diagnostics`` (the bench logs
+both every tick) for every controller in the registry; prints JSON.
 
 Each controller is fed plausible, slowly varying sensor values for its plant (the pendulum
 near upright, so that its balancing law runs, not the swing-up) and timed over many ticks
@@ -35,21 +36,28 @@ SENSORS: dict[str, Callable[[int], dict[str, float]]] = {
 
 
 def time_controller(cid: str, ticks: int, repeats: int) -> dict[str, object]:
-    """Best-of-``repeats`` mean microseconds per update over ``ticks`` ticks."""
+    """Best-of-``repeats`` mean microseconds per update, and per diagnostics call after it,
+    over ``ticks`` ticks."""
     cls = CONTROLLERS.get(cid)
     sensors_of = SENSORS[cls.plant]
     sensors = [sensors_of(k) for k in range(ticks)]
     ref = Reference()
-    best = math.inf
+    best = best_diag = math.inf
     for _ in range(repeats):
         controller = cls(period=0.01)
         if hasattr(controller, "phase"):  # the pendulum supervisor: time the balancing law
             controller.phase = "balance"
-        start = time.perf_counter()
+        update_s = diag_s = 0.0
         for k in range(ticks):
+            t0 = time.perf_counter()
             controller.update(k, k * 0.01, sensors[k], ref)
-        best = min(best, (time.perf_counter() - start) / ticks * 1e6)
-    row: dict[str, object] = {"plant": cls.plant, "us_per_update": round(best, 2)}
+            t1 = time.perf_counter()
+            controller.diagnostics()
+            t2 = time.perf_counter()
+            update_s, diag_s = update_s + (t1 - t0), diag_s + (t2 - t1)
+        best, best_diag = min(best, update_s / ticks * 1e6), min(best_diag, diag_s / ticks * 1e6)
+    row: dict[str, object] = {"plant": cls.plant, "us_per_update": round(best, 2),
+                              "us_per_diagnostics": round(best_diag, 2)}
     if cid in TARGET_US:
         row["target_us"] = TARGET_US[cid]
         row["meets_target"] = best <= TARGET_US[cid]

@@ -158,7 +158,8 @@ from mcap.records import Chunk  # noqa: E402
 from mcap.stream_reader import StreamReader  # noqa: E402
 from mcap.writer import CompressionType, Writer  # noqa: E402
 
-from afc_hil.bench.mcap_log import _ChannelCodec, _McapFile  # noqa: E402
+from afc_hil.bench.mcap_encoding import ChannelCodec  # noqa: E402
+from afc_hil.bench.mcap_file import McapFile  # noqa: E402
 
 
 def _same_calls(writer, finish: bool) -> bytes:
@@ -181,7 +182,7 @@ def test_session_file_writer_writes_the_bytes_of_the_mcap_library_writer(compres
     import io
 
     ours, theirs = io.BytesIO(), io.BytesIO()
-    a, b = _McapFile(ours, 4096, compression), Writer(theirs, chunk_size=4096, compression=compression)
+    a, b = McapFile(ours, 4096, compression), Writer(theirs, chunk_size=4096, compression=compression)
     a._test_stream, b._test_stream = ours, theirs
     written = _same_calls(a, finish)
     assert written == _same_calls(b, finish)
@@ -203,16 +204,16 @@ _FIELD_VALUES = st.one_of(
 @settings(max_examples=300, deadline=None)
 @given(st.lists(st.tuples(st.floats(0, 1e4), st.lists(_FIELD_VALUES, min_size=3, max_size=3)), min_size=1, max_size=4))
 def test_row_template_writes_the_bytes_of_the_general_encoder(ticks):
-    codec = _ChannelCodec.of(("u", "mode", "e"))
+    codec = ChannelCodec.of(("u", "mode", "e"))
     for t, row in ticks:  # the template is typed from the first row; later rows may differ
         assert codec.encode_row(t, tuple(row)) == codec.encode(t, dict(zip(codec.fields, row)))
 
 
 def test_row_template_takes_finite_floats_and_strings_itself():
-    odd = _ChannelCodec.of(("duty_%", 'say "%s"'))  # '%' and quotes in field names are text
+    odd = ChannelCodec.of(("duty_%", 'say "%s"'))  # '%' and quotes in field names are text
     assert odd.encode_row(0.5, (0.25, 1.5)) == b'{"t":0.5,"duty_%":0.25,"say \\"%s\\"":1.5}'
     assert odd.rows.encode(0.5, (0.25, 1.5)) is not None
-    codec = _ChannelCodec.of(("u", "mode"))
+    codec = ChannelCodec.of(("u", "mode"))
     assert codec.encode_row(0.25, (1e-7, 'sw"ing')) == b'{"t":0.25,"u":1e-07,"mode":"sw\\"ing"}'
     assert codec.rows.encode(0.25, (-0.0, "run")) == b'{"t":0.25,"u":-0.0,"mode":"run"}'
     assert codec.rows.encode(0.25, (np.nan, "run")) is None  # left to the general path: null
