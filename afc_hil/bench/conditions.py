@@ -135,7 +135,11 @@ class PlantConditions:
     to_reference_units : Callable[[float], float]
         Maps the true output to the reference's units (wrap, diode units).
     settling_band : float or None
-        Absolute settling band in reference units; None: 2 % of the step.
+        Absolute settling band in reference units, the same for every step (one photodiode
+        for the ball and beam); None: ``settling_band_fraction`` of each step's size.
+    settling_band_fraction : float
+        The band of a step as a fraction of its size (docs/metrics.md), used when
+        ``settling_band`` is None: 0.02 [source: design.md metrics contract, "±2 % band"].
     """
 
     plant: str
@@ -145,6 +149,22 @@ class PlantConditions:
     output_units: str
     to_reference_units: Callable[[float], float] = identity
     settling_band: float | None = None
+    settling_band_fraction: float = 0.02  # [source: the metrics contract, "a ±2 % band of the step"]
+
+    def __post_init__(self) -> None:
+        if self.settling_band is not None and not (self.settling_band > 0 and math.isfinite(self.settling_band)):
+            raise ConditionsError(f"{self.plant}: settling_band must be a finite number > 0, got {self.settling_band!r}")
+        if not 0.0 < self.settling_band_fraction < 1.0:
+            raise ConditionsError(f"{self.plant}: settling_band_fraction must be in (0, 1), "
+                                  f"got {self.settling_band_fraction!r}")
+
+    def settling_band_metadata(self, file_band: float | None = None) -> dict[str, str]:
+        """The band's rule as session metadata: ``settling_band`` (absolute: the experiment
+        file's, else the plant's) or ``settling_band_fraction`` (of each step's size)."""
+        band = file_band if file_band is not None else self.settling_band
+        if band is not None:
+            return {"settling_band": repr(float(band))}
+        return {"settling_band_fraction": repr(self.settling_band_fraction)}
 
     def condition(self, name: str) -> Condition:
         """The condition ``name``; ConditionsError lists the known ones."""

@@ -2,7 +2,8 @@
 
 Every metric is computed from the channels of design.md: ``/reference`` (``value``, ``y``,
 ``error = value − y``), ``/control`` (``u``, ``u_applied``, ``mode``) and ``/plant/state``,
-with the actuator limits ``u_min``/``u_max`` and the ``settling_band`` from the metadata.
+with the actuator limits ``u_min``/``u_max`` and the settling band's rule from the metadata
+(``settling_band_fraction`` of each step's size, or an absolute ``settling_band``).
 
 The *window* is where error and input metrics count: from ``t_w`` (0 s, or what a plant's
 registered extras say: for the rotary pendulum 1 s after the catch) to the end of the run.
@@ -95,8 +96,8 @@ def _field(data: SessionData, channel: str, name: str) -> np.ndarray:
     return cols[name]
 
 
-def _meta_float(data: SessionData, key: str, default: float | None = None) -> float:
-    text = data.metadata.get(key)
+def _meta_float(metadata: dict[str, str], key: str, default: float | None = None) -> float:
+    text = metadata.get(key)
     if text is None:
         if default is None:
             raise MetricsError(f"session metadata has no {key!r}")
@@ -161,6 +162,55 @@ def last_step_index(value: np.ndarray, rate: np.ndarray, dt: float, k_start: int
     return step_starts(value, rate, dt, k_start)[-1]
 
 
+@dataclass(frozen=True)
+class BandRule:
+    """The settling band's rule, from the session metadata (docs/metrics.md "Settling band").
+
+    Exactly one of the two is set:
+
+    * ``fraction``: the band of step segment i is ``fraction · S_i``, S_i the size of its step
+      (:func:`step_size`): ``settling_band_fraction`` in the metadata (2 % for every plant but
+      the ball, design.md's metrics contract);
+    * ``absolute``: one half-width for every step, in the output's units: ``settling_band``
+      (one photodiode for the ball and beam; a file's ``[reference] settling_band``; and every
+      session written before the band was per step).
+    """
+
+    fraction: float | None = None
+    absolute: float | None = None
+
+    @classmethod
+    def of(cls, metadata: dict[str, str]) -> "BandRule":
+        """The rule of a session; MetricsError names a missing, non-numeric or out-of-range key."""
+        if "settling_band_fraction" in metadata:
+            fraction = _meta_float(metadata, "settling_band_fraction")
+            if not 0.0 < fraction < 1.0:
+                raise MetricsError(f"session metadata 'settling_band_fraction' = {fraction!r} is not in (0, 1)")
+            return cls(fraction=fraction)
+        if "settling_band" in metadata:
+            band = _meta_float(metadata, "settling_band")
+            if not (band > 0.0 and math.isfinite(band)):
+                raise MetricsError(f"session metadata 'settling_band' = {band!r} is not a finite number > 0")
+            return cls(absolute=band)
+        raise MetricsError("session metadata has neither 'settling_band_fraction' nor 'settling_band'")
+
+    def band(self, step_size: float) -> float:
+        """Half-width of the band of a step of size ``step_size`` (output units)."""
+        return self.absolute if self.absolute is not None else self.fraction * step_size
+
+
+def step_size(value: np.ndarray, k0: int, k1: int | None, previous_level: float) -> float:
+    """S = max − min of {previous level} ∪ {r_k : k in [k0, k1)}: the size of a segment's step.
+
+    For a constant segment this is |r_i − r_{i−1}|, the reference's jump; for a smooth one
+    (the tank's rise) the span it covers from where the previous segment left the reference.
+    The first segment's previous level is the output at the run's first tick, y(0): the
+    pendulum's step is from hanging (π) to upright (0), whatever tick the window starts at.
+    """
+    seg = value[k0:k1]
+    return float(max(seg.max(), previous_level) - min(seg.min(), previous_level))
+
+
 def step_metrics(t: np.ndarray, value: np.ndarray, y: np.ndarray, k_step: int, band: float, *,
                  k_end: int | None = None) -> dict[str, float]:
     """Settling time, overshoot and steady-state error of the step segment [k_step, k_end).
@@ -201,24 +251,37 @@ def _worst(values: list[float], nan_is_never: bool) -> float:
     return max(finite) if finite else math.nan
 
 
+def segment_bands(value: np.ndarray, starts: list[int], y0: float, rule: BandRule) -> list[float]:
+    """The band of each segment: ``rule.band(S_i)``, S_i of :func:`step_size` (the previous level
+    of segment i > 1 is the reference at the last tick of segment i − 1, of segment 1 ``y0``)."""
+    ends = starts[1:] + [None]
+    previous = [y0] + [float(value[k - 1]) for k in starts[1:]]
+    return [rule.band(step_size(value, k0, k1, p)) for k0, k1, p in zip(starts, ends, previous)]
+
+
 def segmented_step_metrics(t: np.ndarray, value: np.ndarray, rate: np.ndarray, y: np.ndarray, dt: float,
-                           k_start: int, band: float) -> dict[str, float]:
+                           k_start: int, rule: BandRule | float) -> dict[str, float]:
     """:func:`step_metrics` of every step segment of the reference from ``k_start`` on, and the worst.
 
     Segments are those of :func:`step_starts` (the first starts at ``k_start``, so a reference
-    that differs from the output there is a step). For segment i (1-based) the result holds
-    ``step<i>_at`` (t_s, s), ``settling_time_step<i>``, ``overshoot_step<i>`` and
-    ``steady_state_error_step<i>`` (first ``MAX_STEPS_REPORTED`` segments), ``steps`` (their
-    number), and the aggregates of the metrics contract over all segments:
+    that differs from the output there is a step); segment i is judged in its own band
+    b_i (:func:`segment_bands`: 2 % of its step's size, or the absolute band; a bare float
+    ``rule`` is an absolute band). For segment i (1-based) the result holds ``step<i>_at``
+    (t_s, s), ``settling_band_step<i>`` (b_i), ``settling_time_step<i>``, ``overshoot_step<i>``
+    and ``steady_state_error_step<i>`` (first ``MAX_STEPS_REPORTED`` segments), ``steps``
+    (their number), and the aggregates of the metrics contract over all segments:
     ``overshoot`` = the largest overshoot (NaN if no segment is a step),
     ``settling_time`` = the largest settling time (NaN, "never", if any segment never settles),
     ``steady_state_error`` = the largest steady error.
     """
+    rule = rule if isinstance(rule, BandRule) else BandRule(absolute=float(rule))
     starts = step_starts(value, rate, dt, k_start)
-    per_step = [step_metrics(t, value, y, k0, band, k_end=k1) for k0, k1 in zip(starts, starts[1:] + [None])]
+    bands = segment_bands(value, starts, float(y[0]), rule)
+    per_step = [step_metrics(t, value, y, k0, b, k_end=k1) for k0, k1, b in zip(starts, starts[1:] + [None], bands)]
     out: dict[str, float] = {"steps": float(len(starts))}
-    for i, (k0, m) in enumerate(zip(starts[:MAX_STEPS_REPORTED], per_step), start=1):
+    for i, (k0, b, m) in enumerate(zip(starts[:MAX_STEPS_REPORTED], bands, per_step), start=1):
         out[f"step{i}_at"] = float(t[k0])
+        out[f"settling_band_step{i}"] = b
         out.update({f"{name}_step{i}": v for name, v in m.items()})
     for name in ("settling_time", "overshoot", "steady_state_error"):
         out[name] = _worst([m[name] for m in per_step], nan_is_never=name == "settling_time")
@@ -272,8 +335,9 @@ def compute_metrics(data: SessionData) -> dict[str, float]:
     t ≥ t_w (t_w = 0 unless the plant's registered metrics move it); the step metrics are
     computed per step segment of the reference in the window (:func:`segmented_step_metrics`:
     ``settling_time``, ``overshoot``, ``steady_state_error`` are the worst over the segments,
-    ``*_step<i>`` each segment's), into ``settling_band`` (half-width, in the output's
-    units); ``all_finite``; then the plant's extras.
+    ``*_step<i>`` each segment's), each segment into its own band (:class:`BandRule`:
+    ``settling_band_fraction`` of its step's size, or the absolute ``settling_band``, in
+    the output's units); ``all_finite``; then the plant's extras.
 
     Raises
     ------
@@ -290,13 +354,14 @@ def compute_metrics(data: SessionData) -> dict[str, float]:
     m = window.mask
     e = _field(data, "/reference", "error")
     u = _field(data, "/control", "u_applied")
-    band = _meta_float(data, "settling_band")
-    dt = _meta_float(data, "period_s", float(t[1] - t[0]) if len(t) > 1 else 1.0)
+    band = BandRule.of(data.metadata)
+    dt = _meta_float(data.metadata, "period_s", float(t[1] - t[0]) if len(t) > 1 else 1.0)
     k_w = int(np.argmax(m))
     metrics = {"window_start": window.t_start, **error_metrics(t[m], e[m])}
     metrics.update(segmented_step_metrics(t, _field(data, "/reference", "value"), _field(data, "/reference", "rate"),
                                           _field(data, "/reference", "y"), dt, k_w, band))
-    metrics.update(input_metrics(t[m], u[m], _meta_float(data, "u_min", -math.inf), _meta_float(data, "u_max", math.inf)))
+    metrics.update(input_metrics(t[m], u[m], _meta_float(data.metadata, "u_min", -math.inf),
+                                  _meta_float(data.metadata, "u_max", math.inf)))
     metrics["all_finite"] = all_finite(data)
     if extra:
         metrics.update(extra.extras(data, window.t_start))

@@ -104,7 +104,7 @@ register_conditions(PlantConditions(
     ),
     disturbances=frozen(nominal=Disturbance("nominal")),
     output="ball_position", output_units="diode", to_reference_units=diode_units,
-    settling_band=1.0,  # one photodiode
+    settling_band=1.0,  # ±1 photodiode for every step [source: the metrics contract]
 ))
 
 # --- cart-pole of H13 (models.md D.1, D.6, D.7) ------------------------------------------------

@@ -7,6 +7,7 @@ reference and scenario into the master, and return the recorded :class:`SessionD
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 import zlib
 from collections.abc import Callable, Sequence
@@ -139,25 +140,16 @@ def plant_seed(seed: int) -> int:
     return int(ss.generate_state(1, dtype=np.uint32)[0] >> 1)
 
 
-def settling_band(exp: Experiment, loop: Loop) -> float:
-    """Absolute settling band: the file's, else the plant's (1 diode), else 2 % of the step.
-
-    The step is the span of the initial output and the reference over the run's ticks.
-    """
-    if exp.settling_band is not None:
-        return exp.settling_band
-    if exp.plant_conditions.settling_band is not None:
-        return exp.plant_conditions.settling_band
-    loop.plant.reset(loop.plant_params, loop.x0)
-    y0 = loop.to_reference_units(loop.plant.outputs()[loop.reference_output_index])
-    stride = max(loop.n_ticks // 2000, 1)
-    values = [loop.reference(k * loop.period_s)[0] for k in range(0, loop.n_ticks, stride)]
-    return 0.02 * (max(values + [y0]) - min(values + [y0]))
-
-
 def metadata(exp: Experiment, cond: Condition, disturbance: str, seed: int, duration: float,
              backend: str, fmu: Path | None, loop: Loop) -> dict[str, str]:
-    """The session's metadata (all strings), as design.md and the MCAP contract list them."""
+    """The session's metadata (all strings), as design.md and the MCAP contract list them.
+
+    The settling band is a rule (docs/metrics.md): ``settling_band_fraction`` (of each step's
+    size) or an absolute ``settling_band`` (the file's ``[reference] settling_band``, else the
+    plant's, e.g. one photodiode); the metrics apply it per step segment. ``input_name``,
+    ``input_units`` and ``variable_units`` (JSON) come from the plant's variables table, so a
+    review prints the metrics in real units.
+    """
     import fmpy
 
     u_min, u_max = actuator_limits(cond.actuator)
@@ -171,7 +163,9 @@ def metadata(exp: Experiment, cond: Condition, disturbance: str, seed: int, dura
         "seed": str(seed), "period_s": repr(cond.period_s), "duration_s": repr(duration),
         "u_min": _num(u_min), "u_max": _num(u_max),
         "output_name": pc.output, "output_units": pc.output_units,
-        "settling_band": repr(settling_band(exp, loop)),
+        **pc.settling_band_metadata(exp.settling_band),
+        "input_name": loop.plant.spec.input_names[0] if loop.plant.spec.input_names else "u",
+        "input_units": _input_units(loop.plant.spec), "variable_units": _variable_units(loop.plant.spec),
         "afc_hil_version": afc_hil.__version__, "fmpy_version": fmpy.__version__, "numpy_version": np.__version__,
         "paper_figure": exp.paper_figure,
     }
@@ -179,6 +173,16 @@ def metadata(exp: Experiment, cond: Condition, disturbance: str, seed: int, dura
     if skipped:
         meta["condition_params_not_in_fmu"] = ", ".join(skipped)
     return meta
+
+
+def _input_units(spec) -> str:
+    inputs = spec.of("input")
+    return (inputs[0].unit or "") if inputs else ""
+
+
+def _variable_units(spec) -> str:
+    """JSON {variable: unit} of the plant's variables table (for the metrics' units in a review)."""
+    return json.dumps({v.name: v.unit for v in spec.variables if v.unit}, sort_keys=True)
 
 
 def _num(x: float) -> str:
@@ -189,4 +193,4 @@ def _sha256(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
-__all__ = ["run_experiment", "metadata", "plant_seed", "settling_band"]
+__all__ = ["run_experiment", "metadata", "plant_seed"]

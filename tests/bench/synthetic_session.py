@@ -19,11 +19,13 @@ from afc_hil.bench.session_data import SessionData
 
 def session_from_arrays(t, y, ref, u, u_applied=None, mode="run", plant="TankProcess",
                         u_min=-10.0, u_max=10.0, band=0.02, state=None, diagnostics=None,
-                        extra_metadata=None, rate=0.0, sensors=None) -> SessionData:
+                        extra_metadata=None, rate=0.0, sensors=None, band_fraction=None) -> SessionData:
     """A SessionData with every channel of design.md, built from arrays over ticks.
 
     ``rate`` is the reference's own rate ṙ (0: a piecewise-constant reference); ``sensors``
-    replaces the default ``/sensors`` fields (``y_meas`` = y).
+    replaces the default ``/sensors`` fields (``y_meas`` = y). The settling band is the
+    absolute ``band`` (``settling_band``), or, if ``band_fraction`` is given, that fraction of
+    each step's size (``settling_band_fraction``, as the runner writes for most plants).
     """
     t = np.asarray(t, dtype=float)
     n = len(t)
@@ -46,10 +48,12 @@ def session_from_arrays(t, y, ref, u, u_applied=None, mode="run", plant="TankPro
     metadata = {
         "plant": plant, "controller": "synthetic", "conditions": "ideal", "disturbance": "nominal",
         "seed": "0", "period_s": repr(period), "duration_s": repr(float(t[-1])), "u_min": repr(u_min),
-        "u_max": repr(u_max), "output_name": "y_true", "output_units": "gal", "settling_band": repr(band),
+        "u_max": repr(u_max), "output_name": "y_true", "output_units": "gal",
         "experiment_toml": 'name = "synthetic"\n[plant]\nname = "TankProcess"\n', "paper_figure": "none",
         "afc_hil_version": "0.1.0",
     }
+    metadata.update({"settling_band_fraction": repr(band_fraction)} if band_fraction is not None
+                    else {"settling_band": repr(band)})
     metadata.update(extra_metadata or {})
     return SessionData(channels, metadata)
 
@@ -59,4 +63,4 @@ def first_order_step(amplitude=2.0, tau_s=1.5, duration_s=20.0, dt_s=0.001, band
     k = np.arange(int(round(duration_s / dt_s)) + 1)
     t = k * dt_s
     y = amplitude * (1.0 - np.exp(-t / tau_s))
-    return session_from_arrays(t, y, amplitude, amplitude, band=band_fraction * amplitude)
+    return session_from_arrays(t, y, amplitude, amplitude, band_fraction=band_fraction)

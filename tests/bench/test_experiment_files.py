@@ -16,7 +16,11 @@ ROOT = Path(__file__).resolve().parents[2]
 FILES = sorted((ROOT / "experiments").glob("*.toml"))
 METADATA = ("experiment_file", "experiment_toml", "plant", "plant_backend", "fmu_path", "fmu_sha256", "controller",
             "conditions", "disturbance", "seed", "period_s", "duration_s", "u_min", "u_max", "output_name",
-            "output_units", "settling_band", "afc_hil_version", "fmpy_version", "numpy_version", "paper_figure")
+            "output_units", "input_name", "input_units", "variable_units", "afc_hil_version", "fmpy_version", "numpy_version", "paper_figure")
+#: The settling band's rule per plant (docs/metrics.md): one photodiode for the ball, else 2 % of each step.
+BAND_RULE = {"BallBeam": ("settling_band", "1.0"), "RotaryPendulum": ("settling_band_fraction", "0.02"),
+             "TankProcess": ("settling_band_fraction", "0.02"), "CartPole": ("settling_band_fraction", "0.02")}
+INPUT_UNITS = {"BallBeam": "rad", "RotaryPendulum": "V", "TankProcess": "V", "CartPole": "N"}
 EXPECTED_DURATION = {"RotaryPendulum": 10.0, "TankProcess": 400.0, "BallBeam": 20.0, "CartPole": 20.0}
 
 
@@ -51,6 +55,11 @@ def test_file_runs_briefly_in_each_condition(path):
         data = run_experiment(exp, cond, "nominal", duration=20 * period)
         assert set(METADATA) <= set(data.metadata)
         assert data.metadata["conditions"] == cond and data.metadata["period_s"] == repr(period)
+        key, value = BAND_RULE[exp.plant]
+        assert data.metadata[key] == value
+        assert {"settling_band", "settling_band_fraction"} - {key} - set(data.metadata) == \
+            {"settling_band", "settling_band_fraction"} - {key}  # one rule, never both
+        assert data.metadata["input_units"] == INPUT_UNITS[exp.plant]
         for name in ("/plant/state", "/sensors", "/reference", "/control", "/controller/diagnostics"):
             assert len(data.channel(name)["t"]) == 20
         ref = data.channel("/reference")

@@ -89,6 +89,58 @@ def test_settling_and_steady_error_per_step_match_first_order_closed_forms():
     assert m["steady_state_error"] == m["steady_state_error_step2"]  # the worst of the two
 
 
+def test_band_is_two_percent_of_each_steps_own_size():
+    # step 1: 0 -> 4 (tau 1.5 s, size 4, band 0.08); step 2 at 10 s: 4 -> 3 (tau 0.5 s, size 1, band 0.02)
+    dt, tau1, tau2 = 1e-3, 1.5, 0.5
+    t = np.arange(0, 20 + dt / 2, dt)
+    y10 = 4.0 * (1 - math.exp(-10 / tau1))
+    s = np.clip(t - 10, 0, None)
+    y = np.where(t < 10, 4.0 * (1 - np.exp(-t / tau1)), 3.0 + (y10 - 3.0) * np.exp(-s / tau2))
+    ref = np.where(t < 10, 4.0, 3.0)
+    m = compute_metrics(session_from_arrays(t, y, ref, 0.0, band_fraction=0.02))
+    assert m["settling_band_step1"] == pytest.approx(0.08) and m["settling_band_step2"] == pytest.approx(0.02)
+    # first order: |e| = S e^{-s/tau} <= 0.02 S  <=>  s >= tau ln(1/0.02), for either size
+    assert m["settling_time_step1"] == pytest.approx(tau1 * math.log(4.0 / 0.08), abs=1.001e-3)
+    assert m["settling_time_step2"] == pytest.approx(tau2 * math.log((y10 - 3.0) / 0.02), abs=1.001e-3)
+    # one band for the run (2 % of the span of y(0) and r, 0.08) would settle step 2 earlier
+    whole_run = compute_metrics(session_from_arrays(t, y, ref, 0.0, band=0.08))
+    assert whole_run["settling_time_step2"] == pytest.approx(tau2 * math.log((y10 - 3.0) / 0.08), abs=1.001e-3)
+    assert whole_run["settling_time_step2"] < m["settling_time_step2"] - 0.6
+
+
+def test_first_segment_steps_from_the_initial_output_and_a_rise_by_its_span():
+    # the tank's rise 3 -> 6(1 - e^{-5}) + ... : size = its span from y(0) = 3; then the step to 4 gal
+    dt = 0.25
+    t = np.arange(0, 400 + dt / 2, dt)
+    rise = t < 200
+    ref = np.where(rise, 3 + 3 * (1 - np.exp(-t / 40)), 4.0)
+    rate = np.where(rise, 3 / 40 * np.exp(-t / 40), 0.0)
+    m = compute_metrics(session_from_arrays(t, ref, ref, 0.0, band_fraction=0.02, rate=rate))
+    end_of_rise = 3 + 3 * (1 - math.exp(-199.75 / 40))
+    assert m["settling_band_step1"] == pytest.approx(0.02 * (end_of_rise - 3.0), rel=1e-12)
+    assert m["settling_band_step2"] == pytest.approx(0.02 * (end_of_rise - 4.0), rel=1e-12)
+
+
+def test_old_sessions_with_one_absolute_band_still_read_and_bad_rules_are_named():
+    data = first_order_step(duration_s=4.0, dt_s=0.01)
+    del data.metadata["settling_band_fraction"]
+    data.metadata["settling_band"] = "0.5"  # a session written before the band was per step
+    m = compute_metrics(data)
+    assert m["settling_band_step1"] == 0.5
+    assert m["settling_time_step1"] == pytest.approx(1.5 * math.log(2.0 / 0.5), abs=0.0101)
+    for key, value, message in (("settling_band_fraction", "1.5", "not in \\(0, 1\\)"),
+                                ("settling_band_fraction", "nan", "not in"), ("settling_band", "-1", "> 0")):
+        bad = first_order_step(duration_s=1.0, dt_s=0.01)
+        bad.metadata.pop("settling_band_fraction")
+        bad.metadata[key] = value
+        with pytest.raises(MetricsError, match=f"'{key}' = .*{message}"):
+            compute_metrics(bad)
+    bare = first_order_step(duration_s=1.0, dt_s=0.01)
+    del bare.metadata["settling_band_fraction"]
+    with pytest.raises(MetricsError, match="neither 'settling_band_fraction' nor 'settling_band'"):
+        compute_metrics(bare)
+
+
 def test_a_step_that_never_settles_makes_the_aggregate_never():
     dt = 1e-2
     t = np.arange(0, 20 + dt / 2, dt)
@@ -191,6 +243,6 @@ def test_nan_metrics_survive_json_and_missing_fields_are_named():
     with pytest.raises(MetricsError, match="'/control' has no field 'u_applied'"):
         compute_metrics(data)
     data = first_order_step(duration_s=1.0, dt_s=0.01)
-    data.metadata["settling_band"] = "wide"
-    with pytest.raises(MetricsError, match="settling_band"):
+    data.metadata["settling_band_fraction"] = "wide"
+    with pytest.raises(MetricsError, match="settling_band_fraction"):
         compute_metrics(data)
