@@ -32,6 +32,18 @@ STEADY_STATE_FRACTION = 0.1
 #: Per-step metrics are written for at most this many step segments (the aggregates cover all).
 MAX_STEPS_REPORTED = 10
 
+#: Units of the metrics every plant has, as templates over the session's units: ``{out}`` the
+#: output's (the reference's units: rad, gal, diode), ``{in}`` the input's (V, N, rad),
+#: ``{out2}``/``{in2}`` their squares; "" = no unit. A per-step metric ``<name>_step<i>``
+#: has ``<name>``'s unit. A plant's own metrics name theirs in its ``units`` (plant_metrics.py).
+METRIC_UNITS: dict[str, str] = {
+    "window_start": "s", "iae": "{out}·s", "ise": "{out2}·s", "rms_error": "{out}", "max_abs_error": "{out}",
+    "settling_time": "s", "overshoot": "of step", "steady_state_error": "{out}", "steps": "",
+    "settling_band": "{out}", "step_at": "s", "control_energy": "{in2}·s", "max_abs_u": "{in}", "mean_u": "{in}",
+    "input_total_variation": "{in}", "saturated_fraction": "of ticks", "time_to_first_saturation": "s",
+    "all_finite": "",
+}
+
 
 class MetricsError(ValueError):
     """The session lacks what a metric needs; the message names the channel, field or key."""
@@ -45,6 +57,10 @@ class PlantMetrics(Protocol):
 
     def extras(self, data: SessionData, t_window: float) -> dict[str, float]:
         """The plant's own metrics (names documented in docs/metrics.md)."""
+
+    #: Unit templates of the extras (as ``METRIC_UNITS``; ``{<variable>}`` is that variable's
+    #: unit in the plant's variables table, e.g. ``{base_rate}`` = rad/s).
+    units: dict[str, str]
 
 
 #: Per-plant metrics by plant (FMU) name, filled by ``register_plant_metrics``.

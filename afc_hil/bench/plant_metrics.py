@@ -58,6 +58,10 @@ class RotaryPendulumMetrics:
     simulation is.
     """
 
+    units = {"caught_at": "s", "balanced": "", "base_drift": "{base_angle}", "base_excursion_final": "{base_angle}",
+             "base_rate_final": "{base_rate}", "max_abs_angle_after_catch": "{pend_angle}",
+             "max_abs_u_balance": "{in}", "mean_u_final": "{in}"}
+
     def caught_at(self, data: SessionData) -> float:
         control = data.channel("/control")
         balance = np.nonzero(control["mode"] == "balance")[0]
@@ -111,6 +115,10 @@ class CartPoleMetrics:
     ``estimation_error_max`` is the larger (NaN if the controller exposes no estimate).
     """
 
+    units = {"max_abs_error_after_10s": "{out}", "rms_error_after_10s": "{out}", "max_abs_pole_angle": "{pole_angle}",
+             "estimation_error_e1": "{pole_angle}", "estimation_error_e2": "{pole_rate}",
+             "estimation_error_max": "{pole_angle} or {pole_rate}"}
+
     def window_start(self, data: SessionData) -> float:
         return float(data.channel("/reference")["t"][0])
 
@@ -149,6 +157,8 @@ class TankProcessMetrics:
     ``[plant.params] k1``, else the variables table's default);
     ``beta_hat_relative_error`` = |β̂ − k1| / k1 (NaN if the controller has no β̂).
     """
+
+    units = {"beta_hat_final": "{k1}", "k1_true": "{k1}", "beta_hat_relative_error": "of k1"}
 
     def window_start(self, data: SessionData) -> float:
         return float(data.channel("/reference")["t"][0])

@@ -42,6 +42,6 @@ def review(args: argparse.Namespace) -> int:
     console.print(f"{args.session}: {status.describe()}")
     if not status.complete:
         console.print("[yellow]the session is truncated: the metrics cover only the recovered part[/yellow]")
-    console.print(metrics_table(metrics, title))
+    console.print(metrics_table(metrics, md, title))
     console.print(f"wrote {figure}")
     return 0

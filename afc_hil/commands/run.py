@@ -83,7 +83,7 @@ def run(args: argparse.Namespace) -> int:
         metrics, metrics_path, figure_path = write_outputs(data, out)
     except bench_errors() as exc:
         raise UserError(str(exc)) from exc
-    console.print(metrics_table(metrics, f"{exp.name}: {args.conditions}, {args.disturbance}"))
+    console.print(metrics_table(metrics, data.metadata, f"{exp.name}: {args.conditions}, {args.disturbance}"))
     for path in (session, metrics_path, figure_path):
         console.print(f"wrote {path}")
     return 0
