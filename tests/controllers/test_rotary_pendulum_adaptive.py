@@ -106,3 +106,34 @@ def test_diagnostics_have_the_same_keys_every_tick_and_report_the_terms(cid):
     active = result.diag("u_bd_active")
     e_s = np.abs(result.diag("e_s"))
     np.testing.assert_array_equal(active == 1.0, e_s >= 0.5)
+
+
+def test_norm_and_parameter_error_match_numpy():
+    from afc_hil.controllers.rotary_pendulum.adaptive import distance_squared, frobenius
+
+    rng = np.random.default_rng(7)
+    a, b = rng.normal(size=(5, 4)) * 3.0, rng.normal(size=(5, 4))
+    assert frobenius(a.tolist()) == pytest.approx(np.linalg.norm(a, "fro"), rel=1e-14)
+    assert distance_squared(a.tolist(), b.tolist()) == pytest.approx(np.sum((a - b) ** 2), rel=1e-14)
+    assert distance_squared(a.tolist(), a.tolist()) == 0.0
+
+
+@pytest.mark.parametrize("cid", ADAPTIVE)
+def test_logged_v_is_the_lyapunov_function_of_the_prior_model_at_every_tick(cid):
+    # the diagnostics' V uses ideal rows computed once at reset: they must stay the prior's
+    logged, recomputed = [], []
+
+    def record(controller, k, y):
+        prior, e_s = controller.prior, controller._last["e_s"]
+        if cid.startswith("rip_iafc"):
+            alpha_row, beta_row = [0.0, prior.a2, -prior.a1, prior.a3], [-prior.a4, 0.0, 0.0, 0.0]
+            recomputed.append(controller.lyapunov(e_s, alpha_row, beta_row))
+        elif cid == "rip_dafc_fl":
+            recomputed.append(controller.lyapunov(e_s, controller.ideal_matrix(prior), prior.beta))
+        else:  # rip_dafc_lqr: u* - u_k is not representable, its parameter term is taken as 0
+            recomputed.append(0.5 * e_s * e_s / abs(prior.beta))
+        logged.append(controller.diagnostics()["V"])
+
+    run(cid, 0.3, before_tick=record)
+    assert np.ptp(logged) > 0  # V moves: more than the first tick is checked
+    assert logged == recomputed

@@ -62,13 +62,31 @@ def projected_step(A: Matrix, xi: Sequence[float], z: Sequence[float], scale: fl
 
 
 def frobenius(A: Matrix) -> float:
-    """||A||_F = sqrt(tr(A^T A))."""
-    return math.sqrt(sum(a * a for row in A for a in row))
+    """||A||_F = sqrt(tr(A^T A)) of a matrix with rows of four entries (the regressors z of
+    [P97] have four), the squares added row by row, left to right."""
+    total = 0.0
+    for a0, a1, a2, a3 in A:
+        total += a0 * a0
+        total += a1 * a1
+        total += a2 * a2
+        total += a3 * a3
+    return math.sqrt(total)
 
 
 def distance_squared(A: Matrix, B: Sequence[Sequence[float]]) -> float:
-    """tr((A - B)^T (A - B)), the parameter-error term of the Lyapunov functions."""
-    return sum((a - b) ** 2 for ra, rb in zip(A, B) for a, b in zip(ra, rb))
+    """tr((A - B)^T (A - B)) of matrices with rows of four entries, the parameter-error term
+    of the Lyapunov functions (models.md A.8, A.9), the squares added row by row, left to right.
+
+    Squares are ``(a - b) ** 2`` (libm's ``pow``), not ``d * d``: the two differ in the last
+    bit for about 0.1 % of doubles, and the logged V keeps the values it has always had.
+    """
+    total = 0.0
+    for (a0, a1, a2, a3), (b0, b1, b2, b3) in zip(A, B):
+        total += (a0 - b0) ** 2
+        total += (a1 - b1) ** 2
+        total += (a2 - b2) ** 2
+        total += (a3 - b3) ** 2
+    return total
 
 
 def repeated_rows(row: Sequence[float], rules: int) -> Matrix:

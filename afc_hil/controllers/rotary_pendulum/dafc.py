@@ -145,6 +145,9 @@ class DirectAdaptiveFuzzy(PendulumController):
     """
 
     Params = DafcParams
+    #: Whether :meth:`ideal_matrix` gives an A_u* that depends only on the parameters (else
+    #: it is A_u itself: the parameter error of the diagnostic V is taken as zero).
+    ideal_is_representable = False
 
     def reset_law(self) -> None:
         p = self.params
@@ -156,6 +159,8 @@ class DirectAdaptiveFuzzy(PendulumController):
         half = self.box_half_width()
         self._box = ([c - h for c, h in zip(centre, half)], [c + h for c, h in zip(centre, half)])
         self._last = dict(e_s=0.0, u_k=0.0, u_hat=0.0, u_sd=0.0, u_bd=0.0)
+        # V's ideal matrix for the prior model, computed once (None: A_u itself, Phi = 0)
+        self._prior_ideal = self.ideal_matrix(self.prior) if self.ideal_is_representable else None
 
     def initial_row(self) -> list[float]:
         """A row of A_u(0)."""
@@ -232,14 +237,17 @@ class DirectAdaptiveFuzzy(PendulumController):
         return [row[:] for row in self.A_u]
 
     def law_diagnostics(self) -> dict[str, float]:
+        """The law's terms, A_u's norm, and V with the prior model's A_u* (computed once at
+        reset) as the ideal matrix."""
         last = self._last
+        ideal = self._prior_ideal if self._prior_ideal is not None else self.A_u
         return {
             "e_s": last["e_s"], "u_k": last["u_k"], "u_hat": last["u_hat"],
             "u_sd": last["u_sd"], "u_bd": last["u_bd"],
             "u_sd_active": 1.0 if last["u_sd"] != 0.0 else 0.0,
             "u_bd_active": 1.0 if last["u_bd"] != 0.0 else 0.0,
             "A_u_norm": frobenius(self.A_u), "beta_hat": self.prior.beta,
-            "V": self.lyapunov(last["e_s"], self.ideal_matrix(self.prior), self.prior.beta),
+            "V": self.lyapunov(last["e_s"], ideal, self.prior.beta),
         }
 
 
@@ -248,6 +256,7 @@ class DafcFeedbackLinearizing(DirectAdaptiveFuzzy):
     """DAFC with law (4) as the known controller (models.md A.9, variant 1)."""
 
     Params = DafcFlParams
+    ideal_is_representable = True
 
     def reset_law(self) -> None:
         poles = FlPoles(*self.params.poles)

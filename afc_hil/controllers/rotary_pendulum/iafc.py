@@ -142,6 +142,7 @@ class IndirectAdaptiveFuzzy(PendulumController):
         self._beta_box = ([-p.beta1_fraction * prior.a4 - k0, -other, -other, -other],
                           [-self.beta0 - k0, other, other, other])
         self._last = dict(e_s=0.0, beta_hat=-prior.a4, u_ce=0.0, u_sd=0.0, u_bd=0.0)
+        self._prior_stars = self._stars(alpha_row, beta_row)  # V's ideal rows: the prior model
 
     def balance(self, x: State) -> float:
         p, prior = self.params, self.prior
@@ -192,9 +193,17 @@ class IndirectAdaptiveFuzzy(PendulumController):
             The ideal rows in z of the whole alpha and beta (every rule the same, as
             model (3) is exactly representable); the known part is subtracted here.
         """
-        p = self.params
+        return self._lyapunov(e_s, *self._stars(alpha_row, beta_row))
+
+    def _stars(self, alpha_row: list[float], beta_row: list[float]) -> tuple[list[list[float]], list[list[float]]]:
+        """A_alpha*, A_beta*: the ideal rows less the known part, one per rule."""
         star_a = [[a - k for a, k in zip(alpha_row, self.known_alpha_row)]] * self.basis.size
         star_b = [[b - k for b, k in zip(beta_row, self.known_beta_row)]] * self.basis.size
+        return star_a, star_b
+
+    def _lyapunov(self, e_s: float, star_a: list[list[float]], star_b: list[list[float]]) -> float:
+        """V of :meth:`lyapunov` with Phi_a = A_alpha - star_a, Phi_b = A_beta - star_b."""
+        p = self.params
         v = 0.5 * e_s * e_s
         if p.eta_alpha > 0:
             v += distance_squared(self.A_alpha, star_a) / (2.0 * p.eta_alpha)
@@ -203,15 +212,16 @@ class IndirectAdaptiveFuzzy(PendulumController):
         return v
 
     def law_diagnostics(self) -> dict[str, float]:
+        """The law's terms, the matrices' norms, and V with the prior model's rows as the
+        ideal ones (computed once at reset)."""
         last = self._last
-        alpha_row, beta_row = model_rows(self.prior)
         return {
             "e_s": last["e_s"], "beta_hat": last["beta_hat"], "u_ce": last["u_ce"],
             "u_sd": last["u_sd"], "u_bd": last["u_bd"],
             "u_sd_active": 1.0 if last["u_sd"] != 0.0 else 0.0,
             "u_bd_active": 1.0 if last["u_bd"] != 0.0 else 0.0,
             "A_alpha_norm": frobenius(self.A_alpha), "A_beta_norm": frobenius(self.A_beta),
-            "V": self.lyapunov(last["e_s"], alpha_row, beta_row),
+            "V": self._lyapunov(last["e_s"], *self._prior_stars),
         }
 
 

@@ -78,13 +78,11 @@ class PendulumController(Controller):
         return swing_up_voltage(self.params.supervisor.swing_up, self.prior, x)
 
     def diagnostics(self) -> dict[str, float]:
-        common = {
-            "balancing": 1.0 if self.phase == "balance" else 0.0,
-            "invalid_measurement": float(self.invalid_measurement),
-            "x1": self.state[0], "x2": self.state[1], "x3": self.state[2], "x4": self.state[3],
-        }
-        common.update(self.law_diagnostics())
-        return common
+        """The supervisor's phase, the measurement flag and the state, then the law's own."""
+        x1, x2, x3, x4 = self.state
+        return {"balancing": 1.0 if self.phase == "balance" else 0.0,
+                "invalid_measurement": float(self.invalid_measurement),
+                "x1": x1, "x2": x2, "x3": x3, "x4": x4, **self.law_diagnostics()}
 
     @abstractmethod
     def reset_law(self) -> None:
