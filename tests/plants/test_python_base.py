@@ -1,0 +1,51 @@
+"""The Python back end's parameter checks (plant_emulators/models/base.py): an Integer
+parameter takes whole numbers only, and says which parameter and value it refused."""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+import pytest
+
+from plant_emulators.models.base import integer_value
+from plant_emulators.plant import PlantError, make_plant
+
+
+@pytest.mark.parametrize("value", [1, 1.0, np.int32(1), np.float64(1.0)])
+def test_a_whole_number_of_any_type_sets_an_integer_parameter(value):
+    tank = make_plant("TankProcess", backend="python")
+    tank.reset({"pump_degraded": value})
+    assert tank.p["pump_degraded"] == 1 and type(tank.p["pump_degraded"]) is int
+    nominal = make_plant("TankProcess", backend="python")
+    nominal.reset({"pump_degraded": 0})
+    for plant in (tank, nominal):
+        plant.step(2.0, 5.0)
+    # the degraded pump drains the tank (models.md B.2): the value really switched it on
+    assert tank.outputs()[0] < nominal.outputs()[0]
+
+
+@pytest.mark.parametrize("value", [1.5, 0.999, float("nan"), float("inf"), True, np.bool_(False), "1", None])
+def test_a_value_that_is_not_a_whole_number_is_refused_naming_parameter_and_value(value):
+    tank = make_plant("TankProcess", backend="python")
+    with pytest.raises(PlantError, match=r"TankProcess: Integer parameter pump_degraded .*" + _quoted(value)):
+        tank.reset({"pump_degraded": value})
+    with pytest.raises(PlantError, match=r"pump_degraded"):
+        tank.set_parameters({"pump_degraded": value})
+    assert tank.p["pump_degraded"] == 0  # a refused value leaves the plant as it was
+
+
+def test_a_fraction_for_the_pendulum_model_switch_is_refused():
+    pendulum = make_plant("RotaryPendulum", backend="python")
+    with pytest.raises(PlantError, match=r"RotaryPendulum: Integer parameter model .*1\.5"):
+        pendulum.reset({"model": 1.5})
+
+
+def test_a_whole_number_outside_the_bounds_is_still_refused_by_the_bounds():
+    with pytest.raises(PlantError, match=r"pump_degraded = 2 is outside \[0"):
+        make_plant("TankProcess", backend="python").reset({"pump_degraded": 2.0})
+    assert integer_value("P", "n", -3.0) == -3
+
+
+def _quoted(value: object) -> str:
+    return re.escape(repr(value))
