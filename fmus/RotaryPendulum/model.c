@@ -194,6 +194,29 @@ static void model3_derivatives(const Model3Coefficients *k, double u, const doub
     dx[Q_RATE] = 0.0;
 }
 
+/* The configuration terms of the rig's mass matrix (models.md A.12) at alpha and the tip
+ * offset q: s = sin alpha, c = cos alpha, P = L s + q c, Z = L c - q s,
+ *   M11 = J_a + Jp s^2 + m_m (r^2 + P^2), M12 = ml r c + m_m r Z, M22 = Jp + m_m (L^2 + q^2),
+ *   M13 = m_m r c (M23 = m_m L and M33 = m_m are constants).
+ * Shared by the equations of motion and the impulsive velocity jump. */
+typedef struct {
+    double s, c, P, Z, M11, M12, M22, M13;
+} RigMass;
+
+static void rig_mass(const RigCoefficients *k, double alpha, double q, RigMass *M) {
+    const double s = sin(alpha);
+    const double c = cos(alpha);
+    const double m_m = k->m_m;
+    M->s = s;
+    M->c = c;
+    M->P = k->L * s + q * c;
+    M->Z = k->L * c - q * s;
+    M->M11 = k->arm_inertia + k->Jp * s * s + m_m * (k->r2 + M->P * M->P);
+    M->M12 = k->ml_r * c + k->mm_r * M->Z;
+    M->M22 = k->Jp + m_m * (k->L2 + q * q);
+    M->M13 = k->mm_r * c;
+}
+
 /* Lagrange's equations of the rig with a moving tip mass (models.md A.12). With s = sin alpha,
  * c = cos alpha, P = L s + q c, Z = L c - q s, G = Jp s c + m_m P Z, H = ml s + m_m P:
  *   M11 = J_a + Jp s^2 + m_m (r^2 + P^2), M12 = ml r c + m_m r Z, M22 = Jp + m_m (L^2 + q^2),
@@ -207,15 +230,11 @@ static void model3_derivatives(const Model3Coefficients *k, double u, const doub
 static void rig_derivatives(const RigCoefficients *k, double u, const double x[], double drive, double dx[]) {
     const double alpha = x[ALPHA], alpha_rate = x[ALPHA_RATE], theta_rate = x[THETA_RATE];
     const double q = x[Q], q_rate = x[Q_RATE];
-    const double s = sin(alpha);
-    const double c = cos(alpha);
+    RigMass M;
+    rig_mass(k, alpha, q, &M);
+    const double s = M.s, c = M.c, P = M.P, Z = M.Z;
+    const double M11 = M.M11, M12 = M.M12, M22 = M.M22, M13 = M.M13;
     const double m_m = k->m_m;
-    const double P = k->L * s + q * c;
-    const double Z = k->L * c - q * s;
-    const double M11 = k->arm_inertia + k->Jp * s * s + m_m * (k->r2 + P * P);
-    const double M12 = k->ml_r * c + k->mm_r * Z;
-    const double M22 = k->Jp + m_m * (k->L2 + q * q);
-    const double M13 = k->mm_r * c;
     const double M23 = k->mm_L;
     const double G = k->Jp * s * c + m_m * P * Z;
     const double H = k->ml * s + m_m * P;
@@ -261,17 +280,10 @@ void model_derivatives(ModelInstance *m, double t, const double x[], double dx[]
  * the tip mass and its container, on q only):
  *   [M11 M12; M12 M22] [d theta'; d alpha'] = -[M13; M23] dq'. */
 static void tip_velocity_jump(const RigCoefficients *k, double x[], double dq_rate) {
-    const double s = sin(x[ALPHA]);
-    const double c = cos(x[ALPHA]);
-    const double q = x[Q];
-    const double m_m = k->m_m;
-    const double P = k->L * s + q * c;
-    const double Z = k->L * c - q * s;
-    const double M11 = k->arm_inertia + k->Jp * s * s + m_m * (k->r2 + P * P);
-    const double M12 = k->ml_r * c + k->mm_r * Z;
-    const double M22 = k->Jp + m_m * (k->L2 + q * q);
+    RigMass M;
     double d_theta_rate, d_alpha_rate;
-    solve_sym2(M11, M12, M22, -(k->mm_r * c) * dq_rate, -k->mm_L * dq_rate, &d_theta_rate, &d_alpha_rate);
+    rig_mass(k, x[ALPHA], x[Q], &M);
+    solve_sym2(M.M11, M.M12, M.M22, -M.M13 * dq_rate, -k->mm_L * dq_rate, &d_theta_rate, &d_alpha_rate);
     x[ALPHA_RATE] = x[ALPHA_RATE] + d_alpha_rate;
     x[THETA_RATE] = x[THETA_RATE] + d_theta_rate;
     x[Q_RATE] = x[Q_RATE] + dq_rate;

@@ -191,6 +191,24 @@ def solve_sym3(a11, a12, a13, a22, a23, a33, b1, b2, b3) -> tuple[float, float, 
     )
 
 
+def rig_mass_matrix(k: RigCoefficients, s: float, c: float, q: float) -> tuple[float, float, float, float, float]:
+    """The configuration terms of the rig's mass matrix at s = sin alpha, c = cos alpha and
+    the tip offset q (models.md A.12), with P = L s + q c, Z = L c - q s:
+
+    M11 = J_a + Jp s^2 + m_m (r^2 + P^2),  M12 = ml r c + m_m r Z,  M22 = Jp + m_m (L^2 + q^2)
+
+    (M13 = m_m r c, M23 = m_m L, M33 = m_m). Returns (P, Z, M11, M12, M22), as
+    ``rig_mass`` in fmus/RotaryPendulum/model.c. :func:`rig_derivatives` writes the same
+    expressions inline, because there a call costs measurably: the nominal rig's 10 ms step
+    (40 evaluations) took 75 us inline against 82-85 us with this call (against its
+    <= 100 us target). The FMU-vs-emulator tests hold both to the C code's single function.
+    """
+    m_m = k.m_m
+    P = k.L * s + q * c
+    Z = k.L * c - q * s
+    return P, Z, k.arm_inertia + k.Jp * s * s + m_m * (k.r2 + P * P), k.ml_r * c + k.mm_r * Z, k.Jp + m_m * (k.L2 + q * q)
+
+
 def rig_derivatives(k: RigCoefficients, u: float, x: Sequence[float], drive: float) -> list[float]:
     """Lagrange's equations of the Furuta rig with a moving tip mass (models.md A.12).
 
@@ -263,13 +281,7 @@ def tip_velocity_jump(k: RigCoefficients, x: list[float], dq_rate: float) -> Non
     """
     s = _sin(x[0])
     c = _cos(x[0])
-    q = x[4]
-    m_m = k.m_m
-    P = k.L * s + q * c
-    Z = k.L * c - q * s
-    M11 = k.arm_inertia + k.Jp * s * s + m_m * (k.r2 + P * P)
-    M12 = k.ml_r * c + k.mm_r * Z
-    M22 = k.Jp + m_m * (k.L2 + q * q)
+    _, _, M11, M12, M22 = rig_mass_matrix(k, s, c, x[4])
     d_theta_rate, d_alpha_rate = solve_sym2(M11, M12, M22, -(k.mm_r * c) * dq_rate, -k.mm_L * dq_rate)
     x[1] = x[1] + d_alpha_rate
     x[3] = x[3] + d_theta_rate
