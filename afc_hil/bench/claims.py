@@ -28,6 +28,12 @@ H13 estimates converge    ``estimation_error_max`` < 0.01 over the last 5 s
 ========================  =================================================================
 
 NaN means "never" for ``settling_time`` and ``time_to_first_saturation`` (compared as +∞).
+
+Seeds: a run may carry its metrics under several seeds (the pendulum's disturbed runs: the
+experiment's seed and two derived from it). Every check is evaluated seed by seed, the
+combinators (all of, any of, not) too, so a claim is decided under each seed as a whole; it
+**holds only if it holds under every seed** and its verdict says under how many it held
+(``Verdict.seed_count``, e.g. "2/3"); each check line ends with ``[k/n seeds]``.
 """
 
 from __future__ import annotations
@@ -63,17 +69,26 @@ class Run:
         return "/".join(parts)
 
 
-Results = Mapping[Run, Mapping[str, float]]
+#: The metrics of each run: one mapping (one seed), or a sequence of them (one per seed, in
+#: the order of :func:`~afc_hil.bench.sweep.replicate_seeds`: the file's seed first).
+Results = Mapping[Run, "Mapping[str, float] | Sequence[Mapping[str, float]]"]
 
 
 class NotMeasured(Exception):
     """A run or a metric a claim needs is missing."""
 
 
-def _value(results: Results, run: Run, metric: str, absolute: bool = False) -> float:
+def _seeds(results: Results, run: Run) -> tuple[Mapping[str, float], ...]:
     if run not in results:
         raise NotMeasured(f"run {run} was not made")
-    metrics = results[run]
+    entry = results[run]
+    seeds = (entry,) if isinstance(entry, Mapping) else tuple(entry)
+    if not seeds:
+        raise NotMeasured(f"run {run} has no seed that finished")
+    return seeds
+
+
+def _one(metrics: Mapping[str, float], run: Run, metric: str, absolute: bool) -> float:
     if metric not in metrics:
         raise NotMeasured(f"run {run} has no metric {metric!r}")
     v = float(metrics[metric])
@@ -84,12 +99,37 @@ def _value(results: Results, run: Run, metric: str, absolute: bool = False) -> f
     return abs(v) if absolute else v
 
 
+def _values(results: Results, run: Run, metric: str, absolute: bool = False) -> tuple[float, ...]:
+    """The metric of ``run`` under each of its seeds."""
+    return tuple(_one(m, run, metric, absolute) for m in _seeds(results, run))
+
+
+def _broadcast(*per_seed: tuple) -> list[tuple]:
+    """Tuples of per-seed items to one length (a single seed stands for every seed)."""
+    n = max(len(p) for p in per_seed)
+    bad = sorted({len(p) for p in per_seed} - {1, n})
+    if bad:
+        raise NotMeasured(f"runs with different numbers of seeds ({sorted({len(p) for p in per_seed})}) "
+                          "cannot be compared seed by seed")
+    return [p * n if len(p) == 1 else p for p in per_seed]
+
+
 @dataclass(frozen=True)
 class Line:
-    """One evaluated check: its text with the numbers, and whether it held."""
+    """One evaluated check: its text with the numbers, and whether it held under each seed.
+
+    ``passed`` is True when it held under every seed (``per_seed``), False otherwise.
+    """
 
     text: str
     passed: bool | None
+    per_seed: tuple[bool, ...] = ()
+
+    @classmethod
+    def of(cls, text: str, per_seed: tuple[bool, ...]) -> "Line":
+        """A line whose text ends, when there are several seeds, with how many it held under."""
+        suffix = f" [{sum(per_seed)}/{len(per_seed)} seeds]" if len(per_seed) > 1 else ""
+        return cls(text + suffix, all(per_seed), tuple(per_seed))
 
 
 # ----------------------------------------------------------------------------- checks
@@ -109,16 +149,23 @@ def _show(metric: str, value: float) -> str:
     return "never" if math.isinf(value) and metric in NAN_IS_NEVER else f"{value:.4g}"
 
 
+def _show_seeds(metric: str, values: tuple[float, ...]) -> str:
+    """One value, or the values under each seed (``yes, yes, no``) when they differ."""
+    shown = [_show(metric, v) for v in values]
+    return shown[0] if len(set(shown)) == 1 else ", ".join(shown)
+
+
 def _want(op: str, target: str) -> str:
     return f"want {(_WORDS[op] + ' ') if _WORDS[op] else ''}{target}"
 
 
 @dataclass(frozen=True)
 class Threshold:
-    """``metric(run) op value`` (``absolute``: compare ``|metric|``).
+    """``metric(run) op value`` (``absolute``: compare ``|metric|``), under each of the run's seeds.
 
     Printed as ``metric[run] = <value> (want <op in words> <value>)``, booleans as yes/no:
-    ``balanced[rip_lqr/implementation/bolts] = yes (want no)``.
+    ``balanced[rip_lqr/implementation/bolts] = yes (want no)``; with several seeds, the values
+    under each (once if alike) and ``[k/n seeds]``, the number of seeds the check held under.
     """
 
     run: Run
@@ -128,17 +175,18 @@ class Threshold:
     absolute: bool = False
 
     def evaluate(self, results: Results) -> list[Line]:
-        v = _value(results, self.run, self.metric, self.absolute)
+        vs = _values(results, self.run, self.metric, self.absolute)
         name = f"|{self.metric}|" if self.absolute else self.metric
-        ok = _OPS[self.op](v, self.value)
+        oks = tuple(_OPS[self.op](v, self.value) for v in vs)
         target = _show(self.metric, self.value) if self.metric in BOOLEAN_METRICS or math.isinf(self.value) \
             else f"{self.value:g}"
-        return [Line(f"{name}[{self.run}] = {_show(self.metric, v)} ({_want(self.op, target)})", ok)]
+        return [Line.of(f"{name}[{self.run}] = {_show_seeds(self.metric, vs)} ({_want(self.op, target)})", oks)]
 
 
 @dataclass(frozen=True)
 class Ratio:
-    """``metric(a) op factor · metric(b)`` (and ``metric(a) != metric(b)`` when ``strict``).
+    """``metric(a) op factor · metric(b)`` (and ``metric(a) != metric(b)`` when ``strict``),
+    seed by seed (seed i of ``a`` against seed i of ``b``; a single-seed run against each).
 
     Printed as ``metric[a] = <va> (want at most 0.9 × metric[b] = 0.9 × <vb> = <product>)``.
     """
@@ -150,14 +198,18 @@ class Ratio:
     factor: float
     strict: bool = True
 
-    def evaluate(self, results: Results) -> list[Line]:
-        va, vb = _value(results, self.a, self.metric), _value(results, self.b, self.metric)
-        ok = _OPS[self.op](va, self.factor * vb) and (va != vb or not self.strict)
+    def _holds(self, va: float, vb: float) -> bool:
         if math.isinf(va) and math.isinf(vb):
-            ok = False  # "never" against "never" is no improvement and no degradation
-        target = (f"{self.factor:g} × {self.metric}[{self.b}] = {self.factor:g} × {_show(self.metric, vb)}"
-                  f" = {_show(self.metric, self.factor * vb)}" + (", and a change" if self.strict else ""))
-        return [Line(f"{self.metric}[{self.a}] = {_show(self.metric, va)} ({_want(self.op, target)})", ok)]
+            return False  # "never" against "never" is no improvement and no degradation
+        return _OPS[self.op](va, self.factor * vb) and (va != vb or not self.strict)
+
+    def evaluate(self, results: Results) -> list[Line]:
+        vas, vbs = _broadcast(_values(results, self.a, self.metric), _values(results, self.b, self.metric))
+        oks = tuple(self._holds(va, vb) for va, vb in zip(vas, vbs))
+        products = tuple(self.factor * vb for vb in vbs)
+        target = (f"{self.factor:g} × {self.metric}[{self.b}] = {self.factor:g} × {_show_seeds(self.metric, vbs)}"
+                  f" = {_show_seeds(self.metric, products)}" + (", and a change" if self.strict else ""))
+        return [Line.of(f"{self.metric}[{self.a}] = {_show_seeds(self.metric, vas)} ({_want(self.op, target)})", oks)]
 
 
 @dataclass(frozen=True)
@@ -191,15 +243,21 @@ class Not:
 
     def evaluate(self, results: Results) -> list[Line]:
         lines = self.part.evaluate(results)
-        inner = [Line("  " + ln.text, ln.passed) for ln in lines]
-        return [Line(f"not ({self.label or 'the following'})", not lines[0].passed)] + inner
+        inner = [_indent(ln) for ln in lines]
+        return [Line.of(f"not ({self.label or 'the following'})", tuple(not ok for ok in lines[0].per_seed))] + inner
+
+
+def _indent(line: Line) -> Line:
+    return Line("  " + line.text, line.passed, line.per_seed)
 
 
 def _combine(node, results: Results, how, word: str) -> list[Line]:
+    """``how`` (all, any) of the parts, seed by seed."""
     evaluated = [p.evaluate(results) for p in node.parts]
-    ok = how(lines[0].passed for lines in evaluated)
-    body = [Line("  " + ln.text, ln.passed) for lines in evaluated for ln in lines]
-    return [Line(f"{node.label or word}", ok)] + body
+    per_part = _broadcast(*(lines[0].per_seed for lines in evaluated))
+    oks = tuple(how(seed) for seed in zip(*per_part))
+    body = [_indent(ln) for lines in evaluated for ln in lines]
+    return [Line.of(f"{node.label or word}", oks)] + body
 
 
 # ----------------------------------------------------------------------------- the rules
@@ -209,13 +267,23 @@ def balanced(run: Run):
     return Threshold(run, "balanced", "==", True)
 
 
+#: "Keeps balance" allows at most this fraction of the window's ticks at the input limit.
+KEEPS_BALANCE_MAX_SATURATION = 0.05
+
+
 def fails(run: Run):
-    return AnyOf((Threshold(run, "balanced", "==", False), Threshold(run, "saturated_fraction", ">", 0.05)),
-                 f"fails [{run}]")
+    return AnyOf((Threshold(run, "balanced", "==", False),
+                  Threshold(run, "saturated_fraction", ">", KEEPS_BALANCE_MAX_SATURATION)), f"fails [{run}]")
 
 
 def keeps_balance(run: Run):
-    return AllOf((balanced(run), Threshold(run, "saturated_fraction", "<=", 0.05)), f"keeps balance [{run}]")
+    return AllOf((balanced(run), Threshold(run, "saturated_fraction", "<=", KEEPS_BALANCE_MAX_SATURATION)),
+                 f"keeps balance [{run}]")
+
+
+def keeps_balance_metrics(metrics: Mapping[str, float]) -> bool:
+    """:func:`keeps_balance` on one run's metrics (the sweeps' cells): balanced, saturated ≤ 5 %."""
+    return bool(metrics.get("balanced", False)) and metrics.get("saturated_fraction", 0.0) <= KEEPS_BALANCE_MAX_SATURATION
 
 
 def base_bounded(run: Run):
@@ -342,21 +410,41 @@ CLAIMS: tuple[Claim, ...] = (
 
 @dataclass(frozen=True)
 class Verdict:
-    """A claim's verdict: "holds", "fails" or "not measured", with the evaluated rule."""
+    """A claim's verdict: "holds", "fails" or "not measured", with the evaluated rule.
+
+    ``seeds`` is the number of seeds the rule was evaluated under (1 when no run it reads was
+    repeated), ``seeds_holding`` under how many of them it held. The claim holds only if it
+    holds under every seed.
+    """
 
     claim: Claim
     verdict: str
     lines: tuple[Line, ...]
     reason: str = ""
+    seeds: int = 0
+    seeds_holding: int = 0
+
+    @property
+    def seed_count(self) -> str:
+        """``k/n``: under how many of the seeds the claim held ("—" if not measured)."""
+        return f"{self.seeds_holding}/{self.seeds}" if self.seeds else "—"
 
 
 def evaluate(claim: Claim, results: Results) -> Verdict:
-    """The claim's verdict from the measured metrics (its rule evaluated, line by line)."""
+    """The claim's verdict from the measured metrics (its rule evaluated, line by line).
+
+    Runs with several seeds are compared seed by seed: under seed i every repeated run takes
+    its i-th seed's metrics (a run made once stands for every seed). The verdict is "holds"
+    only if the rule holds under every seed, "fails" otherwise, and says under how many it
+    held (``seeds_holding`` of ``seeds``).
+    """
     try:
         lines = claim.rule.evaluate(results)
     except NotMeasured as exc:
         return Verdict(claim, "not measured", (), str(exc))
-    return Verdict(claim, "holds" if lines[0].passed else "fails", tuple(lines))
+    per_seed = lines[0].per_seed
+    return Verdict(claim, "holds" if all(per_seed) else "fails", tuple(lines),
+                   seeds=len(per_seed), seeds_holding=sum(per_seed))
 
 
 def evaluate_all(results: Results, claims: Sequence[Claim] = CLAIMS) -> list[Verdict]:

@@ -1,7 +1,8 @@
 """Batches of runs in parallel worker processes: the reproduction's runs and its sweeps.
 
 A :class:`Job` names one run (experiment file, conditions, disturbance, a variant's controller
-parameters, disturbance-strength overrides); :func:`run_jobs` runs jobs over a process pool
+parameters, disturbance-strength overrides, the seed); :func:`replicate_seeds` gives a cell's
+seeds (the file's and two derived from it); :func:`run_jobs` runs jobs over a process pool
 (the machine's cores) and returns each one's metrics, or the error that stopped it, so one
 failing run never hides the others.
 """
@@ -11,11 +12,14 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import zlib
 from collections.abc import Callable, Iterable, Mapping
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
+
+import numpy as np
 
 @dataclass(frozen=True)
 class Variant:
@@ -149,6 +153,10 @@ class Job:
         Overrides of the disturbance's plant parameters (a sweep's strength).
     figure : Path or None
         Where to draw the session's figure (None: no figure).
+    seed : int or None
+        The run's seed (None: the experiment file's).
+    replicate : int
+        Which of a cell's seeds this is (0: the file's own seed, see :func:`replicate_seeds`).
     """
 
     experiment: Path
@@ -157,11 +165,13 @@ class Job:
     variant: str = ""
     disturbance_params: tuple[tuple[str, float], ...] = ()
     figure: Path | None = None
+    seed: int | None = None
+    replicate: int = 0
 
 
 @dataclass(frozen=True)
 class JobResult:
-    """What a job measured (``metrics``), or why it stopped (``error``)."""
+    """What a job measured (``metrics``, with each metric's ``units``), or why it stopped (``error``)."""
 
     job: Job
     controller: str = ""
@@ -169,6 +179,27 @@ class JobResult:
     paper_figure: str = ""
     metrics: Mapping[str, float] = field(default_factory=dict)
     error: str = ""
+    units: Mapping[str, str] = field(default_factory=dict)
+
+
+#: Label of the stream of derived seeds (so they differ from every other stream of a seed).
+_REPLICATE_STREAM = zlib.crc32(b"replicate")
+
+
+def replicate_seeds(seed: int, n: int) -> tuple[int, ...]:
+    """``n`` seeds for one cell: the experiment's ``seed``, then ``n − 1`` derived from it.
+
+    Seed i ≥ 1 is the first 32-bit word of ``SeedSequence(seed, spawn_key=(crc32("replicate"),
+    i))``, shifted right by one (a non-negative Int32): deterministic, different for every i
+    and every experiment seed, and unrelated to the plant's and the instruments' own streams.
+    """
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+    if n < 1:
+        raise ValueError(f"the number of seeds must be >= 1, got {n!r}")
+    derived = (int(np.random.SeedSequence(seed, spawn_key=(_REPLICATE_STREAM, i)).generate_state(1, dtype=np.uint32)[0] >> 1)
+               for i in range(1, n))
+    return (seed, *derived)
 
 
 def with_variant(exp, variant: str):
@@ -222,16 +253,19 @@ def run_job(job: Job) -> JobResult:
     from .figures import session_figure
     from .metrics import compute_metrics
     from .runner import run_experiment
+    from .session_outputs import MetricUnits
 
     try:
         exp = load_experiment(job.experiment)
         exp = with_disturbance_params(with_variant(exp, job.variant), job.disturbance, job.disturbance_params)
-        data = run_experiment(exp, conditions=job.conditions, disturbance=job.disturbance)
+        data = run_experiment(exp, conditions=job.conditions, disturbance=job.disturbance, seed=job.seed)
         metrics = compute_metrics(data)
         if job.figure is not None:
             job.figure.parent.mkdir(parents=True, exist_ok=True)
             session_figure(data, job.figure)
-        return JobResult(job, exp.controller_id, exp.plant, exp.paper_figure, metrics)
+        units = MetricUnits.of(data.metadata)
+        return JobResult(job, exp.controller_id, exp.plant, exp.paper_figure, metrics,
+                         units={name: units.unit(name) for name in metrics})
     except Exception as exc:  # one failing run is reported in the table, never hides the rest
         return JobResult(job, error=f"{type(exc).__name__}: {exc}")
 

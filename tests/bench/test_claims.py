@@ -151,3 +151,50 @@ def test_rig_volts_per_base_rate_is_the_steady_torque_balance():
 
     motor_gain, emf = 6 * 0.045 / 2.0, 6 * 0.045
     assert rig_volts_per_base_rate() == pytest.approx((2e-3 / motor_gain + emf) / 2.4, rel=1e-12)
+
+
+def test_a_claim_on_repeated_runs_holds_only_under_every_seed_and_says_how_many():
+    # the LQR loses the bolts under one seed of three (the paper's outcome), keeps the water under all
+    bolts = [{**GOOD_BALANCE, "balanced": b} for b in (True, False, True)]
+    water = [{**GOOD_BALANCE, "saturated_fraction": 0.2}] * 3
+    results = {Run("rip_lqr"): GOOD_BALANCE, Run("rip_lqr", disturbance=BOLTS): bolts,
+               Run("rip_lqr", disturbance=WATER): water}
+    verdict = evaluate(CLAIM["P97-1"], results)
+    assert (verdict.verdict, verdict.seeds, verdict.seeds_holding, verdict.seed_count) == ("fails", 3, 1, "1/3")
+    texts = [ln.text.strip() for ln in verdict.lines]
+    assert "balanced[rip_lqr/implementation/bolts] = yes, no, yes (want no) [1/3 seeds]" in texts
+    assert "saturated_fraction[rip_lqr/implementation/water] = 0.2 (want above 0.05) [3/3 seeds]" in texts
+    # the single-seed nominal run stands for every seed and prints no count
+    assert "balanced[rip_lqr/implementation/nominal] = yes (want yes)" in texts
+    every = {**results, Run("rip_lqr", disturbance=BOLTS): [{**GOOD_BALANCE, "balanced": False}] * 3}
+    assert evaluate(CLAIM["P97-1"], every).seed_count == "3/3" and evaluate(CLAIM["P97-1"], every).verdict == "holds"
+
+
+def test_seeds_are_paired_by_index_through_not():
+    # DAFC-LQR robust under every seed; the LQR under seeds 1 and 2 only: "the only design" holds under seed 3
+    results = _pendulum_all({"rip_dafc_lqr"})
+    results[Run("rip_lqr", disturbance=BOLTS)] = [{**GOOD_BALANCE, "balanced": b} for b in (True, True, False)]
+    results[Run("rip_lqr", disturbance=WATER)] = [GOOD_BALANCE] * 3
+    verdict = evaluate(CLAIM["P97-7"], results)
+    assert (verdict.verdict, verdict.seed_count) == ("fails", "1/3")
+    assert any(ln.text.startswith("  not (rip_lqr also has all of it) [1/3 seeds]") for ln in verdict.lines)
+
+
+def test_runs_with_different_seed_counts_are_not_compared():
+    results = lqr_results(False, 0.2)
+    results[Run("rip_lqr", disturbance=BOLTS)] = [results[Run("rip_lqr", disturbance=BOLTS)]] * 2
+    results[Run("rip_lqr", disturbance=WATER)] = [results[Run("rip_lqr", disturbance=WATER)]] * 3
+    verdict = evaluate(CLAIM["P97-1"], results)
+    assert verdict.verdict == "not measured" and "different numbers of seeds" in verdict.reason
+    assert evaluate(CLAIM["P97-1"], {**results, Run("rip_lqr", disturbance=BOLTS): []}).verdict == "not measured"
+
+
+def test_replicate_seeds_are_the_files_then_derived_deterministically():
+    from afc_hil.bench.sweep import replicate_seeds
+
+    seeds = replicate_seeds(1, 3)
+    assert seeds[0] == 1 and len(set(seeds)) == 3 and seeds == replicate_seeds(1, 3)
+    assert all(0 <= s < 2**31 for s in seeds) and replicate_seeds(2, 3)[1:] != seeds[1:]
+    assert replicate_seeds(1, 5)[:3] == seeds  # more seeds extend, never reshuffle
+    with pytest.raises(ValueError, match="seed must be an integer >= 0"):
+        replicate_seeds(-1, 3)

@@ -75,3 +75,79 @@ def test_metric_units_come_from_the_variables_table_and_the_condition():
     assert own.unit("ise") == "(m/s)²·s" and own.unit("control_energy") == "A²·s"
     # an unknown unit prints no unit rather than a wrong one
     assert _units("NoSuchPlant", "").unit("iae") == "" and _units("NoSuchPlant", "").unit("settling_time") == "s"
+
+
+# ----------------------------------------------------------------------------- the report's runs and seeds
+
+
+def _result(stem: str, controller: str, disturbance: str, replicate: int, balanced: bool, error: str = "",
+            seed: int | None = None, **overrides):
+    from afc_hil.bench.sweep import Job, JobResult
+
+    job = Job(EXPERIMENTS / f"{stem}.toml", "implementation", disturbance, seed=seed, replicate=replicate, **overrides)
+    metrics = {"balanced": balanced, "saturated_fraction": 0.0 if balanced else 0.5, "caught_at": 2.5,
+               "time_to_first_saturation": float("nan") if balanced else 4.0}
+    return JobResult(job, controller, "RotaryPendulum", "", metrics, error, units={"caught_at": "s"})
+
+
+def test_plan_repeats_the_disturbed_pendulum_runs_and_the_sweep_cells_under_three_seeds(tmp_path):
+    from afc_hil.bench.report_plan import REPLICATES, SWEEPS, plan
+    from afc_hil.bench.sweep import replicate_seeds
+
+    jobs = plan(sorted(EXPERIMENTS.glob("*.toml")), tmp_path)
+    lqr_bolts = [j for j in jobs if j.experiment.stem == "p97_rip_lqr" and j.disturbance == "bolts"
+                 and not j.disturbance_params]
+    assert [j.seed for j in lqr_bolts] == list(replicate_seeds(1, REPLICATES)) and REPLICATES == 3
+    assert [j.figure is not None for j in lqr_bolts] == [True, False, False]  # one figure, the file's seed
+    tank_pump = [j for j in jobs if j.experiment.stem == "p97_tank_fl" and j.disturbance == "pump"]
+    assert len(tank_pump) == 2 and all(j.replicate == 0 for j in tank_pump)  # ideal and implementation, once
+    nominal = [j for j in jobs if j.experiment.stem == "p97_rip_lqr" and j.disturbance == "nominal"]
+    assert len(nominal) == 2
+    cells = [j for j in jobs if j.disturbance_params]
+    assert len(cells) == 7 * sum(len(s.levels) for s in SWEEPS) * REPLICATES
+
+
+def test_main_results_keep_seed_order_and_drop_runs_with_a_failed_seed():
+    from afc_hil.bench.claims import Run
+    from afc_hil.bench.report_plan import main_results
+
+    results = [_result("p97_rip_lqr", "rip_lqr", "bolts", i, b) for i, b in ((2, False), (0, True), (1, True))]
+    results += [_result("p97_rip_fl", "rip_fl", "bolts", i, True, error="RunError: x" if i == 1 else "") for i in range(3)]
+    results += [_result("p97_rip_lqr", "rip_lqr", "nominal", 0, True)]
+    main = main_results(results)
+    assert [m["balanced"] for m in main[Run("rip_lqr", disturbance="bolts")]] == [True, True, False]
+    assert isinstance(main[Run("rip_lqr")], dict)  # made once: one mapping
+    assert Run("rip_fl", disturbance="bolts") not in main
+
+
+def test_cell_status_counts_the_seeds_and_marks_identical_runs():
+    from afc_hil.bench.report_seeds import CellStatus
+
+    kept, lost = {"balanced": True, "saturated_fraction": 0.0, "caught_at": 2.5}, {"balanced": False, "caught_at": 2.5}
+    never = {"balanced": False, "caught_at": float("nan")}
+    saturated = {**kept, "saturated_fraction": 0.06}  # balanced, but over 5 % at the limit: fails
+    assert CellStatus.of([kept, lost, {**kept, "x": 1.0}]).text == "keeps balance 2/3"
+    assert CellStatus.of([kept, kept, kept]).text == "keeps balance 3/3 ="
+    assert CellStatus.of([lost, never, saturated]).text == "fails 2/3 (1 not caught)"
+    assert CellStatus.of([never, never]).text == "not caught 2/2 ="
+
+
+def test_report_on_repeated_runs_prints_the_seed_counts(tmp_path):
+    from afc_hil.bench.report import write_report
+    from afc_hil.bench.report_plan import without_duplicates
+    from afc_hil.bench.sweep import Job
+
+    results = [_result("p97_rip_lqr", "rip_lqr", "bolts", i, b, seed=s)
+               for i, (b, s) in enumerate(((True, 1), (False, 7), (True, 9)))]
+    results += [_result("p97_rip_lqr", "rip_lqr", "water", i, True, seed=s) for i, s in enumerate((1, 7, 9))]
+    results += [_result("p97_rip_lqr", "rip_lqr", "bolts", i, b, seed=s, disturbance_params=(("bolt_wobble_rms", 0.01),))
+                for i, (b, s) in enumerate(((False, 1), (False, 7), (False, 9)))]
+    md, page = write_report(results, tmp_path, 1.0)
+    text = md.read_text()
+    assert "| rip_lqr | bolts | keeps balance 2/3 | keeps balance (seed 1) | fails (seed 7) | keeps balance (seed 9) |" in text
+    assert "the LQR's robustness depends on the seed" in text.replace("The LQR's", "the LQR's")
+    assert "| rip_lqr | — | fails 3/3 = | — | — |" in text  # one measured level, three identical runs
+    assert "rip_lqr: first loses balance under a seed at bolt_wobble_rms = 0.01 m, under every seed at 0.01 m" in text
+    assert "caught_at (s)" in text and "keeps balance 2/3" in page.read_text()
+    a = Job(EXPERIMENTS / "h13_cartpole_dfls.toml", "ideal", "nominal", "printed", figure=tmp_path / "x.png")
+    assert without_duplicates([Job(a.experiment, "ideal", "nominal", "printed")], [a]) == []

@@ -1,0 +1,141 @@
+"""Which runs the reproduction makes, and how their results are grouped for the claims.
+
+:func:`plan` lists every run of the report: each experiment file in each of its conditions
+with each disturbance allowed there, the report's controller variants, and the sweeps;
+:func:`finding_jobs` adds the findings' variant runs. The pendulum's disturbed runs in
+implementation (the claims' robustness runs) and every sweep cell are made under
+``REPLICATES`` seeds (the file's seed and two derived from it, :func:`~afc_hil.bench.sweep
+.replicate_seeds`): one seed per cell was not enough to call a design robust (docs/reproduction.md).
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from .claims import BOLTS, IMPL, WATER, Run
+from .report_findings import FINDINGS
+from .sweep import REPORT_VARIANTS, Job, JobResult, replicate_seeds
+
+#: Seeds per repeated cell: the experiment's own and two derived (models.md A.12 ran 3 per cell).
+REPLICATES = 3
+
+#: The runs made under every seed, by (plant, conditions, disturbance): the disturbed pendulum
+#: runs the robustness claims (P97-1, 4-7) read. Every sweep cell is repeated too.
+REPLICATED: frozenset[tuple[str, str, str]] = frozenset({("RotaryPendulum", IMPL, BOLTS),
+                                                         ("RotaryPendulum", IMPL, WATER)})
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A sweep of one disturbance parameter over levels, for one plant's designs."""
+
+    plant: str
+    disturbance: str
+    parameter: str
+    unit: str
+    levels: tuple[float, ...]
+
+
+#: The sweeps: how strong must the bolts' rattle or the tip load be before a design fails
+#: (models.md A.11–A.12 found the LQR more robust than [P97] did). Levels start at the
+#: variables table's defaults (bolt_wobble_rms 4 mm, tip_mass 0.1 kg) [proposed]; the tip
+#: mass stops at 0.2 kg, where the swing-up catches late and every design loses it, and from
+#: 0.4 kg it never catches.
+SWEEPS: tuple[SweepSpec, ...] = (
+    SweepSpec("RotaryPendulum", BOLTS, "bolt_wobble_rms", "m", (0.004, 0.01, 0.02, 0.04)),
+    SweepSpec("RotaryPendulum", WATER, "tip_mass", "kg", (0.1, 0.12, 0.15, 0.2)),
+)
+
+
+def _seeded(job: Job, seed: int, n: int) -> list[Job]:
+    """``job`` under the ``n`` seeds of :func:`replicate_seeds` (a figure for the first only)."""
+    from dataclasses import replace
+
+    return [replace(job, seed=s, replicate=i, figure=job.figure if i == 0 else None)
+            for i, s in enumerate(replicate_seeds(seed, n))]
+
+
+def plan(experiments: Sequence[Path], out_dir: Path) -> list[Job]:
+    """Every run of the report: each file × its conditions × the disturbances allowed there
+    (``REPLICATED`` ones under ``REPLICATES`` seeds), the controller variants (ideal
+    conditions), and the sweeps (every cell under ``REPLICATES`` seeds)."""
+    from .experiment import load_experiment
+
+    jobs: list[Job] = []
+    for path in experiments:
+        exp = load_experiment(path)
+        for cond in exp.conditions_available:
+            for dist in exp.disturbances_for(cond):
+                job = Job(path, cond, dist, figure=out_dir / "figures" / f"{exp.name}-{cond}-{dist}.png")
+                n = REPLICATES if (exp.plant, cond, dist) in REPLICATED else 1
+                jobs += _seeded(job, exp.seed, n)
+        for variant in REPORT_VARIANTS.get(exp.controller_id, ()):
+            cond = exp.conditions_available[0]
+            jobs.append(Job(path, cond, "nominal", variant, figure=out_dir / "figures" / f"{exp.name}-{cond}-{variant}.png"))
+        for sweep in SWEEPS:
+            if sweep.plant == exp.plant and sweep.disturbance in exp.disturbances_for(IMPL):
+                for level in sweep.levels:
+                    jobs += _seeded(Job(path, IMPL, sweep.disturbance, disturbance_params=((sweep.parameter, level),)),
+                                    exp.seed, REPLICATES)
+    return jobs
+
+
+def finding_jobs(experiments: Sequence[Path]) -> list[Job]:
+    """The variant runs the findings need (the bench's own runs are already in the plan); one
+    seed each, the file's: they are labelled alternatives, not robustness verdicts."""
+    by_stem = {p.stem: p for p in experiments}
+    jobs = {Job(by_stem[pr.experiment], pr.conditions, d, v)
+            for f in FINDINGS for pr in f.probes if pr.experiment in by_stem
+            for d in pr.disturbances for v in pr.variants if v}
+    return sorted(jobs, key=lambda j: (j.experiment.name, j.conditions, j.disturbance, j.variant))
+
+
+def _identity(job: Job) -> tuple:
+    return (job.experiment, job.conditions, job.disturbance, job.variant, job.disturbance_params, job.replicate)
+
+
+def without_duplicates(extra: Sequence[Job], planned: Sequence[Job]) -> list[Job]:
+    """``extra`` without the runs ``planned`` already makes (the same run, figure aside): a
+    finding's variant that the report runs anyway (H13 as printed) is run once."""
+    seen = {_identity(j) for j in planned}
+    return [j for j in extra if _identity(j) not in seen]
+
+
+def run_key(r: JobResult) -> Run:
+    return Run(r.controller, r.job.conditions, r.job.disturbance, r.job.variant)
+
+
+def by_seed(results: Sequence[JobResult]) -> dict[tuple, list[JobResult]]:
+    """The non-sweep results grouped by (experiment stem, conditions, disturbance, variant),
+    each group in seed order (the file's seed first); errored runs included."""
+    groups: dict[tuple, list[JobResult]] = defaultdict(list)
+    for r in results:
+        if not r.job.disturbance_params:
+            groups[(r.job.experiment.stem, r.job.conditions, r.job.disturbance, r.job.variant)].append(r)
+    return {k: sorted(v, key=lambda r: r.job.replicate) for k, v in groups.items()}
+
+
+def main_results(results: Sequence[JobResult]) -> dict[Run, Mapping[str, float] | tuple[Mapping[str, float], ...]]:
+    """Metrics of the non-sweep runs, by :class:`Run` (what the claims read): one mapping for a
+    run made once, a tuple in seed order for a repeated one. A run whose seeds did not all
+    finish is left out (its claims are "not measured"; the errors section names the run)."""
+    out: dict[Run, Mapping[str, float] | tuple[Mapping[str, float], ...]] = {}
+    for group in by_seed(results).values():
+        if any(r.error for r in group):
+            continue
+        metrics = tuple(r.metrics for r in group)
+        out[run_key(group[0])] = metrics[0] if len(metrics) == 1 else metrics
+    return out
+
+
+def sweep_cells(results: Sequence[JobResult], sweep: SweepSpec) -> dict[tuple[str, float], list[JobResult]]:
+    """A sweep's finished runs by (controller, level), each cell in seed order."""
+    cells: dict[tuple[str, float], list[JobResult]] = defaultdict(list)
+    for r in results:
+        level = dict(r.job.disturbance_params).get(sweep.parameter)
+        if level is not None and r.job.disturbance == sweep.disturbance and not r.error:
+            cells[(r.controller, level)].append(r)
+    return {k: sorted(v, key=lambda r: r.job.replicate) for k, v in cells.items()}

@@ -1,0 +1,181 @@
+"""The sections of the reproduction report, each from the finished runs: the claims and their
+evaluated rules, the seeds of the disturbed runs, the LQR's robustness, the sweeps, one
+comparison table per plant with its figures, and the runs that stopped with an error.
+(The findings of the failed claims are :mod:`afc_hil.bench.report_why`.)
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+from afc_hil.registry import Registry
+
+from .claims import BOLTS, IMPL, WATER, Verdict
+from .report_doc import Doc
+from .report_plan import SWEEPS, SweepSpec, by_seed, sweep_cells
+from .report_seeds import LEGEND, CellStatus, status_word
+from .session_outputs import format_metric
+from .sweep import JobResult
+
+#: Columns of the per-plant comparison table, by plant; others get ``DEFAULT_COLUMNS``.
+REPORT_COLUMNS: Registry = Registry("report columns")
+DEFAULT_COLUMNS = ("iae", "rms_error", "max_abs_error", "settling_time", "overshoot", "steady_state_error",
+                   "control_energy", "max_abs_u", "mean_u", "saturated_fraction")
+REPORT_COLUMNS.register("RotaryPendulum")(("caught_at", "balanced", "base_drift", "base_excursion_final", "base_rate_final", "iae",
+                                           "max_abs_error", "max_abs_u", "mean_u", "saturated_fraction",
+                                           "time_to_first_saturation"))
+REPORT_COLUMNS.register("CartPole")(("all_finite", "max_abs_error_after_10s", "rms_error_after_10s",
+                                     "estimation_error_e1", "estimation_error_e2", "max_abs_u", "max_abs_pole_angle"))
+REPORT_COLUMNS.register("TankProcess")(DEFAULT_COLUMNS + ("input_total_variation", "beta_hat_relative_error"))
+
+
+def with_unit(column: str, runs: Sequence[JobResult]) -> str:
+    """``column (unit)`` with the unit the runs' metrics are in (the bare name if none)."""
+    unit = next((r.units[column] for r in runs if r.units.get(column)), "")
+    return f"{column} ({unit})" if unit else column
+
+
+# ----------------------------------------------------------------------------- claims
+
+
+def verdict_text(v: Verdict) -> str:
+    """``holds``, ``fails`` or ``not measured``, with the seed count when seeds were repeated."""
+    return f"{v.verdict} ({v.seed_count} seeds)" if v.seeds > 1 else v.verdict
+
+
+def claims_section(doc: Doc, verdicts: Sequence[Verdict]) -> None:
+    doc.heading("Claims of the papers", 2)
+    doc.para("Each verdict is computed from the measured metrics by the rule shown (afc_hil/bench/claims.py, "
+             "docs/review.md). A failed claim means the bench contradicts the paper at these settings. A claim "
+             "that reads the pendulum's disturbed runs is decided under each of their seeds (the experiment file's "
+             "and two derived from it, seed i of every repeated run together); it holds only if it holds under "
+             "every seed, and 'seeds holding' says under how many it did. Each check line ends with the seeds "
+             "it held under, and shows the values under each seed where they differ.")
+    doc.table(["claim", "paper", "verdict", "seeds holding", "statement"],
+              [[v.claim.id, v.claim.paper, v.verdict, v.seed_count, v.claim.text] for v in verdicts])
+    for v in verdicts:
+        doc.heading(f"{v.claim.id}: {verdict_text(v)}", 3)
+        doc.pre([f"[{'ok' if ln.passed else 'NO'}] {ln.text}" for ln in v.lines] or [f"not measured: {v.reason}"])
+
+
+# ----------------------------------------------------------------------------- seeds
+
+
+def seeds_section(doc: Doc, results: Sequence[JobResult]) -> None:
+    """The repeated (disturbed) claim runs: each seed's outcome and the cell's count."""
+    groups = [g for g in by_seed(results).values() if len(g) > 1]
+    if not groups:
+        return
+    n = max(len(g) for g in groups)
+    doc.heading("Seeds of the disturbed runs", 2)
+    doc.para(LEGEND)
+    rows = []
+    for g in sorted(groups, key=lambda g: (g[0].job.disturbance, g[0].controller or g[0].job.experiment.stem)):
+        done = [r for r in g if not r.error]
+        cells = [f"{'error' if r.error else status_word(r.metrics)} (seed {r.job.seed})" for r in g]
+        rows.append([done[0].controller if done else g[0].job.experiment.stem, g[0].job.disturbance,
+                     CellStatus.of([r.metrics for r in done]).text if done else "—", *cells, *[""] * (n - len(g))])
+    doc.table(["controller", "disturbance", "keeps balance", *(f"seed #{i + 1}" for i in range(n))], rows)
+
+
+def lqr_statement(doc: Doc, results: Sequence[JobResult]) -> None:
+    """Whether the LQR survives bolts and water at the default strengths, under how many seeds."""
+    groups = by_seed(results)
+    cells = {d: [r.metrics for r in groups.get(("p97_rip_lqr", IMPL, d, ""), []) if not r.error] for d in (BOLTS, WATER)}
+    if not all(cells.values()):
+        return
+    status = {d: CellStatus.of(m) for d, m in cells.items()}
+    counts = " and ".join(f"{d} under {s.kept}/{s.seeds} seeds" for d, s in status.items())
+    if all(s.all_keep for s in status.values()):
+        doc.para(f"The bench agrees with models.md A.11–A.12, not with [P97]: on the faithful rig the LQR keeps "
+                 f"balance at the default strengths with {counts}. The sweeps below show where each controller "
+                 f"does fail.")
+    elif not any(s.kept for s in status.values()):
+        doc.para(f"Here the LQR fails with bolts and with water under every seed, as [P97] found (models.md "
+                 f"A.11–A.12 expected it to survive at the default strengths); it keeps balance with {counts}.")
+    else:
+        doc.para(f"The LQR's robustness depends on the seed: it keeps balance with {counts} at the default "
+                 f"strengths; [P97] found it failing with both, models.md A.11–A.12 expected it to survive.")
+
+
+# ----------------------------------------------------------------------------- sweeps
+
+
+def _sweep_line(controller: str, sweep: SweepSpec, status: Mapping[float, CellStatus]) -> str:
+    levels = [x for x in sweep.levels if x in status]
+    first_lost = next((x for x in levels if status[x].any_fails), None)
+    all_lost = next((x for x in levels if status[x].kept == 0), None)
+    if first_lost is None:
+        return f"{controller}: keeps balance under every seed up to {sweep.parameter} = {max(levels):g} {sweep.unit}"
+    text = f"{controller}: first loses balance under a seed at {sweep.parameter} = {first_lost:g} {sweep.unit}"
+    return text + (f", under every seed at {all_lost:g} {sweep.unit}" if all_lost is not None else
+                   ", under no level under every seed")
+
+
+def sweep_section(doc: Doc, results: Sequence[JobResult]) -> None:
+    for sweep in SWEEPS:
+        cells = sweep_cells(results, sweep)
+        if not cells:
+            continue
+        doc.heading(f"Sweep: {sweep.disturbance}, {sweep.parameter} ({sweep.unit})", 2)
+        doc.para(LEGEND)
+        controllers = sorted({c for c, _ in cells})
+        status = {c: {x: CellStatus.of([r.metrics for r in cells[(c, x)]]) for x in sweep.levels if (c, x) in cells}
+                  for c in controllers}
+        header = ["controller", *(f"{x:g}" for x in sweep.levels)]
+        doc.table(header, [[c] + [status[c][x].text if x in status[c] else "—" for x in sweep.levels]
+                           for c in controllers])
+        doc.pre([_sweep_line(c, sweep, status[c]) for c in controllers])
+        doc.para("Time (s) of the first tick at the ±5 V limit, from 1 s after the catch, under each seed "
+                 "(one value where every seed gives the same; — never):")
+        doc.table(header, [[c] + [_per_seed(cells[(c, x)], "time_to_first_saturation") if (c, x) in cells else "—"
+                                  for x in sweep.levels] for c in controllers])
+
+
+def _per_seed(runs: Sequence[JobResult], metric: str) -> str:
+    """The metric under each seed (``4.19 / 4.16 / —``), once when every seed gives the same."""
+    shown = [format_metric(r.metrics.get(metric, math.nan)) for r in runs]
+    return shown[0] if len(set(shown)) == 1 else " / ".join(shown)
+
+
+# ----------------------------------------------------------------------------- plants
+
+
+def _panel_figure(path: Path, conditions: str, disturbance: str, variant: str) -> str:
+    from .experiment import load_experiment
+
+    exp = load_experiment(path)
+    for panel in exp.panels:
+        if (panel.conditions, panel.disturbance) == (conditions, disturbance) and not variant:
+            return panel.figure
+    return f"{exp.paper_figure} (no panel of this run)" if exp.paper_figure else "none"
+
+
+def plant_sections(doc: Doc, results: Sequence[JobResult], out_dir: Path) -> None:
+    """One table per plant (each run at its file's own seed; the other seeds are in "Seeds"),
+    with units in the headers, and the figures captioned with the paper figure they reproduce."""
+    main = [r for r in results if not r.job.disturbance_params and r.job.replicate == 0]
+    for plant in sorted({r.plant for r in main if r.plant}):
+        runs = [r for r in main if r.plant == plant]
+        columns = REPORT_COLUMNS.get(plant) if plant in REPORT_COLUMNS else DEFAULT_COLUMNS
+        doc.heading(f"{plant}", 2)
+        rows = [[r.controller, r.job.conditions, r.job.disturbance + (f" ({r.job.variant})" if r.job.variant else ""),
+                 _panel_figure(r.job.experiment, r.job.conditions, r.job.disturbance, r.job.variant),
+                 *(format_metric(r.metrics.get(c, math.nan)) for c in columns)] for r in runs]
+        doc.table(["controller", "conditions", "disturbance", "paper figure", *(with_unit(c, runs) for c in columns)], rows)
+        for r in runs:
+            if r.job.figure is not None and r.job.figure.exists():
+                fig = _panel_figure(r.job.experiment, r.job.conditions, r.job.disturbance, r.job.variant)
+                doc.image(str(r.job.figure.relative_to(out_dir)),
+                          f"{r.controller}, {r.job.conditions}, {r.job.disturbance} {r.job.variant}: reproduces {fig}")
+
+
+def errors_section(doc: Doc, results: Sequence[JobResult]) -> None:
+    failed = [r for r in results if r.error]
+    if failed:
+        doc.heading("Runs that stopped with an error", 2)
+        doc.table(["experiment", "conditions", "disturbance", "overrides", "seed", "error"],
+                  [[r.job.experiment.name, r.job.conditions, r.job.disturbance, str(dict(r.job.disturbance_params)),
+                    "file's" if r.job.seed is None else str(r.job.seed), r.error] for r in failed])
