@@ -161,15 +161,21 @@ def error_metrics(t: np.ndarray, e: np.ndarray) -> dict[str, float]:
     }
 
 
-def step_starts(value: np.ndarray, rate: np.ndarray, dt: float, k_start: int) -> list[int]:
+def step_starts(value: np.ndarray, rate: np.ndarray, dt: float, k_start: int,
+                accel: np.ndarray | None = None) -> list[int]:
     """Tick indices where the reference's step segments start: ``k_start``, then every jump after it.
 
-    A jump is a change between ticks that the reference's own rate does not explain:
-    ``|Δr| > 1e-9 (1 + |r|) + 10 |ṙ| dt``. A smooth reference (the tank's exponential rise,
-    the cart-pole's sine) has no jump inside it, so it is one segment.
+    A jump is a change between ticks that the reference's own motion does not explain:
+    ``|Δr| > 1e-9 (1 + |r|) + 10 (|ṙ| dt + |r̈| dt²)`` (Taylor: Δr = ṙ dt + r̈ dt²/2 + …; the
+    r̈ term keeps a sine's extremum, where ṙ = 0, from reading as a jump). A smooth reference
+    (the tank's exponential rise, the cart-pole's sine) has no jump inside it, so it is one
+    segment.
     """
     dv = np.abs(np.diff(value[k_start:]))
-    allowed = 1e-9 * (1.0 + np.abs(value[k_start + 1:])) + 10.0 * np.abs(rate[k_start + 1:]) * dt
+    motion = np.abs(rate[k_start + 1:]) * dt
+    if accel is not None:
+        motion = motion + np.abs(accel[k_start + 1:]) * dt * dt
+    allowed = 1e-9 * (1.0 + np.abs(value[k_start + 1:])) + 10.0 * motion
     return [k_start] + [k_start + int(j) + 1 for j in np.nonzero(dv > allowed)[0]]
 
 
@@ -276,7 +282,7 @@ def segment_bands(value: np.ndarray, starts: list[int], y0: float, rule: BandRul
 
 
 def segmented_step_metrics(t: np.ndarray, value: np.ndarray, rate: np.ndarray, y: np.ndarray, dt: float,
-                           k_start: int, rule: BandRule | float) -> dict[str, float]:
+                           k_start: int, rule: BandRule | float, accel: np.ndarray | None = None) -> dict[str, float]:
     """:func:`step_metrics` of every step segment of the reference from ``k_start`` on, and the worst.
 
     Segments are those of :func:`step_starts` (the first starts at ``k_start``, so a reference
@@ -291,7 +297,7 @@ def segmented_step_metrics(t: np.ndarray, value: np.ndarray, rate: np.ndarray, y
     ``steady_state_error`` = the largest steady error.
     """
     rule = rule if isinstance(rule, BandRule) else BandRule(absolute=float(rule))
-    starts = step_starts(value, rate, dt, k_start)
+    starts = step_starts(value, rate, dt, k_start, accel)
     bands = segment_bands(value, starts, float(y[0]), rule)
     per_step = [step_metrics(t, value, y, k0, b, k_end=k1) for k0, k1, b in zip(starts, starts[1:] + [None], bands)]
     out: dict[str, float] = {"steps": float(len(starts))}
@@ -374,8 +380,9 @@ def compute_metrics(data: SessionData) -> dict[str, float]:
     dt = _meta_float(data.metadata, "period_s", float(t[1] - t[0]) if len(t) > 1 else 1.0)
     k_w = int(np.argmax(m))
     metrics = {"window_start": window.t_start, **error_metrics(t[m], e[m])}
+    ref_cols = data.channel("/reference")
     metrics.update(segmented_step_metrics(t, _field(data, "/reference", "value"), _field(data, "/reference", "rate"),
-                                          _field(data, "/reference", "y"), dt, k_w, band))
+                                          _field(data, "/reference", "y"), dt, k_w, band, ref_cols.get("accel")))
     metrics.update(input_metrics(t[m], u[m], _meta_float(data.metadata, "u_min", -math.inf),
                                   _meta_float(data.metadata, "u_max", math.inf)))
     metrics["all_finite"] = all_finite(data)

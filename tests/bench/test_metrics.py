@@ -171,6 +171,19 @@ def test_tank_profile_exponential_rise_is_one_segment_then_the_step():
     assert m_no_rate["steps"] > 700
 
 
+def test_a_sine_sampled_at_its_peak_is_one_segment():
+    # [H13]'s (pi/30) sin t at 1 ms, one tick on the extremum t = 2.5 pi (r' = 0 there): not a jump
+    dt, amplitude = 1e-3, math.pi / 30
+    t = np.arange(0, 20 + dt / 2, dt)
+    t[7854] = 2.5 * math.pi
+    data = session_from_arrays(t, amplitude * np.sin(t), amplitude * np.sin(t), 0.0, band_fraction=0.02,
+                               rate=amplitude * np.cos(t))
+    data.channels["/reference"]["accel"] = -amplitude * np.sin(t)
+    assert compute_metrics(data)["steps"] == 1
+    del data.channels["/reference"]["accel"]  # from the rate alone the extremum reads as a jump
+    assert compute_metrics(data)["steps"] == 2
+
+
 def test_saturation_fraction_and_first_time():
     dt = 1e-3
     t = np.arange(0, 2 * math.pi * 5 + dt / 2, dt)
