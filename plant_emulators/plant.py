@@ -10,6 +10,8 @@ and made with ``make_plant("RotaryPendulum", backend="fmu2")``.
 
 from __future__ import annotations
 
+import math
+import numbers
 from collections.abc import Mapping
 from typing import Protocol, runtime_checkable
 
@@ -62,6 +64,23 @@ class Plant(Protocol):
 
     def close(self) -> None:
         """Release what the back end holds (the FMU's shared library)."""
+
+
+def integer_value(plant: str, name: str, value: object) -> int:
+    """The value of Integer parameter ``name`` as an int, refusing what is not an integer.
+
+    An integral number of any type is taken (``2``, ``numpy.int32(2)``, ``2.0``); a fraction
+    (``1.5``), a NaN or an infinity, a bool and anything that is not a number raise
+    :class:`PlantError` naming the plant, the parameter and the value (an FMI Integer holds
+    whole numbers; truncating ``1.5`` to ``1`` would run a plant nobody asked for).
+    """
+    if isinstance(value, bool):
+        raise PlantError(f"{plant}: Integer parameter {name} must be a whole number, got the bool {value!r}")
+    if isinstance(value, numbers.Integral):
+        return int(value)
+    if isinstance(value, numbers.Real) and math.isfinite(value) and float(value).is_integer():
+        return int(value)
+    raise PlantError(f"{plant}: Integer parameter {name} must be a whole number, got {value!r}")
 
 
 #: Back ends by name: "python", "fmu2", "fmu3". Each is a factory ``(plant_name, **options) -> Plant``.

@@ -21,7 +21,7 @@ import fmpy
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.fmi3 import FMU3Slave
 
-from ..plant import PLANT_BACKENDS, ParameterValues, PlantError
+from ..plant import PLANT_BACKENDS, ParameterValues, PlantError, integer_value
 from ..variables import PlantSpec, plant_spec
 from .errors import FmuFileError
 from .locate import fmu_path
@@ -229,7 +229,8 @@ class FmuPlant:
     def _set(self, values: Mapping[str, float | int], what: str) -> None:
         """Set parameter values one call per type; a refusal raises PlantError with the FMU's log."""
         reals = {k: float(v) for k, v in values.items() if self.spec.variable(k).type == "Real"}
-        ints = {k: int(v) for k, v in values.items() if self.spec.variable(k).type == "Integer"}
+        ints = {k: integer_value(self.spec.name, k, v) for k, v in values.items()
+                if self.spec.variable(k).type == "Integer"}
         for group, ctype, fn in ((reals, ctypes.c_double, self._set_real_fn), (ints, ctypes.c_int32, self._set_int_fn)):
             if not group:
                 continue

@@ -10,10 +10,9 @@ functions as its ``model.c``: ``validate``, ``initialize``, ``begin_substep``,
 from __future__ import annotations
 
 import math
-import numbers
 from collections.abc import Mapping, Sequence
 
-from ..plant import ParameterValues, PlantError
+from ..plant import ParameterValues, PlantError, integer_value
 from ..variables import PlantSpec
 
 
@@ -132,23 +131,6 @@ class PythonPlant:
                 raise PlantError(f"{self.spec.name}: parameter {name} = {value!r} is outside [{lo}, {hi}]")
             out[name] = value
         return out
-
-
-def integer_value(plant: str, name: str, value: object) -> int:
-    """The value of Integer parameter ``name`` as an int, refusing what is not an integer.
-
-    An integral number of any type is taken (``2``, ``numpy.int32(2)``, ``2.0``); a fraction
-    (``1.5``), a NaN or an infinity, a bool and anything that is not a number raise
-    :class:`PlantError` naming the plant, the parameter and the value (an FMI Integer holds
-    whole numbers; truncating ``1.5`` to ``1`` would run a plant nobody asked for).
-    """
-    if isinstance(value, bool):
-        raise PlantError(f"{plant}: Integer parameter {name} must be a whole number, got the bool {value!r}")
-    if isinstance(value, numbers.Integral):
-        return int(value)
-    if isinstance(value, numbers.Real) and math.isfinite(value) and float(value).is_integer():
-        return int(value)
-    raise PlantError(f"{plant}: Integer parameter {name} must be a whole number, got {value!r}")
 
 
 def rk4(f, t: float, x: Sequence[float], h: float) -> list[float]:

@@ -1,4 +1,4 @@
-"""The Python back end's parameter checks (plant_emulators/models/base.py): an Integer
+"""The back ends' parameter checks (plant_emulators/plant.py integer_value): an Integer
 parameter takes whole numbers only, and says which parameter and value it refused."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ import re
 import numpy as np
 import pytest
 
-from plant_emulators.models.base import integer_value
+from plant_emulators.plant import integer_value
 from plant_emulators.plant import PlantError, make_plant
 
 
@@ -49,3 +49,17 @@ def test_a_whole_number_outside_the_bounds_is_still_refused_by_the_bounds():
 
 def _quoted(value: object) -> str:
     return re.escape(repr(value))
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_the_fmu_back_end_refuses_a_fraction_for_an_integer_parameter_too(fmu_file, version):
+    plant = make_plant("TankProcess", backend=f"fmu{version}", path=fmu_file("TankProcess", version))
+    try:
+        with pytest.raises(PlantError, match=r"pump_degraded must be a whole number, got 1\.5"):
+            plant.reset({"pump_degraded": 1.5})
+        plant.reset({"pump_degraded": 1.0})
+        plant.set_parameters({"pump_degraded": 0})
+        with pytest.raises(PlantError, match="pump_degraded"):
+            plant.set_parameters({"pump_degraded": True})
+    finally:
+        plant.close()
