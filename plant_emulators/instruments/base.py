@@ -196,6 +196,8 @@ def _coerce(value: Any, tp: Any, what: str) -> Any:
         return value
     if bool in allowed and isinstance(value, bool):
         return value
+    if str in allowed and isinstance(value, str):
+        return value
     names = " or ".join(getattr(a, "__name__", str(a)) for a in allowed)
     raise InstrumentError(f"{what} must be {names}, got {value!r}")
 

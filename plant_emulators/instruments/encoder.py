@@ -7,6 +7,9 @@ from dataclasses import dataclass
 
 from .base import Instrument, register_instrument
 
+#: The ``initial_phase`` value that draws φ ~ U[0, 1) from the instrument's stream at reset.
+RANDOM_PHASE = "random"
+
 
 @register_instrument("encoder")
 @dataclass
@@ -30,27 +33,42 @@ class OpticalEncoder(Instrument):
     start_reading : float or None
         What the counter reports at power-on (rad). None: the true angle at the first sample
         (the lab knows where it started the rig, as the paper assumes).
-    initial_phase : float
+    initial_phase : float or "random"
         φ in [0, 1): where between two edges the disc is at power-on; 0.5 [proposed] makes
-        the encoder round to the nearest count.
+        the encoder round to the nearest count. ``"random"`` [proposed]: φ ~ U[0, 1), drawn
+        once at every :meth:`reset` from the instrument's own seeded stream, because a real
+        incremental encoder powers on wherever its disc happens to stand, an unknown fraction
+        of a count from the grid the lab reads as its start value.
     """
 
     counts_per_rev: int = 4096  # [proposed] models.md A.11
     start_reading: float | None = None
-    initial_phase: float = 0.5  # [proposed]
+    initial_phase: float | str = 0.5  # [proposed]; "random": U[0, 1) per run [proposed]
 
     def check(self) -> None:
         self._require(self.counts_per_rev > 0, f"counts_per_rev must be > 0, got {self.counts_per_rev}")
-        self._require(0.0 <= self.initial_phase < 1.0, f"initial_phase must be in [0, 1), got {self.initial_phase}")
+        if isinstance(self.initial_phase, str):
+            self._require(self.initial_phase == RANDOM_PHASE,
+                          f"initial_phase must be a number in [0, 1) or {RANDOM_PHASE!r}, got {self.initial_phase!r}")
+        else:
+            self._require(0.0 <= self.initial_phase < 1.0,
+                          f"initial_phase must be in [0, 1), got {self.initial_phase}")
         self._step = 2.0 * math.pi / self.counts_per_rev
 
     def reset(self, rng) -> None:
+        """Forget the start; draw φ ~ U[0, 1) from ``rng`` when ``initial_phase`` is "random"."""
         self._origin: float | None = None
         self._zero = 0.0
+        self._phase = float(rng.random()) if self.initial_phase == RANDOM_PHASE else float(self.initial_phase)
+
+    @property
+    def phase(self) -> float:
+        """φ of the current run (the fixed value, or the one drawn at the last reset)."""
+        return self._phase
 
     def __call__(self, value: float, t: float) -> float:
         if self._origin is None:
             self._origin = value
             self._zero = value if self.start_reading is None else self.start_reading
-        count = math.floor((value - self._origin) / self._step + self.initial_phase)
+        count = math.floor((value - self._origin) / self._step + self._phase)
         return self._zero + count * self._step

@@ -36,6 +36,64 @@ def test_encoder_reports_its_assumed_start_value_and_counts_relative_to_it():
     assert enc(2.0 + 3.2 * 2 * math.pi / 1000, 0.01) == pytest.approx(3 * 2 * math.pi / 1000)
 
 
+def _random_phase_encoder(seed: int, path: str = "sensor/pend_angle/0"):
+    enc = build_instrument({"kind": "encoder", "counts_per_rev": 4096, "initial_phase": "random"})
+    enc.reset(instrument_rng(seed, path))
+    return enc
+
+
+def test_random_power_on_phase_is_the_first_uniform_draw_of_the_instruments_own_stream():
+    phases = [_random_phase_encoder(seed).phase for seed in range(200)]
+    for seed in (0, 7, 199):  # the draw is U[0, 1) from SeedSequence(seed, crc32(path)), independently rebuilt
+        ref = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(__import__("zlib").crc32(b"sensor/pend_angle/0"),)))
+        assert phases[seed] == ref.random()
+    assert phases == [_random_phase_encoder(seed).phase for seed in range(200)]  # reproducible per seed
+    assert len(set(phases)) == 200  # differs between seeds
+    assert _random_phase_encoder(3, "sensor/base_angle/0").phase != phases[3]  # and between instruments
+    assert all(0.0 <= p < 1.0 for p in phases)
+    assert __import__("scipy").stats.kstest(phases, "uniform").pvalue > 1e-3  # uniform over one count
+
+
+def test_random_phase_is_drawn_once_per_run_and_again_at_the_next_reset():
+    enc = _random_phase_encoder(11)
+    first = enc.phase
+    step = 2 * math.pi / 4096
+    for k in range(500):
+        enc(math.pi + 0.001 * k, 0.01 * k)
+    assert enc.phase == first
+    enc.reset(instrument_rng(11, "sensor/pend_angle/0"))
+    assert enc.phase == first
+    assert enc(math.pi, 0.0) == math.pi  # the lab still reads its assumed start value at power-on
+    assert enc(math.pi + (1.0 - first) * step + 1e-9, 0.01) == pytest.approx(math.pi + step)  # first edge at (1 - φ)Δ
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3, 4])
+def test_random_phase_reading_error_stays_within_one_count_of_the_true_angle_change(seed):
+    enc = _random_phase_encoder(seed)
+    step = 2 * math.pi / 4096
+    theta = math.pi + 0.8 * np.sin(np.linspace(0.0, 20.0, 4001)) + np.linspace(0.0, 0.05, 4001)
+    readings = np.array([enc(float(x), 0.0) for x in theta])
+    err = (readings - math.pi) - (theta - theta[0])
+    counts = (readings - math.pi) / step
+    assert np.allclose(counts, np.round(counts), atol=1e-9)
+    phase = enc.phase
+    assert np.all(err > (phase - 1.0) * step - 1e-12) and np.all(err <= phase * step + 1e-12)  # ((φ-1)Δ, φΔ]
+    assert np.max(np.abs(err)) < step
+
+
+def test_fixed_phase_reads_as_before_whatever_the_seed():
+    theta = 0.3 + np.linspace(-0.02, 0.02, 801)
+    step, y0 = 2 * math.pi / 4096, float(theta[0])
+    want = [y0 + step * math.floor((x - y0) / step + 0.5) for x in theta]  # y0 + Δ floor(Δθ/Δ + 0.5)
+    for seed in (0, 1, 2):
+        for options in ({}, {"initial_phase": 0.5}):
+            enc = _make("encoder", seed, counts_per_rev=4096, **options)
+            assert enc.phase == 0.5
+            assert [enc(float(x), 0.0) for x in theta] == want
+    enc = _make("encoder", 5, counts_per_rev=4096, initial_phase=0.0)
+    assert [enc(float(x), 0.0) for x in theta] == [y0 + step * math.floor((x - y0) / step) for x in theta]
+
+
 def test_photodiode_index_is_the_nearest_diode_clipped_to_the_array():
     pd = _make("photodiode_array")
     s = 0.01905
@@ -117,6 +175,9 @@ def test_float_bobbing_amplitude_grows_with_the_surface_speed():
 @pytest.mark.parametrize("config, message", [
     ({"kind": "encoder", "counts_per_rev": 0}, "counts_per_rev must be > 0"),
     ({"kind": "encoder", "count_per_rev": 10}, "did you mean 'counts_per_rev'"),
+    ({"kind": "encoder", "initial_phase": "randm"}, "initial_phase must be a number in \\[0, 1\\) or 'random', got 'randm'"),
+    ({"kind": "encoder", "initial_phase": 1.0}, "initial_phase must be in \\[0, 1\\), got 1.0"),
+    ({"kind": "encoder", "initial_phase": float("nan")}, "initial_phase' is NaN"),
     ({"kind": "adc", "noise_sigma": float("nan")}, "is NaN"),
     ({"kind": "adc", "bits": 2.5}, "must be int"),
     ({"kind": "saturation", "lo": 5.0, "hi": -5.0}, "lo must be < hi"),
