@@ -20,7 +20,10 @@ from .conditions import (
     wrap_pi,
 )
 
-ENCODER_4096 = frozen(kind="encoder", counts_per_rev=4096)  # [proposed] models.md A.11, D.7
+# 4096 counts [proposed] models.md A.11, D.7; the disc's power-on phase φ ~ U[0, 1) count, drawn
+# per run from the encoder's own seeded stream [proposed]: a real incremental encoder starts
+# wherever its disc happens to stand, while the lab reads that start as π (hanging) or 0 (A.1)
+ENCODER_4096 = frozen(kind="encoder", counts_per_rev=4096, initial_phase="random")
 
 # --- rotary pendulum (models.md A.1, A.10-A.12) ------------------------------------------------
 register_conditions(PlantConditions(
@@ -40,7 +43,7 @@ register_conditions(PlantConditions(
                      Sensor("base_angle", "base_angle", (ENCODER_4096,))),
             actuator=(saturation(-5.0, 5.0),),  # [seed] ±5 V amplifier (A.1)
             disturbances=("nominal", "bolts", "water"),  # [seed] A.10; only in the lab
-            notes="rig (A.12); 100 Hz; 4096-count encoders [proposed]; rates by the controller; ±5 V",
+            notes="rig (A.12); 100 Hz; 4096-count encoders, random power-on phase [proposed]; rates by the controller; ±5 V",
         ),
     ),
     disturbances=frozen(
@@ -121,7 +124,7 @@ register_conditions(PlantConditions(
             "implementation", period_s=0.01,  # [proposed] D.7
             sensors=(Sensor("pole_angle", "pole_angle", (ENCODER_4096,)),),
             actuator=(saturation(-200.0, 200.0),),  # [proposed] D.7: 100 Hz needs ~200 N
-            notes="100 Hz; 4096-count angle encoder [proposed]; |u| <= 200 N [proposed] (D.7)",
+            notes="100 Hz; 4096-count angle encoder, random power-on phase [proposed]; |u| <= 200 N [proposed] (D.7)",
         ),
     ),
     disturbances=frozen(nominal=Disturbance("nominal")),

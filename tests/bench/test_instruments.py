@@ -36,7 +36,7 @@ def test_encoder_reports_its_assumed_start_value_and_counts_relative_to_it():
     assert enc(2.0 + 3.2 * 2 * math.pi / 1000, 0.01) == pytest.approx(3 * 2 * math.pi / 1000)
 
 
-def _random_phase_encoder(seed: int, path: str = "sensor/pend_angle/0"):
+def _random_phase_encoder(seed: int, path: str = "sensor/pend_angle/encoder#0"):
     enc = build_instrument({"kind": "encoder", "counts_per_rev": 4096, "initial_phase": "random"})
     enc.reset(instrument_rng(seed, path))
     return enc
@@ -45,11 +45,11 @@ def _random_phase_encoder(seed: int, path: str = "sensor/pend_angle/0"):
 def test_random_power_on_phase_is_the_first_uniform_draw_of_the_instruments_own_stream():
     phases = [_random_phase_encoder(seed).phase for seed in range(200)]
     for seed in (0, 7, 199):  # the draw is U[0, 1) from SeedSequence(seed, crc32(path)), independently rebuilt
-        ref = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(__import__("zlib").crc32(b"sensor/pend_angle/0"),)))
+        ref = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(__import__("zlib").crc32(b"sensor/pend_angle/encoder#0"),)))
         assert phases[seed] == ref.random()
     assert phases == [_random_phase_encoder(seed).phase for seed in range(200)]  # reproducible per seed
     assert len(set(phases)) == 200  # differs between seeds
-    assert _random_phase_encoder(3, "sensor/base_angle/0").phase != phases[3]  # and between instruments
+    assert _random_phase_encoder(3, "sensor/base_angle/encoder#0").phase != phases[3]  # and between instruments
     assert all(0.0 <= p < 1.0 for p in phases)
     assert __import__("scipy").stats.kstest(phases, "uniform").pvalue > 1e-3  # uniform over one count
 
@@ -61,7 +61,7 @@ def test_random_phase_is_drawn_once_per_run_and_again_at_the_next_reset():
     for k in range(500):
         enc(math.pi + 0.001 * k, 0.01 * k)
     assert enc.phase == first
-    enc.reset(instrument_rng(11, "sensor/pend_angle/0"))
+    enc.reset(instrument_rng(11, "sensor/pend_angle/encoder#0"))
     assert enc.phase == first
     assert enc(math.pi, 0.0) == math.pi  # the lab still reads its assumed start value at power-on
     assert enc(math.pi + (1.0 - first) * step + 1e-9, 0.01) == pytest.approx(math.pi + step)  # first edge at (1 - φ)Δ

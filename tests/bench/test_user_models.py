@@ -10,6 +10,7 @@ import pytest
 
 from afc_hil.bench.experiment import ExperimentError, load_experiment
 from afc_hil.bench.runner import run_experiment
+from plant_emulators.instruments import instrument_rng
 
 HERE = Path(__file__).resolve().parent
 
@@ -95,8 +96,13 @@ period_s = 0.01
 
 
 def test_user_fmu_and_controller_run_as_the_bench_runs_its_own(tmp_path, cartpole_fmu):
-    # same encoder and ±200 N limit as the bench's cart-pole implementation condition
-    user = run_experiment(load_experiment(_user_file(tmp_path, cartpole_fmu)), "implementation")
+    # same encoder and ±200 N limit as the bench's cart-pole implementation condition; the bench's
+    # encoder draws its power-on phase from its own stream (seed 5, its path), the user's is given it
+    bench_phase = instrument_rng(5, "sensor/pole_angle/encoder#0").random()
+    user_file = _user_file(tmp_path, cartpole_fmu)
+    user_file.write_text(user_file.read_text().replace(
+        "counts_per_rev = 4096 }", f"counts_per_rev = 4096, initial_phase = {bench_phase!r} }}"))
+    user = run_experiment(load_experiment(user_file), "implementation")
     bench = run_experiment(load_experiment(_bench_file(tmp_path)), "implementation")
     theta = user.channel("/plant/state")["theta"]
     assert np.array_equal(theta, bench.channel("/plant/state")["pole_angle"])
