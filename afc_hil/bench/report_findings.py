@@ -92,8 +92,8 @@ FINDINGS: tuple[Finding, ...] = (
     Finding("P97-3", "AFL works nominally, and with the bolts its input reaches the 5 V limit within 6 s.",
             "AFL balances nominally, and with the default bolts its input reaches the limit at about 4.2 s under two "
             "of the three seeds (the paper's outcome), but under the third the same design with the same rattle "
-            "strength keeps balance and never comes near the limit (rows below, one per seed). The bolts sweep shows "
-            "the same at 10 mm; from 20 mm AFL fails under every seed. The claim rests on one realization of a random "
+            "strength keeps balance and never comes near the limit (rows below, one per seed). The bolts sweep "
+            "shows, strength by strength, under how many seeds AFL keeps balance. The claim rests on one realization of a random "
             "rattle (the paper made one experiment per case); on the bench, at the proposed default strength, its "
             "outcome depends on the seed, so under the rule 'holds under every seed' it fails. The implementation "
             "is AFL (5)-(7) as written; what decides is the rattle's realization at a strength that is [proposed].",
@@ -106,9 +106,9 @@ FINDINGS: tuple[Finding, ...] = (
             "uses (the rig's linearization, A.12) neither reaches 5 V with the default bolts, with the lab or the "
             "simulation gains; the bolts sweep shows where each design first saturates. The paper's design 1 started "
             "from its own identified model, 'a relatively poor approximation': the identified-prior alternative "
-            "(A.12's least-squares fit) tests that reading: with it both designs (alike on the bench) reach the "
-            "limit with the bolts, just after 6 s, and lose the water, so a poorer prior moves design 1 towards the "
-            "paper but takes design 2 with it. The constants of the prior, not the implementation, decide this "
+            "(A.12's least-squares fit) tests that reading: its rows below show that it degrades both designs "
+            "together (they stay alike on the bench: the base runs away even nominally, and the water is lost), so a "
+            "poorer prior does not separate design 1 from design 2. The constants of the prior, not the implementation, decide this "
             "claim; the paper's contrast between the two designs is not reproduced.",
             (Probe("p97_rip_iafc", IMPL, _ND, ("", "simulation_gains", "identified_prior"), _PEND),
              Probe("p97_rip_iafc_known", IMPL, _ND, ("", "identified_prior"), _PEND))),

@@ -5,7 +5,7 @@ A cell is one design under one disturbance (and strength) run under several seed
 design keeps balance (balanced, at most 5 % of the window's ticks at the input limit: the
 claims' rule, :func:`~afc_hil.bench.claims.keeps_balance_metrics`) and those under which
 the swing-up never handed over, and says whether every seed gave the very same run (then
-no random stream acts in that cell, as for the water's deterministic slosh).
+no random stream acts in that cell).
 """
 
 from __future__ import annotations
