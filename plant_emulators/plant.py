@@ -98,8 +98,4 @@ def _load_backends() -> None:
     from importlib import import_module
 
     for module in (f"{__package__}.models", f"{__package__}.fmu.backend"):
-        try:
-            import_module(module)
-        except ModuleNotFoundError as exc:  # a back end not written yet
-            if exc.name != module:
-                raise
+        import_module(module)

@@ -10,10 +10,6 @@ from .base import CONTROLLERS, Controller, Reference, register_controller
 _SUBPACKAGES = ("rotary_pendulum", "tank", "ballbeam", "cartpole")
 
 for _name in _SUBPACKAGES:
-    try:
-        import_module(f"{__name__}.{_name}")
-    except ModuleNotFoundError as exc:  # a sub-package not written yet
-        if exc.name != f"{__name__}.{_name}":
-            raise
+    import_module(f"{__name__}.{_name}")
 
 __all__ = ["CONTROLLERS", "Controller", "Reference", "register_controller"]

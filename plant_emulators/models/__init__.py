@@ -24,8 +24,4 @@ def python_plant(name: str, **options):
 
 def _load() -> None:
     for module in _MODULES:
-        try:
-            import_module(f"{__name__}.{module}")
-        except ModuleNotFoundError as exc:  # a model not written yet
-            if exc.name != f"{__name__}.{module}":
-                raise
+        import_module(f"{__name__}.{module}")

@@ -10,7 +10,6 @@ import pytest
 
 from afc_hil.bench.experiment import ExperimentError, load_experiment
 from afc_hil.bench.runner import run_experiment
-from afc_hil.controllers import CONTROLLERS
 
 ROOT = Path(__file__).resolve().parents[2]
 FILES = sorted((ROOT / "experiments").glob("*.toml"))
@@ -24,11 +23,6 @@ INPUT_UNITS = {"BallBeam": "rad", "RotaryPendulum": "V", "TankProcess": "V", "Ca
 EXPECTED_DURATION = {"RotaryPendulum": 10.0, "TankProcess": 400.0, "BallBeam": 20.0, "CartPole": 20.0}
 
 
-def _controller_or_skip(path: Path):
-    exp = load_experiment(path, check_controller=False)
-    if exp.controller.id not in CONTROLLERS:
-        pytest.skip(f"controller {exp.controller.id!r} is not registered yet")
-    return load_experiment(path)
 
 
 def test_there_is_one_file_per_paper_design():
@@ -49,7 +43,7 @@ def test_file_loads_with_its_figure_duration_and_panels(path):
 
 @pytest.mark.parametrize("path", FILES, ids=lambda p: p.stem)
 def test_file_runs_briefly_in_each_condition(path):
-    exp = _controller_or_skip(path)
+    exp = load_experiment(path)  # the controller id must be registered
     for cond in exp.conditions_available:
         period = exp.condition(cond).period_s
         data = run_experiment(exp, cond, "nominal", duration=20 * period)

@@ -8,6 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from plant_emulators.fmu.locate import fmu_path
+
 from afc_hil.bench.experiment import ExperimentError, load_experiment
 from afc_hil.bench.runner import run_experiment
 from plant_emulators.instruments import instrument_rng
@@ -17,8 +19,7 @@ HERE = Path(__file__).resolve().parent
 
 @pytest.fixture(scope="module")
 def cartpole_fmu() -> Path:
-    fmu_locate = pytest.importorskip("plant_emulators.fmu.locate")
-    return fmu_locate.fmu_path("CartPole", 2)
+    return fmu_path("CartPole", 2)
 
 
 def _user_file(tmp_path: Path, fmu: Path, outputs: str = 'theta = "pole_angle", omega = "pole_rate"') -> Path:

@@ -104,8 +104,7 @@ def test_bad_values_raise_plant_error_with_the_fmus_message(fmu_file, version):
 def test_tunable_parameter_can_change_between_steps_and_is_revalidated(fmu_file):
     tunable = [(n, v) for n in plant_names() for v in VERSIONS
                if any(p.variability == "tunable" and p.type == "Real" for p in _spec(n).of("parameter"))]
-    if not tunable:
-        pytest.skip("no plant has a tunable Real parameter yet")
+    assert tunable, "some plant has a tunable Real parameter (the disturbances are)"
     name, version = tunable[0]
     param = next(p for p in _spec(name).of("parameter") if p.variability == "tunable" and p.type == "Real")
     plant = FmuPlant(name, version, fmu_file(name, version))
