@@ -90,21 +90,6 @@ class Condition:
     disturbances: tuple[str, ...] = ("nominal",)
     notes: str = ""
 
-    @property
-    def u_limits(self) -> tuple[float, float]:
-        """(u_min, u_max) of the saturation instruments in the actuator chain (±inf if none)."""
-        return actuator_limits(self.actuator)
-
-
-def actuator_limits(actuator: tuple[InstrumentConfig, ...]) -> tuple[float, float]:
-    """The tightest ``saturation`` range in an actuator chain, (−inf, inf) if there is none."""
-    lo, hi = -math.inf, math.inf
-    for cfg in actuator:
-        if cfg.get("kind") in ("saturation", "dac"):
-            lo = max(lo, float(cfg.get("lo", -math.inf if cfg["kind"] == "saturation" else -10.0)))
-            hi = min(hi, float(cfg.get("hi", math.inf if cfg["kind"] == "saturation" else 10.0)))
-    return lo, hi
-
 
 @dataclass(frozen=True)
 class Disturbance:

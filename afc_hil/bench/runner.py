@@ -18,9 +18,11 @@ import numpy as np
 import afc_hil
 from afc_hil.controllers.base import ConfigError
 from plant_emulators.instruments import Chain, InstrumentError, build_instrument
+from plant_emulators.instruments.converters import Adc, Dac
+from plant_emulators.instruments.nonlinear import Saturation
 from plant_emulators.plant import Plant, make_plant
 
-from .conditions import Condition, actuator_limits
+from .conditions import Condition
 from .experiment import Experiment, ExperimentError, make_controller
 from .experiment_schema import SchemaError
 from .master import Loop, SensorPath, run_loop
@@ -152,7 +154,7 @@ def metadata(exp: Experiment, cond: Condition, disturbance: str, seed: int, dura
     """
     import fmpy
 
-    u_min, u_max = actuator_limits(cond.actuator)
+    u_min, u_max = actuator_limits(loop.actuator)
     pc = exp.plant_conditions
     meta = {
         "experiment_file": str(exp.path), "experiment_toml": exp.text, "experiment_name": exp.name,
@@ -173,6 +175,21 @@ def metadata(exp: Experiment, cond: Condition, disturbance: str, seed: int, dura
     if skipped:
         meta["condition_params_not_in_fmu"] = ", ".join(skipped)
     return meta
+
+
+#: The instruments whose output is confined to their ``[lo, hi]`` (a dead zone's lo/hi is a
+#: band of zero output, not a range, so it does not limit the applied input).
+_OUTPUT_RANGED = (Saturation, Dac, Adc)
+
+
+def actuator_limits(actuator: Chain) -> tuple[float, float]:
+    """The tightest ``[lo, hi]`` of the built actuator chain's range-limiting instruments
+    (saturation, converters), (−inf, inf) if there is none."""
+    lo, hi = -math.inf, math.inf
+    for instrument in actuator.instruments:
+        if isinstance(instrument, _OUTPUT_RANGED):
+            lo, hi = max(lo, float(instrument.lo)), min(hi, float(instrument.hi))
+    return lo, hi
 
 
 def _input_units(spec) -> str:
