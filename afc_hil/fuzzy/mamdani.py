@@ -44,14 +44,23 @@ def centroid(universe: np.ndarray, membership: np.ndarray) -> float:
     FuzzyInferenceError
         If the area is 0 (no rule fired).
     """
-    y = np.asarray(universe, dtype=float)
-    mu = np.asarray(membership, dtype=float)
-    h = np.diff(y)
-    y0, y1, m0, m1 = y[:-1], y[1:], mu[:-1], mu[1:]
+    return _centroid_on(_segment_weights(np.asarray(universe, dtype=float)), np.asarray(membership, dtype=float))
+
+
+def _segment_weights(y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """What the centroid needs of a fixed universe: h_k, 2y_k + y_{k+1} and y_k + 2y_{k+1}."""
+    y0, y1 = y[:-1], y[1:]
+    return np.diff(y), 2.0 * y0 + y1, y0 + 2.0 * y1
+
+
+def _centroid_on(weights: tuple[np.ndarray, np.ndarray, np.ndarray], mu: np.ndarray) -> float:
+    """:func:`centroid` from the universe's :func:`_segment_weights` (the same arithmetic)."""
+    h, w0, w1 = weights
+    m0, m1 = mu[:-1], mu[1:]
     area = float(np.sum(h * (m0 + m1))) / 2.0
     if not area > 0:
         raise FuzzyInferenceError("centroid: the aggregated output set is empty (no rule fired)")
-    moment = float(np.sum(h * (m0 * (2.0 * y0 + y1) + m1 * (y0 + 2.0 * y1)))) / 6.0
+    moment = float(np.sum(h * (m0 * w0 + m1 * w1))) / 6.0
     return moment / area
 
 
@@ -106,6 +115,7 @@ class MamdaniSystem:
         if isinstance(n_points, bool) or not isinstance(n_points, int) or n_points < 2:
             raise FuzzyInferenceError(f"MamdaniSystem: n_points must be an int >= 2, got {n_points!r}")
         self.universe = np.linspace(lo, hi, n_points)
+        self._segment_weights = _segment_weights(self.universe)  # fixed universe: computed once
         self.output_sets = output_sets
         self._output_grades = output_sets.grades_array(self.universe).T  # (K, N)
         self._check_rules()
@@ -137,14 +147,22 @@ class MamdaniSystem:
 
     def aggregate(self, x: Sequence[float]) -> np.ndarray:
         """μ_agg(y) = max_r w_r μ_{k_r}(y) on the universe (product implication, max aggregation)."""
-        w = self.strengths(x)
+        return self.aggregate_strengths(self.strengths(x))
+
+    def aggregate_strengths(self, w: Sequence[float]) -> np.ndarray:
+        """:meth:`aggregate` from rule strengths w (one per rule) already computed by :meth:`strengths`."""
         # max_r w_r μ_k(y) over the rules of one consequent k is (max_r w_r) μ_k(y), as μ_k ≥ 0.
         per_set = np.array([max((w[i] for i in rules), default=0.0) for rules in self._by_consequent])
         return np.max(per_set[:, None] * self._output_grades, axis=0)
 
     def infer(self, x: Sequence[float]) -> float:
         """The crisp output y* (centroid of :meth:`aggregate`)."""
-        return centroid(self.universe, self.aggregate(x))
+        return self.infer_strengths(self.strengths(x))
+
+    def infer_strengths(self, w: Sequence[float]) -> float:
+        """:meth:`infer` from rule strengths w already computed by :meth:`strengths` (one w serves
+        the output and the diagnostics)."""
+        return _centroid_on(self._segment_weights, self.aggregate_strengths(w))
 
     def activation(self, x: Sequence[float]) -> list[MamdaniActivation]:
         """The rules that fired at ``x`` (w_r > 0), strongest first."""

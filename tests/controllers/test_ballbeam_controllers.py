@@ -123,3 +123,14 @@ def test_dafc_one_tick_is_the_euler_step_of_c_dot():
     u = c.update(0, 0.0, {"ball_diode": 10.0}, Reference(12.0))
     assert u == pytest.approx(float(xi @ c0), rel=1e-12)
     assert c.centres == pytest.approx(c0 + 0.01 * 1e-3 * xi * (0.0 + 1.5 * 2.0), rel=1e-12)
+
+
+def test_fuzzy_diagnostics_name_the_fired_rules_as_activation_does():
+    c = CONTROLLERS.get("ballbeam_fuzzy")(period=0.01)
+    for k, diode in enumerate([None, 5.0, 7.0, 11.0, 13.0]):
+        if diode is not None:
+            c.update(k, k * 0.01, {"ball_diode": diode}, Reference(12.0, 1.3))
+        d = c.diagnostics()
+        fired = c.system.activation((d["error_units"], d["error_rate_units_s"]))
+        assert d["strongest_rule"] == float(fired[0].rule)
+        assert d["rules_fired"] == float(len(fired))

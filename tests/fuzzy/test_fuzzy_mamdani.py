@@ -118,3 +118,12 @@ def test_activation_and_errors():
     with pytest.raises(FuzzyInferenceError, match="universe"):
         MamdaniSystem([TriangularPartition([0.0, 1.0])], TriangularPartition([0.0, 1.0]),
                       [MamdaniRule((0,), 0)], (1.0, 0.0))
+
+
+def test_inference_from_given_strengths_and_the_precomputed_centroid_are_bit_identical():
+    m = BallBeamRuleBase().mamdani()
+    for e, de in [(2.0, 2.0), (1.0, 0.0), (-7.3, 3.1), (0.0, 0.0), (12.0, -5.0)]:
+        w = m.strengths((e, de))
+        assert m.infer_strengths(w) == m.infer((e, de))
+        assert m.infer((e, de)) == centroid(m.universe, m.aggregate((e, de)))
+        assert np.array_equal(m.aggregate_strengths(w), m.aggregate((e, de)))

@@ -59,22 +59,27 @@ class BallBeamFuzzy(Controller):
         self.system = self.params.rule_base.mamdani()
         self._rate = WindowedDifference(self.period, self.params.derivative_window)
         self._e, self._de, self._out = 0.0, 0.0, 0.0
-        self._strongest = -1
+        self._w = self.system.strengths((self._e, self._de))  # rule strengths at (e, ė)
 
     def compute(self, k: int, t: float, sensors: Mapping[str, float], reference: Reference) -> float:
         """θ_r = Mamdani(e, ė) (models.md C.5)."""
         self.mode = "run"
         self._e, self._de = error_and_rate(k, sensors["ball_diode"], reference, self._rate)
-        self._out = self.system.infer((self._e, self._de))
+        self._w = self.system.strengths((self._e, self._de))
+        self._out = self.system.infer_strengths(self._w)
         return self._out
 
     def diagnostics(self) -> dict[str, float]:
-        fired = self.system.activation((self._e, self._de))
+        w = self._w
+        # The strongest rule: the first of the largest strengths (activation()'s stable sort).
+        strongest = max(range(len(w)), key=w.__getitem__)
+        if not w[strongest] > 0:
+            raise IndexError("ballbeam_fuzzy: no rule fired")
         return {
             "error_units": self._e,
             "error_rate_units_s": self._de,
             "beam_angle_ref_rad": self._out,
-            "strongest_rule": float(fired[0].rule),
-            "rules_fired": float(len(fired)),
+            "strongest_rule": float(strongest),
+            "rules_fired": float(sum(1 for v in w if v > 0)),
             "invalid_measurement": float(self.invalid_measurement),
         }
