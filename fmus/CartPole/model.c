@@ -45,6 +45,10 @@ void model_initialize(ModelInstance *m) {
     m->x[CART_VELOCITY] = m->v.cart_velocity_0;
 }
 
+void model_parameters_changed(ModelInstance *m) {
+    (void)m; /* nothing depends on the tunable parameters beyond their values */
+}
+
 void model_begin_substep(ModelInstance *m, double t, double h) {
     (void)m, (void)t, (void)h;
 }

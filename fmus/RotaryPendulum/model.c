@@ -132,7 +132,7 @@ static void rig_coefficients(const Variables *p, RigCoefficients *k) {
     k->impact_dv = p->bolt_impact_dv;
 }
 
-/* The constants from the current (possibly just tuned) parameters. */
+/* The constants from the current parameters (at initialization and after a tuning). */
 static void update_coefficients(ModelInstance *m) {
     if (m->v.model == MODEL3) {
         model3_coefficients(&m->v, &m->extra.k3);
@@ -289,15 +289,18 @@ static void tip_velocity_jump(const RigCoefficients *k, double x[], double dq_ra
     x[Q_RATE] = x[Q_RATE] + dq_rate;
 }
 
-/* Reseed if `seed` changed; recompute the constants (tunable parameters may have changed);
- * bolts: draw the held wobble drive sqrt(4 zeta rms^2 / (wc h)) N(0, 1) of this substep. */
-void model_begin_substep(ModelInstance *m, double t, double h) {
-    (void)t;
+/* Tunable parameters were set during a run: reseed if `seed` changed; recompute the constants. */
+void model_parameters_changed(ModelInstance *m) {
     if (m->v.seed != m->extra.seeded_with) {
         prng_seed(&m->extra.prng, m->v.seed);
         m->extra.seeded_with = m->v.seed;
     }
     update_coefficients(m);
+}
+
+/* Bolts: draw the held wobble drive sqrt(4 zeta rms^2 / (wc h)) N(0, 1) of this substep. */
+void model_begin_substep(ModelInstance *m, double t, double h) {
+    (void)t;
     if (m->v.model == RIG && m->extra.rig.disturbance == BOLTS) {
         m->extra.drive = sqrt(m->extra.rig.wobble_variance_h / h) * prng_normal(&m->extra.prng);
     }

@@ -321,8 +321,13 @@ Status fw_set_integer(ModelInstance *m, unsigned vr, int32_t value) {
 }
 
 Status fw_end_set(ModelInstance *m, const Variables *saved, Status status) {
-    if (status == OK && m->params_changed && m->mode == MODE_STEP) status = validate(m);
-    if (status != OK) m->v = *saved; /* all or nothing: the instance stays usable */
+    const bool tuned = m->params_changed && m->mode == MODE_STEP;
+    if (status == OK && tuned) status = validate(m);
+    if (status != OK) {
+        m->v = *saved; /* all or nothing: the instance stays usable */
+    } else if (tuned) {
+        model_parameters_changed(m); /* before initialization, model_initialize does this work */
+    }
     m->params_changed = false;
     return status;
 }

@@ -2,7 +2,7 @@
  * framework.h - the model API shared by every afc-hil plant FMU (docs/architecture.md,
  * "Model API"; docs/fmus.md).
  *
- * A plant folder provides config.h (N_STATES, ModelExtra) and model.c (the six model_*
+ * A plant folder provides config.h (N_STATES, ModelExtra) and model.c (the seven model_*
  * functions below); the code generator writes variables.h (value references, the Variables
  * struct, defaults, the get/set switches and the bounds table) from fmus/<Name>/variables.toml.
  * The framework (framework.c, fmi2Functions.c, fmi3Functions.c) does everything else:
@@ -76,6 +76,7 @@ void logDebug(ModelInstance *m, const char *fmt, ...)
 
 Status model_validate(ModelInstance *m);      /* parameters the physics refuses: logError + Error */
 void model_initialize(ModelInstance *m);      /* x[] from the *_0 parameters, seed the PRNG */
+void model_parameters_changed(ModelInstance *m); /* after a successful set of parameters in step mode */
 void model_begin_substep(ModelInstance *m, double t, double h);
 void model_derivatives(ModelInstance *m, double t, const double x[], double dx[]);
 void model_end_substep(ModelInstance *m, double t, double h);
@@ -97,7 +98,8 @@ Status fw_get_integer(ModelInstance *m, unsigned vr, int32_t *value);
 
 /* A set call is atomic: fw_begin_set saves the variables, fw_set_* check and store one
  * value, fw_end_set re-validates the parameters (after initialization) and restores the
- * saved values if anything failed. */
+ * saved values if anything failed, or else calls model_parameters_changed (in step mode,
+ * when a parameter was set). */
 void fw_begin_set(ModelInstance *m, Variables *saved);
 Status fw_set_real(ModelInstance *m, unsigned vr, double value);
 Status fw_set_integer(ModelInstance *m, unsigned vr, int32_t value);

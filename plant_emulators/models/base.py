@@ -2,8 +2,8 @@
 schedule and the RK4 integrator of docs/architecture.md, written so that a model in Python
 gives the same numbers as its C twin in the FMU (same expressions, same order).
 
-A plant's Python model subclasses :class:`PythonPlant` and implements the same five
-functions as its ``model.c``: ``validate``, ``initialize``, ``begin_substep``,
+A plant's Python model subclasses :class:`PythonPlant` and implements the same functions
+as its ``model.c``: ``validate``, ``initialize``, ``parameters_changed``, ``begin_substep``,
 ``derivatives`` and ``end_substep``, plus ``output_values``.
 """
 
@@ -102,7 +102,8 @@ class PythonPlant:
         raise NotImplementedError
 
     def parameters_changed(self, names: Sequence[str]) -> None:
-        """Hook: tunable parameters ``names`` changed during a run."""
+        """Hook: tunable parameters ``names`` changed during a run (and were validated);
+        the twin of ``model_parameters_changed``, called by the C framework's ``fw_end_set``."""
 
     def begin_substep(self, t: float, h: float) -> None:
         """Hook before each substep (draw random inputs)."""

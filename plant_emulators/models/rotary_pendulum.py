@@ -366,6 +366,10 @@ class RotaryPendulum(PythonPlant):
         self._update_coefficients()
 
     def parameters_changed(self, names: Sequence[str]) -> None:
+        """Reseed if ``seed`` changed; recompute the constants (as model_parameters_changed)."""
+        if self.p["seed"] != self._seeded_with:
+            self.prng.seed(self.p["seed"])
+            self._seeded_with = self.p["seed"]
         self._update_coefficients()
 
     def _update_coefficients(self) -> None:
@@ -383,14 +387,11 @@ class RotaryPendulum(PythonPlant):
         return rig_derivatives(self._rig, self.u, x, self.drive)
 
     def begin_substep(self, t: float, h: float) -> None:
-        """Reseed if ``seed`` changed; bolts: draw the held wobble drive of this substep.
+        """Bolts: draw the held wobble drive of this substep.
 
         drive = sqrt(4 zeta rms^2 / (wc h)) N(0, 1): held white noise whose PSD makes the
         Butterworth filter's output q have the rms ``bolt_wobble_rms`` (for wc h << 1).
         """
-        if self.p["seed"] != self._seeded_with:
-            self.prng.seed(self.p["seed"])
-            self._seeded_with = self.p["seed"]
         if self.p["model"] == RIG and self._rig.disturbance == BOLTS:
             self.drive = _sqrt(self._rig.wobble_variance_h / h) * self.prng.normal()
 
