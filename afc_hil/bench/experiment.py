@@ -53,6 +53,8 @@ class PlantConfig:
     params: Mapping[str, float | int] = field(default_factory=frozen)
     initial: Mapping[str, float] = field(default_factory=frozen)
     mapping: Mapping[str, Any] | None = None
+    #: A user FMU's model description and checked mapping (user_models.CheckedFmu), read once at load.
+    checked_fmu: Any = field(default=None, compare=False, repr=False)
 
 
 @dataclass(frozen=True)
@@ -217,7 +219,7 @@ def _parse(path: Path, text: str, data: Mapping[str, Any]) -> Experiment:
     settling = get_number(reference, "settling_band", "[reference]", positive=True)
     reference.pop("settling_band", None)
     build_reference(reference)  # validates
-    base = _base_conditions(plant, path)
+    plant, base = _base_conditions(plant, path)
     pc = _with_overrides(base, data, plant)
     exp = Experiment(
         path=path, text=text,
@@ -281,12 +283,16 @@ def _spec_or_none(name: str):
         return None
 
 
-def _base_conditions(plant: PlantConfig, path: Path) -> PlantConditions:
+def _base_conditions(plant: PlantConfig, path: Path) -> tuple[PlantConfig, PlantConditions]:
+    """The plant's conditions; for a user FMU also the config with its model description,
+    parsed here once (the run's plant reuses it)."""
     if plant.mapping is None:
-        return CONDITIONS.get(plant.name)
-    from .user_models import mapped_conditions
+        return plant, CONDITIONS.get(plant.name)
+    from .user_models import checked_fmu, mapped_conditions
 
-    return mapped_conditions(plant, path)
+    checked = checked_fmu(plant)
+    plant = dataclasses.replace(plant, checked_fmu=checked)
+    return plant, mapped_conditions(plant, path, checked)
 
 
 def _controller(table: Mapping[str, Any], path: Path) -> ControllerConfig:

@@ -17,13 +17,14 @@ import importlib.util
 import shutil
 import sys
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
 from afc_hil.controllers.base import Controller
 from afc_hil.registry import UnknownNameError
-from plant_emulators.plant import PlantError
+from plant_emulators.plant import PlantError, integer_value
 from plant_emulators.variables import PlantSpec, Variable
 
 from .conditions import CONDITIONS, Condition, Disturbance, PlantConditions, exact, frozen
@@ -105,9 +106,20 @@ def _name_table(mapping: Mapping[str, Any], key: str) -> dict[str, str]:
     return dict(table)
 
 
-def checked_mapping(plant, fmu_path: Path) -> dict[str, dict[str, str]]:
-    """The ``[plant.map]`` tables, every named FMU variable checked to exist with the right causality."""
+@dataclass(frozen=True)
+class CheckedFmu:
+    """A user FMU's model description, parsed once, and its checked ``[plant.map]`` tables."""
+
+    md: Any
+    variables: Mapping[str, Any]
+    tables: Mapping[str, Mapping[str, str]]
+
+
+def checked_fmu(plant) -> CheckedFmu:
+    """``plant.fmu``'s model description (read once) and the ``[plant.map]`` tables, every
+    named FMU variable checked to exist with the right causality."""
     mapping = plant.mapping
+    fmu_path = plant.fmu
     check_keys(mapping, "[plant.map]", _MAP_KEYS, required=("input", "outputs"))
     md, variables = _fmu_variables(fmu_path)
     tables = {k: _name_table(mapping, k) for k in ("input", "outputs", "parameters")}
@@ -122,18 +134,19 @@ def checked_mapping(plant, fmu_path: Path) -> dict[str, dict[str, str]]:
             if variables[var].causality not in wanted[key]:
                 raise SchemaError(f"[plant.map.{key}] {bench!r} -> {var!r}: {var!r} is a {variables[var].causality} "
                                   f"of {fmu_path.name}, not a {wanted[key][0]}")
-    return tables
+    return CheckedFmu(md, variables, tables)
 
 
-def mapped_conditions(plant, experiment_path: Path) -> PlantConditions:
+def mapped_conditions(plant, experiment_path: Path, checked: CheckedFmu | None = None) -> PlantConditions:
     """The conditions a user FMU runs under.
 
     A bench plant's name (``RotaryPendulum`` ...) keeps that plant's conditions: the mapping
     must then cover its input and every output its sensors and reference use. Any other name
     is a plant of the user's own: both conditions hand the controller every mapped output
     exactly, at ``[plant.map] period_s``; ``[conditions.<name>]`` adds instruments and limits.
+    ``checked``: the FMU's :func:`checked_fmu`, if already read.
     """
-    tables = checked_mapping(plant, plant.fmu)
+    tables = (checked or checked_fmu(plant)).tables
     if plant.name in CONDITIONS:
         pc = CONDITIONS.get(plant.name)
         needed = {s.output for c in pc.conditions.values() for s in c.sensors} | {pc.output}
@@ -165,13 +178,16 @@ class MappedFmuPlant:
         The plant name the bench uses.
     input_map, output_map, param_map : Mapping[str, str]
         Bench name -> FMU variable name. Parameters not in ``param_map`` keep the FMU's names.
+    description : tuple, optional
+        ``(model description, {name: variable})`` of ``path`` if already read (else read here).
     """
 
     def __init__(self, path: Path, name: str, input_map: Mapping[str, str], output_map: Mapping[str, str],
-                 param_map: Mapping[str, str] | None = None) -> None:
+                 param_map: Mapping[str, str] | None = None, description: tuple[Any, Mapping[str, Any]] | None = None,
+                 ) -> None:
         from fmpy import extract
 
-        md, variables = _fmu_variables(Path(path))
+        md, variables = description if description is not None else _fmu_variables(Path(path))
         self.path = Path(path)
         self.fmi3 = md.fmiVersion.startswith("3")
         self._vars = variables
@@ -236,9 +252,12 @@ class MappedFmuPlant:
     def _set(self, fmu_values: Mapping[str, float | int]) -> None:
         for var, value in fmu_values.items():
             v = self._vars[var]
+            # an Integer takes whole numbers only (1.5 is refused, as the bench's own back ends do)
+            whole = integer_value(f"{self.spec.name} ({self.path.name})", var, value) \
+                if v.type in ("Integer", "Int32") else None
             try:
-                if v.type in ("Integer", "Int32"):
-                    (self._fmu.setInt32 if self.fmi3 else self._fmu.setInteger)([v.valueReference], [int(value)])
+                if whole is not None:
+                    (self._fmu.setInt32 if self.fmi3 else self._fmu.setInteger)([v.valueReference], [whole])
                 else:
                     (self._fmu.setFloat64 if self.fmi3 else self._fmu.setReal)([v.valueReference], [float(value)])
             except Exception as exc:
@@ -284,6 +303,9 @@ def _variable(bench: str, v) -> Variable:
 
 
 def make_mapped_plant(plant) -> MappedFmuPlant:
-    """The MappedFmuPlant for a validated ``[plant]`` with ``fmu`` and ``[plant.map]``."""
-    tables = checked_mapping(plant, plant.fmu)
-    return MappedFmuPlant(plant.fmu, plant.name, tables["input"], tables["outputs"], tables["parameters"])
+    """The MappedFmuPlant for a validated ``[plant]`` with ``fmu`` and ``[plant.map]`` (its
+    model description as read when the experiment was loaded, if it was)."""
+    checked = getattr(plant, "checked_fmu", None) or checked_fmu(plant)
+    tables = checked.tables
+    return MappedFmuPlant(plant.fmu, plant.name, tables["input"], tables["outputs"], tables["parameters"],
+                          description=(checked.md, checked.variables))

@@ -136,3 +136,31 @@ def test_a_class_that_is_not_a_controller_is_refused(tmp_path, cartpole_fmu):
     path.write_text(path.read_text().replace("user_controller_example:UserPd", "user_controller_example:PdParams"))
     with pytest.raises(ExperimentError, match="is not a subclass of afc_hil.controllers.Controller"):
         load_experiment(path)
+
+
+def test_an_integer_parameter_of_a_user_fmu_refuses_a_fraction():
+    # as the bench's own back ends do (plant_emulators.plant.integer_value): 1.5 is not truncated to 1
+    from afc_hil.bench.user_models import MappedFmuPlant
+    from plant_emulators.plant import PlantError
+
+    plant = MappedFmuPlant(fmu_path("RotaryPendulum", 2), "MyPendulum", {"u": "voltage"},
+                           {"alpha": "pend_angle"}, {"rng_seed": "seed"})
+    try:
+        plant.reset({"rng_seed": 2.0})  # a whole number of any type is taken
+        with pytest.raises(PlantError, match=r"Integer parameter seed must be a whole number, got 1.5"):
+            plant.reset({"rng_seed": 1.5})
+        with pytest.raises(PlantError, match=r"Integer parameter seed must be a whole number, got the bool"):
+            plant.set_parameters({"rng_seed": True})
+    finally:
+        plant.close()
+
+
+def test_the_user_fmu_is_read_once_when_the_experiment_loads(tmp_path, cartpole_fmu, monkeypatch):
+    from afc_hil.bench import user_models
+
+    calls = []
+    parse = user_models._fmu_variables
+    monkeypatch.setattr(user_models, "_fmu_variables", lambda path: calls.append(path) or parse(path))
+    exp = load_experiment(_user_file(tmp_path, cartpole_fmu))
+    run_experiment(exp, "ideal", duration=0.1)
+    assert len(calls) == 1
