@@ -279,6 +279,8 @@ class GaussianPartition:
             raise MembershipError(f"GaussianPartition: widths must be finite and > 0, got {widths}")
         self.widths = widths
         self._pairs = tuple(zip(self.centres, widths))
+        self._centres_array = np.asarray(self.centres)
+        self._widths_array = np.asarray(widths)
 
     @property
     def size(self) -> int:
@@ -294,9 +296,21 @@ class GaussianPartition:
         exp = math.exp
         return tuple(exp(-(((x - c) / w) ** 2)) for c, w in self._pairs)
 
+    def log_grades(self, x) -> np.ndarray:
+        """log μ_i(x) = −((x − c_i)/σ_i)², shape ``x.shape + (R,)`` (``(R,)`` for a float).
+
+        For products of Gaussian grades that would underflow: their log is a sum.
+        """
+        if isinstance(x, float):
+            if x != x:
+                raise MembershipError("GaussianPartition.log_grades: input is NaN")
+            return -(((x - self._centres_array) / self._widths_array) ** 2)
+        return self._log_grades_array(np.asarray(_check_input(x, "GaussianPartition.log_grades"), dtype=float))
+
+    def _log_grades_array(self, x: np.ndarray) -> np.ndarray:
+        return -(((x[..., None] - self._centres_array) / self._widths_array) ** 2)
+
     def grades_array(self, x: np.ndarray) -> np.ndarray:
-        """Vectorized grades, shape ``x.shape + (R,)``."""
+        """Vectorized grades exp(:meth:`log_grades`), shape ``x.shape + (R,)``."""
         x = np.asarray(_check_input(x, "GaussianPartition.grades_array"), dtype=float)
-        c = np.asarray(self.centres)
-        w = np.asarray(self.widths)
-        return np.exp(-(((x[..., None] - c) / w) ** 2))
+        return np.exp(self._log_grades_array(x))

@@ -71,3 +71,9 @@ def test_u_partition_shape_and_bad_range():
         u_partition(0.0)
     with pytest.raises(ValueError, match="not finite"):
         h13_basis(2000.0).phi(np.array([math.nan, 0.0]))
+
+
+def test_u0_log_grades_is_the_constant_u_log_grades_of_zero():
+    basis = h13_basis(2000.0)
+    assert np.array_equal(basis.u0_log_grades, basis.u_log_grades(0.0))
+    assert not basis.u0_log_grades.flags.writeable

@@ -105,3 +105,16 @@ def test_triangle_feet_are_neighbouring_centres():
     assert p.grades(0.5)[1] == pytest.approx(0.5)
     assert p.grades(-1.5)[1] == pytest.approx(0.5)
     assert p.grades(3.0)[2] == pytest.approx(0.5)
+
+
+def test_gaussian_log_grades_are_the_exponent_of_grades_array():
+    gp = GaussianPartition([-1.0, 0.0, 2.0], [0.5, 1.0, 2.0])
+    xs = np.array([-3.0, -0.2, 0.0, 1.7, 40.0])
+    assert np.array_equal(gp.grades_array(xs), np.exp(gp.log_grades(xs)))
+    for x in xs:
+        assert np.array_equal(gp.log_grades(float(x)), gp.log_grades(xs)[list(xs).index(x)])
+        assert np.array_equal(gp.log_grades(float(x)), -(((x - np.array([-1.0, 0.0, 2.0])) / np.array([0.5, 1.0, 2.0])) ** 2))
+    with pytest.raises(MembershipError, match="NaN"):
+        gp.log_grades(math.nan)
+    with pytest.raises(MembershipError, match="NaN"):
+        gp.log_grades(np.array([0.0, math.nan]))

@@ -42,13 +42,6 @@ def u_partition(u_range: float) -> GaussianPartition:
     return GaussianPartition(centres, u_range / 4.0)
 
 
-def _log_grades(partition: GaussianPartition, x: float) -> np.ndarray:
-    """log μ_l(x) = −((x − c_l)/σ_l)² of every set of ``partition``."""
-    c = np.asarray(partition.centres)
-    w = np.asarray(partition.widths)
-    return -(((x - c) / w) ** 2)
-
-
 def softmax(log_grades: np.ndarray) -> np.ndarray:
     """exp(s_l − max s) / Σ_j exp(s_j − max s): the normalized basis from log-grades s."""
     shifted = np.exp(log_grades - log_grades.max())
@@ -70,6 +63,8 @@ class DiagonalBasis:
     state_sets: GaussianPartition
     u_sets: GaussianPartition
     size: int = field(init=False)
+    #: log μ_l(0) of the u-sets, the design constant of φ(x̂, 0) (read-only).
+    u0_log_grades: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         if self.state_sets.size != self.u_sets.size:
@@ -78,12 +73,15 @@ class DiagonalBasis:
                 "a diagonal rule base needs the same number"
             )
         object.__setattr__(self, "size", self.state_sets.size)
+        u0 = self.u_log_grades(0.0)
+        u0.setflags(write=False)
+        object.__setattr__(self, "u0_log_grades", u0)
 
     def state_log_grades(self, x_hat: np.ndarray) -> np.ndarray:
         """s_l(x̂) = Σ_i log μ_l(x̂_i), the log of rule l's premise grade on the states."""
         if not np.all(np.isfinite(x_hat)):
             raise ValueError(f"fuzzy basis (46): estimated state x̂ is not finite: {x_hat.tolist()}")
-        return sum(_log_grades(self.state_sets, float(xi)) for xi in x_hat)
+        return sum(self.state_sets.log_grades(float(xi)) for xi in x_hat)
 
     def phi(self, x_hat: np.ndarray) -> np.ndarray:
         """φ(x̂), [H13] (46): normalized products of the l-th grades of every state."""
@@ -97,7 +95,7 @@ class DiagonalBasis:
         """log μ_l(u) of the five u-sets of (47)."""
         if not math.isfinite(u):
             raise ValueError(f"fuzzy basis (47): input u is not finite: {u!r}")
-        return _log_grades(self.u_sets, u)
+        return self.u_sets.log_grades(float(u))
 
 
 def h13_basis(u_range: float) -> DiagonalBasis:

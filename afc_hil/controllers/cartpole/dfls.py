@@ -108,7 +108,7 @@ class CartPoleDfls(Controller):
         d, fx = self.design, self.design.corrections
         x_hat = self.e_hat + y_d
         s_x = d.basis.state_log_grades(x_hat)
-        phi_x, phi_x0 = softmax(s_x), softmax(s_x + d.basis.u_log_grades(0.0))
+        phi_x, phi_x0 = softmax(s_x), softmax(s_x + d.basis.u0_log_grades)
         pe = d.p @ self.e_hat
         bpe = float(pe[-1])  # BᵀPê
         u_r = (-bpe if fx.fix11_ur_negative else bpe) / self.params.lam  # (27)
