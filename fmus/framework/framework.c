@@ -151,8 +151,9 @@ static void rk4_substep(ModelInstance *m, double t, double h) {
     for (i = 0; i < N_STATES; i++) m->x[i] = m->x[i] + h6 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
 }
 
+/* Inputs and parameters need no check here: a set call refuses a non-finite or out-of-range
+ * value and revalidates the parameters (fw_end_set), and exitInitializationMode validates them. */
 static Status check_step(ModelInstance *m, double t, double h) {
-    unsigned vr;
     if (m->mode != MODE_STEP) {
         logError(m, "%s: doStep called before exitInitializationMode or after terminate",
                  MODEL_IDENTIFIER_STRING);
@@ -172,17 +173,7 @@ static Status check_step(ModelInstance *m, double t, double h) {
                  MODEL_IDENTIFIER_STRING, h, m->v.substep);
         return Error;
     }
-    for (vr = 1; vr <= N_VARIABLES; vr++) {
-        double value;
-        if (VARIABLE_INFO[vr].causality != CAUSALITY_INPUT || VARIABLE_INFO[vr].type != TYPE_REAL) continue;
-        variables_get_real(&m->v, vr, &value);
-        if (!isfinite(value)) {
-            logError(m, "%s: input %s = %.17g is not finite", MODEL_IDENTIFIER_STRING,
-                     VARIABLE_INFO[vr].name, value);
-            return Error;
-        }
-    }
-    return validate(m);
+    return OK;
 }
 
 Status fw_do_step(ModelInstance *m, double t, double h) {
