@@ -9,7 +9,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import zlib
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -28,6 +27,7 @@ from .experiment_schema import SchemaError
 from .master import Loop, SensorPath, run_loop
 from .references import build_reference
 from .scenario import Scenario, ScenarioEvent
+from .seeds import check_seed, derived_seed
 from .session_data import Observer, Recorder, SessionData
 
 
@@ -64,8 +64,7 @@ def run_experiment(exp: Experiment, conditions: str = "implementation", disturba
     seed = exp.seed if seed is None else seed
     if not (duration > 0 and math.isfinite(duration)):
         raise ExperimentError(f"{exp.path}: duration must be > 0 s, got {duration!r}")
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ExperimentError(f"{exp.path}: seed must be an integer >= 0, got {seed!r}")
+    check_seed(seed, ExperimentError, f"{exp.path}: ")
     backend = backend or exp.plant_config.backend
     try:
         controller = make_controller(exp, conditions)
@@ -138,8 +137,7 @@ def _plant_params(exp: Experiment, cond: Condition, plant: Plant, seed: int) -> 
 
 def plant_seed(seed: int) -> int:
     """The plant's own Int32 ``seed`` parameter (the bolts' PRNG), derived from the experiment seed."""
-    ss = np.random.SeedSequence(seed, spawn_key=(zlib.crc32(b"plant"),))
-    return int(ss.generate_state(1, dtype=np.uint32)[0] >> 1)
+    return derived_seed(seed, b"plant")
 
 
 def metadata(exp: Experiment, cond: Condition, disturbance: str, seed: int, duration: float,

@@ -12,14 +12,14 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-import zlib
 from collections.abc import Callable, Iterable, Mapping
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
 
-import numpy as np
+from .seeds import check_seed, derived_seed
+
 
 @dataclass(frozen=True)
 class Variant:
@@ -182,10 +182,6 @@ class JobResult:
     units: Mapping[str, str] = field(default_factory=dict)
 
 
-#: Label of the stream of derived seeds (so they differ from every other stream of a seed).
-_REPLICATE_STREAM = zlib.crc32(b"replicate")
-
-
 def replicate_seeds(seed: int, n: int) -> tuple[int, ...]:
     """``n`` seeds for one cell: the experiment's ``seed``, then ``n − 1`` derived from it.
 
@@ -193,13 +189,10 @@ def replicate_seeds(seed: int, n: int) -> tuple[int, ...]:
     i))``, shifted right by one (a non-negative Int32): deterministic, different for every i
     and every experiment seed, and unrelated to the plant's and the instruments' own streams.
     """
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
-        raise ValueError(f"seed must be an integer >= 0, got {seed!r}")
+    check_seed(seed)
     if n < 1:
         raise ValueError(f"the number of seeds must be >= 1, got {n!r}")
-    derived = (int(np.random.SeedSequence(seed, spawn_key=(_REPLICATE_STREAM, i)).generate_state(1, dtype=np.uint32)[0] >> 1)
-               for i in range(1, n))
-    return (seed, *derived)
+    return (seed, *(derived_seed(seed, b"replicate", i) for i in range(1, n)))
 
 
 def with_variant(exp, variant: str):
