@@ -137,3 +137,11 @@ def test_logged_v_is_the_lyapunov_function_of_the_prior_model_at_every_tick(cid)
     run(cid, 0.3, before_tick=record)
     assert np.ptp(logged) > 0  # V moves: more than the first tick is checked
     assert logged == recomputed
+
+
+def test_dafc_lqr_has_no_ideal_matrix_and_its_v_has_no_parameter_term():
+    from afc_hil.controllers import CONTROLLERS
+
+    controller = CONTROLLERS.get("rip_dafc_lqr")(period=0.01)
+    assert controller.ideal_matrix(controller.prior) is None
+    assert controller.lyapunov(0.3, None, -41.3) == 0.5 * 0.3 * 0.3 / 41.3

@@ -145,9 +145,6 @@ class DirectAdaptiveFuzzy(PendulumController):
     """
 
     Params = DafcParams
-    #: Whether :meth:`ideal_matrix` gives an A_u* that depends only on the parameters (else
-    #: it is A_u itself: the parameter error of the diagnostic V is taken as zero).
-    ideal_is_representable = False
 
     def reset_law(self) -> None:
         p = self.params
@@ -159,8 +156,8 @@ class DirectAdaptiveFuzzy(PendulumController):
         half = self.box_half_width()
         self._box = ([c - h for c, h in zip(centre, half)], [c + h for c, h in zip(centre, half)])
         self._last = dict(e_s=0.0, u_k=0.0, u_hat=0.0, u_sd=0.0, u_bd=0.0)
-        # V's ideal matrix for the prior model, computed once (None: A_u itself, Phi = 0)
-        self._prior_ideal = self.ideal_matrix(self.prior) if self.ideal_is_representable else None
+        # V's ideal matrix for the prior model, computed once (None: not representable, Phi = 0)
+        self._prior_ideal = self.ideal_matrix(self.prior)
 
     def initial_row(self) -> list[float]:
         """A row of A_u(0)."""
@@ -214,40 +211,41 @@ class DirectAdaptiveFuzzy(PendulumController):
         """A copy of the adapted matrix, ``{"A_u": ...}``."""
         return {"A_u": [r[:] for r in self.A_u]}
 
-    def lyapunov(self, e_s: float, ideal: list[list[float]], beta: float) -> float:
+    def lyapunov(self, e_s: float, ideal: list[list[float]] | None, beta: float) -> float:
         """V = e_s^2/(2|beta|) + tr(Phi^T Phi)/(2 eta_u), Phi = A_u - A_u* (models.md A.9).
 
         Parameters
         ----------
         e_s : float
             The error signal e' + k0 e.
-        ideal : list of rows
-            A_u*, the matrix whose u_hat is u* - u_k.
+        ideal : list of rows, or None
+            A_u*, the matrix whose u_hat is u* - u_k; None where no A_u* represents it
+            (the parameter term is then taken as 0: V = e_s^2/(2|beta|)).
         beta : float
             The plant's beta = -a4 (< 0).
         """
         v = 0.5 * e_s * e_s / abs(beta)
-        if self.eta_u > 0:
+        if ideal is not None and self.eta_u > 0:
             v += distance_squared(self.A_u, ideal) / (2.0 * self.eta_u)
         return v
 
-    def ideal_matrix(self, true_model: PendulumPrior) -> list[list[float]]:
+    def ideal_matrix(self, true_model: PendulumPrior) -> list[list[float]] | None:
         """A_u* for a model (3) with constants ``true_model``; the prior's one gives the
-        diagnostic V. Subclasses where u* - u_k is exactly representable override it."""
-        return [row[:] for row in self.A_u]
+        diagnostic V. None here: subclasses where u* - u_k is exactly representable
+        override it."""
+        return None
 
     def law_diagnostics(self) -> dict[str, float]:
         """The law's terms, A_u's norm, and V with the prior model's A_u* (computed once at
         reset) as the ideal matrix."""
         last = self._last
-        ideal = self._prior_ideal if self._prior_ideal is not None else self.A_u
         return {
             "e_s": last["e_s"], "u_k": last["u_k"], "u_hat": last["u_hat"],
             "u_sd": last["u_sd"], "u_bd": last["u_bd"],
             "u_sd_active": 1.0 if last["u_sd"] != 0.0 else 0.0,
             "u_bd_active": 1.0 if last["u_bd"] != 0.0 else 0.0,
             "A_u_norm": frobenius(self.A_u), "beta_hat": self.prior.beta,
-            "V": self.lyapunov(last["e_s"], ideal, self.prior.beta),
+            "V": self.lyapunov(last["e_s"], self._prior_ideal, self.prior.beta),
         }
 
 
@@ -256,7 +254,6 @@ class DafcFeedbackLinearizing(DirectAdaptiveFuzzy):
     """DAFC with law (4) as the known controller (models.md A.9, variant 1)."""
 
     Params = DafcFlParams
-    ideal_is_representable = True
 
     def reset_law(self) -> None:
         poles = FlPoles(*self.params.poles)
