@@ -16,7 +16,6 @@ One tick k (t = k·dt, the tick index is the clock, never a running float sum):
 
 from __future__ import annotations
 
-import operator
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 
@@ -26,7 +25,7 @@ from plant_emulators.plant import Plant
 
 from .references import ReferenceFn
 from .scenario import Scenario
-from .session_data import Observer
+from .session_data import Observer, values_at
 
 
 class RunError(RuntimeError):
@@ -159,16 +158,6 @@ def _row_recorder(obs: Observer, fields: Mapping[str, tuple[str, ...]]) -> Calla
     return as_messages
 
 
-def _values_getter(names: tuple[str, ...]) -> Callable[[Mapping], tuple]:
-    """mapping -> its values at ``names``, always a tuple (KeyError for a missing name)."""
-    if len(names) == 1:
-        name = names[0]
-        return lambda mapping: (mapping[name],)
-    if not names:
-        return lambda mapping: ()
-    return operator.itemgetter(*names)
-
-
 def _finish(observers: Sequence[Observer]) -> None:
     errors = []
     for obs in observers:
@@ -187,9 +176,9 @@ def _ticks(loop: Loop, record: tuple[Callable[[float, tuple], None], ...],
     plant, ctrl, scenario = loop.plant, loop.controller, loop.scenario
     dt, n = loop.period_s, loop.n_ticks
     sensors = tuple((s.name, s.output_index, _callable(s.chain)) for s in loop.sensors)
-    sensor_values = _values_getter(fields["/sensors"])
+    sensor_values = values_at(fields["/sensors"])
     diag_names = fields["/controller/diagnostics"]
-    diag_values, n_diag = _values_getter(diag_names), len(diag_names)
+    diag_values, n_diag = values_at(diag_names), len(diag_names)
     ref_fn, ref_idx, to_units = loop.reference, loop.reference_output_index, loop.to_reference_units
     actuator = _callable(loop.actuator)
     next_event = scenario.next_tick

@@ -12,12 +12,12 @@ from __future__ import annotations
 
 import json
 import math
-import operator
 from collections.abc import Callable
 from dataclasses import dataclass
 from math import fsum, isfinite
 
 from .session_data import Message as TickMessage
+from .session_data import values_at
 
 __all__ = ["ChannelCodec", "RowTemplate", "json_schema"]
 
@@ -59,7 +59,7 @@ class RowTemplate:
         template = '{"t":%s' + "".join(f",{key}:%s" for key in keys) + "}"
         text = tuple(isinstance(v, str) for v in first)
         numeric = tuple(i for i, is_text in enumerate(text) if not is_text)
-        numbers = None if len(numeric) == len(fields) else _values_at(numeric)
+        numbers = None if len(numeric) == len(fields) else values_at(numeric)
         return cls(template, numbers, tuple(_json_string if is_text else float.__repr__ for is_text in text))
 
     def encode(self, t: float, row: tuple) -> bytes | None:
@@ -76,14 +76,6 @@ class RowTemplate:
 
 def _call(convert: Callable[[object], str], value: object) -> str:
     return convert(value)
-
-
-def _values_at(positions: tuple[int, ...]) -> Callable[[tuple], tuple]:
-    """row -> the values at ``positions``, always a tuple."""
-    if len(positions) == 1:
-        i = positions[0]
-        return lambda row: (row[i],)
-    return operator.itemgetter(*positions) if positions else (lambda row: ())
 
 
 @dataclass

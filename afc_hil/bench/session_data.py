@@ -4,7 +4,8 @@ read back from an MCAP file, so metrics and figures are computed the same way fr
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import operator
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -109,3 +110,15 @@ class Recorder:
                 out[f] = np.asarray(values, dtype=object if values and isinstance(values[0], str) else float)
             channels[name] = out
         return SessionData(channels, dict(self._metadata))
+
+
+def values_at(keys: Sequence) -> Callable[[object], tuple]:
+    """row or mapping -> its values at ``keys`` (positions or names), always a tuple (IndexError
+    or KeyError for a missing one): the master's sensor and diagnostics rows, the MCAP row
+    template's numbers."""
+    if len(keys) == 1:
+        key = keys[0]
+        return lambda row: (row[key],)
+    if not keys:
+        return lambda row: ()
+    return operator.itemgetter(*keys)
