@@ -54,3 +54,14 @@ def test_poles_must_be_stable():
         FL(FL.Params(poles=(1.0, -3.0)), period=0.001)
     with pytest.raises(ValueError, match="two numbers"):
         FL(FL.Params(poles=(-1.0,)), period=0.001)
+
+
+@pytest.mark.parametrize("cid, where", [("rip_fl", "fl"), ("rip_afl", "afl"), ("rip_dafc_fl", "dafc")])
+def test_every_pole_parameter_names_its_controller(cid, where):
+    cls = CONTROLLERS.get(cid)
+    with pytest.raises(ValueError, match=f"^{where} poles must be two numbers"):
+        cls.Params(poles=(-1.0, -2.0, -3.0))
+    with pytest.raises(ValueError, match="pole p2"):
+        cls.Params(poles=(-1.0, 0.0))
+    c = cls(cls.Params(poles=(-3.0, -5.0)), period=0.01)
+    assert (c.alpha1, c.alpha2) == (8.0, 15.0)

@@ -53,9 +53,7 @@ class AflParams:
     supervisor: SupervisorParams = field(default_factory=SupervisorParams)
 
     def __post_init__(self) -> None:
-        if len(self.poles) != 2:
-            raise ValueError(f"afl poles must be two numbers, got {self.poles!r}")
-        poles = FlPoles(*self.poles)
+        poles = FlPoles.from_params(self.poles, "afl")
         if not (math.isfinite(self.gamma) and self.gamma >= 0):
             raise ValueError(f"afl gamma must be a finite number >= 0, got {self.gamma!r}")
         if not (0 < self.gamma1 < poles.alpha1):
@@ -79,8 +77,7 @@ class AdaptiveFeedbackLinearizing(PendulumController):
 
     def reset_law(self) -> None:
         p, prior = self.params, self.prior
-        poles = FlPoles(*p.poles)
-        self.alpha1, self.alpha2 = poles.alpha1, poles.alpha2
+        self.alpha1, self.alpha2 = FlPoles.from_params(p.poles, "afl").gains
         self.theta_hat = [prior.a1, prior.a2, prior.a3, prior.a4]
         self._a4_bounds = (p.beta0_fraction * prior.a4, p.beta1_fraction * prior.a4)
         self._e1 = 0.0

@@ -88,9 +88,7 @@ class DafcFlParams(DafcParams):
         super().__post_init__()
         _require("eta_u", self.eta_u, positive=False)
         _require_four("half_width", self.half_width)
-        if len(self.poles) != 2:
-            raise ValueError(f"dafc poles must be two numbers, got {self.poles!r}")
-        FlPoles(*self.poles)
+        FlPoles.from_params(self.poles, "dafc")
 
     @classmethod
     def implementation_defaults(cls, **changes) -> "DafcFlParams":
@@ -256,8 +254,7 @@ class DafcFeedbackLinearizing(DirectAdaptiveFuzzy):
     Params = DafcFlParams
 
     def reset_law(self) -> None:
-        poles = FlPoles(*self.params.poles)
-        self.alpha1, self.alpha2 = poles.alpha1, poles.alpha2
+        self.alpha1, self.alpha2 = FlPoles.from_params(self.params.poles, "dafc").gains
         super().reset_law()
 
     def known_voltage(self, x: State) -> float:

@@ -34,6 +34,19 @@ class FlPoles:
             if not (math.isfinite(value) and value < 0):
                 raise ValueError(f"feedback-linearization pole {name} must be a finite number < 0, got {value!r}")
 
+    @classmethod
+    def from_params(cls, poles: tuple[float, ...], where: str) -> "FlPoles":
+        """The poles of a ``poles`` parameter of controller ``where`` (``"fl"``, ``"afl"``, ...),
+        which must hold two numbers."""
+        if len(poles) != 2:
+            raise ValueError(f"{where} poles must be two numbers, got {poles!r}")
+        return cls(*poles)
+
+    @property
+    def gains(self) -> tuple[float, float]:
+        """(alpha1, alpha2)."""
+        return self.alpha1, self.alpha2
+
     @property
     def alpha1(self) -> float:
         """alpha1 = -(p1 + p2)."""
@@ -67,9 +80,7 @@ class FlParams:
     supervisor: SupervisorParams = field(default_factory=SupervisorParams)
 
     def __post_init__(self) -> None:
-        if len(self.poles) != 2:
-            raise ValueError(f"fl poles must be two numbers, got {self.poles!r}")
-        FlPoles(*self.poles)
+        FlPoles.from_params(self.poles, "fl")
 
 
 @register_controller("rip_fl")
@@ -79,8 +90,7 @@ class FeedbackLinearizing(PendulumController):
     Params = FlParams
 
     def reset_law(self) -> None:
-        poles = FlPoles(*self.params.poles)
-        self.alpha1, self.alpha2 = poles.alpha1, poles.alpha2
+        self.alpha1, self.alpha2 = FlPoles.from_params(self.params.poles, "fl").gains
 
     def balance(self, x: State) -> float:
         return fl_voltage(self.prior, self.alpha1, self.alpha2, x)
