@@ -127,8 +127,10 @@ class PythonPlant:
             if name not in names:
                 raise PlantError(f"{self.spec.name} has no parameter {name!r} (known: {', '.join(names)})")
             value = integer_value(self.spec.name, name, value) if name in self._integer else float(value)
+            if not math.isfinite(value):  # as the FMUs' check_range: NaN and +-inf
+                raise PlantError(f"{self.spec.name}: parameter {name} = {value!r} is not a finite number")
             lo, hi = self._bounds.get(name, (None, None))
-            if (lo is not None and value < lo) or (hi is not None and value > hi) or value != value:
+            if (lo is not None and value < lo) or (hi is not None and value > hi):
                 raise PlantError(f"{self.spec.name}: parameter {name} = {value!r} is outside [{lo}, {hi}]")
             out[name] = value
         return out

@@ -308,29 +308,27 @@ _POSITIVE = {
 }
 
 
-def check_parameters(p, plant: str = "RotaryPendulum") -> None:
+def check_parameters(p) -> None:
     """Raise PlantError naming the first parameter the physics refuses.
 
-    Every Real parameter must be finite; masses, lengths, inertias, the motor's time
+    (Finiteness and the table's bounds are checked when a value is set, by
+    ``PythonPlant._checked``.) Masses, lengths, inertias, the motor's time
     constant and resistance, gear ratio and the disturbance's frequencies and stop must be
     > 0; the rig's pendulum inertia obeys the parallel-axis theorem Jp0 >= m_p l_p^2; the
     disturbances act on the rig only (model (3) has no tip load).
     """
-    for name, value in p.items():
-        if isinstance(value, float) and not math.isfinite(value):
-            raise PlantError(f"{plant}: parameter {name} = {value!r} is not finite")
     model = p["model"]
     for name, what in _POSITIVE[model].items():
         if not p[name] > 0.0:
-            raise PlantError(f"{plant}: parameter {name} ({what}) = {p[name]!r} must be > 0")
+            raise PlantError(f"RotaryPendulum: parameter {name} ({what}) = {p[name]!r} must be > 0")
     if model == MODEL3 and p["disturbance"] != NO_DISTURBANCE:
         raise PlantError(
-            f"{plant}: disturbance = {p['disturbance']} ({DISTURBANCE_NAMES[p['disturbance']]}) acts on the rig only; "
+            f"RotaryPendulum: disturbance = {p['disturbance']} ({DISTURBANCE_NAMES[p['disturbance']]}) acts on the rig only; "
             "model = 1 (the paper's model (3)) has no tip load: set model = 2"
         )
     if model == RIG and p["Jp0"] < p["m_p"] * p["l_p"] * p["l_p"]:
         raise PlantError(
-            f"{plant}: parameter Jp0 = {p['Jp0']!r} kg m^2 is below m_p l_p^2 = {p['m_p'] * p['l_p'] ** 2!r} "
+            f"RotaryPendulum: parameter Jp0 = {p['Jp0']!r} kg m^2 is below m_p l_p^2 = {p['m_p'] * p['l_p'] ** 2!r} "
             "(a pendulum's inertia about its pivot cannot be less: parallel-axis theorem)"
         )
 

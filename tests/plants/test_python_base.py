@@ -3,6 +3,7 @@ parameter takes whole numbers only, and says which parameter and value it refuse
 
 from __future__ import annotations
 
+import math
 import re
 
 import numpy as np
@@ -63,3 +64,24 @@ def test_the_fmu_back_end_refuses_a_fraction_for_an_integer_parameter_too(fmu_fi
             plant.set_parameters({"pump_degraded": True})
     finally:
         plant.close()
+
+
+@pytest.mark.parametrize("value", [math.inf, -math.inf, math.nan])
+@pytest.mark.parametrize("name", ["CartPole", "TankProcess", "BallBeam", "RotaryPendulum"])
+def test_the_python_back_end_refuses_a_non_finite_real_parameter_as_the_fmus_do(name, value):
+    """Every Real parameter, bounded or not, at reset and (tunable ones) between steps."""
+    plant = make_plant(name, backend="python")
+    reals = [v for v in plant.spec.of("parameter") if v.type == "Real"]
+    assert reals
+    for v in reals:
+        with pytest.raises(PlantError, match=rf"{name}: parameter {v.name} = {re.escape(repr(value))} is not a finite number"):
+            plant.reset({v.name: value})
+    plant.reset()
+    for v in reals:
+        if v.variability == "tunable":
+            before = plant.p[v.name]
+            with pytest.raises(PlantError, match=rf"parameter {v.name} = {re.escape(repr(value))} is not a finite"):
+                plant.set_parameters({v.name: value})
+            assert plant.p[v.name] == before
+    plant.step(0.0, 0.01)
+    assert all(math.isfinite(y) for y in plant.outputs())
