@@ -103,7 +103,6 @@ class McapSessionWriter:
         self._process: WriterProcess | None = None
         self._batch: list[tuple[float, object]] = []
         self.batch_ticks = 1
-        self.ticks_written = 0
 
     # Observer protocol ---------------------------------------------------------------
 
@@ -161,7 +160,6 @@ class McapSessionWriter:
         if process is None:
             raise SessionFileError(f"{self.path}: a tick was recorded before start() or after finish()")
         process.send(self._batch)
-        self.ticks_written += len(self._batch)
         self._batch = []
 
 

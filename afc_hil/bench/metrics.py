@@ -92,15 +92,6 @@ class Window:
             raise MetricsError(f"the metrics window starts at {t_start} s, after the run's last tick ({t[-1]} s)")
         return cls(t, mask, t_start)
 
-    @property
-    def times(self) -> np.ndarray:
-        return self.t[self.mask]
-
-    @property
-    def length_s(self) -> float:
-        times = self.times
-        return float(times[-1] - times[0])
-
 
 # ----------------------------------------------------------------------------- helpers
 
@@ -177,11 +168,6 @@ def step_starts(value: np.ndarray, rate: np.ndarray, dt: float, k_start: int,
         motion = motion + np.abs(accel[k_start + 1:]) * dt * dt
     allowed = 1e-9 * (1.0 + np.abs(value[k_start + 1:])) + 10.0 * motion
     return [k_start] + [k_start + int(j) + 1 for j in np.nonzero(dv > allowed)[0]]
-
-
-def last_step_index(value: np.ndarray, rate: np.ndarray, dt: float, k_start: int) -> int:
-    """Index of the last jump of the reference at or after ``k_start`` (``k_start`` if none)."""
-    return step_starts(value, rate, dt, k_start)[-1]
 
 
 @dataclass(frozen=True)
@@ -380,9 +366,8 @@ def compute_metrics(data: SessionData) -> dict[str, float]:
     dt = _meta_float(data.metadata, "period_s", float(t[1] - t[0]) if len(t) > 1 else 1.0)
     k_w = int(np.argmax(m))
     metrics = {"window_start": window.t_start, **error_metrics(t[m], e[m])}
-    ref_cols = data.channel("/reference")
     metrics.update(segmented_step_metrics(t, _field(data, "/reference", "value"), _field(data, "/reference", "rate"),
-                                          _field(data, "/reference", "y"), dt, k_w, band, ref_cols.get("accel")))
+                                          _field(data, "/reference", "y"), dt, k_w, band, ref.get("accel")))
     metrics.update(input_metrics(t[m], u[m], _meta_float(data.metadata, "u_min", -math.inf),
                                   _meta_float(data.metadata, "u_max", math.inf)))
     metrics["all_finite"] = all_finite(data)
