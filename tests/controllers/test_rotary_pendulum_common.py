@@ -128,3 +128,19 @@ def test_reset_restores_the_initial_parameters():
     assert np.abs(np.array(controller.A_u)).max() > 0
     controller.reset()
     assert np.abs(np.array(controller.A_u)).max() == 0
+
+
+@pytest.mark.parametrize("cid, prefix, name", [("rip_iafc", "iafc", "alpha_half_width"),
+                                               ("rip_dafc_fl", "dafc", "half_width")])
+@pytest.mark.parametrize("bad", [(1.0, 2.0, 3.0), (1.0, 2.0, 3.0, -1.0), (1.0, math.inf, 3.0, 4.0),
+                                 (1.0, True, 3.0, 4.0)])
+def test_four_half_widths_are_checked_alike(cid, prefix, name, bad):
+    with pytest.raises(ValueError, match=f"^{prefix} {name} must be 4 finite numbers >= 0"):
+        CONTROLLERS.get(cid).Params(**{name: bad})
+
+
+def test_bool_parameters_are_refused():
+    with pytest.raises(ValueError, match="iafc k0 must be a finite number > 0"):
+        CONTROLLERS.get("rip_iafc").Params(k0=True)
+    with pytest.raises(ValueError, match="dafc eta_u must be a finite number >= 0"):
+        CONTROLLERS.get("rip_dafc_lqr").Params(eta_u=True)

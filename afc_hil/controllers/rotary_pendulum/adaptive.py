@@ -94,6 +94,22 @@ def repeated_rows(row: Sequence[float], rules: int) -> Matrix:
     return [list(map(float, row)) for _ in range(rules)]
 
 
+def require(prefix: str, name: str, value: float, positive: bool) -> None:
+    """Raise ValueError "<prefix> <name> must be a finite number > 0" (>= 0 unless
+    ``positive``) for a value that is not, or is a bool."""
+    ok = not isinstance(value, bool) and math.isfinite(value) and (value > 0 if positive else value >= 0)
+    if not ok:
+        raise ValueError(f"{prefix} {name} must be a finite number {'>' if positive else '>='} 0, got {value!r}")
+
+
+def require_four(prefix: str, name: str, values: tuple[float, ...]) -> None:
+    """Raise ValueError "<prefix> <name> must be 4 finite numbers >= 0" unless ``values`` are
+    four finite numbers >= 0 (not bools)."""
+    ok = len(values) == 4 and all(not isinstance(h, bool) and math.isfinite(h) and h >= 0 for h in values)
+    if not ok:
+        raise ValueError(f"{prefix} {name} must be 4 finite numbers >= 0, got {values!r}")
+
+
 def sgn(value: float) -> float:
     """sgn with sgn(0) = 0."""
     return 1.0 if value > 0.0 else -1.0 if value < 0.0 else 0.0

@@ -29,7 +29,17 @@ import math
 from dataclasses import dataclass, field, replace
 
 from ..base import register_controller
-from .adaptive import PendulumBasis, distance_squared, frobenius, projected_step, repeated_rows, sgn, ts_value
+from .adaptive import (
+    PendulumBasis,
+    distance_squared,
+    frobenius,
+    projected_step,
+    repeated_rows,
+    require,
+    require_four,
+    sgn,
+    ts_value,
+)
 from .fl import FlPoles, fl_voltage
 from .lqr import lqr_design
 from .prior import PendulumPrior
@@ -63,9 +73,9 @@ class DafcParams:
 
     def __post_init__(self) -> None:
         for name in ("k0", "eta", "m_e"):
-            _require(name, getattr(self, name), positive=True)
+            require("dafc", name, getattr(self, name), positive=True)
         for name in ("d_u", "sigma", "f_alpha_offset"):
-            _require(name, getattr(self, name), positive=False)
+            require("dafc", name, getattr(self, name), positive=False)
         if not 0 < self.beta0_fraction < 1:
             raise ValueError(f"dafc beta0_fraction must be in (0, 1), got {self.beta0_fraction!r}")
 
@@ -86,8 +96,8 @@ class DafcFlParams(DafcParams):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        _require("eta_u", self.eta_u, positive=False)
-        _require_four("half_width", self.half_width)
+        require("dafc", "eta_u", self.eta_u, positive=False)
+        require_four("dafc", "half_width", self.half_width)
         FlPoles.from_params(self.poles, "dafc")
 
     @classmethod
@@ -113,24 +123,13 @@ class DafcLqrParams(DafcParams):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        _require("eta_u", self.eta_u, positive=False)
-        _require("half_width_fraction", self.half_width_fraction, positive=False)
+        require("dafc", "eta_u", self.eta_u, positive=False)
+        require("dafc", "half_width_fraction", self.half_width_fraction, positive=False)
 
     @classmethod
     def implementation_defaults(cls, **changes) -> "DafcLqrParams":
         """The laboratory column (models.md A.9, A.11): D_u = 0.2, M_e = 1, eta_u = 0.2."""
         return replace(cls(d_u=0.2, m_e=1.0), **changes)
-
-
-def _require(name: str, value: float, positive: bool) -> None:
-    ok = not isinstance(value, bool) and math.isfinite(value) and (value > 0 if positive else value >= 0)
-    if not ok:
-        raise ValueError(f"dafc {name} must be a finite number {'>' if positive else '>='} 0, got {value!r}")
-
-
-def _require_four(name: str, values: tuple[float, ...]) -> None:
-    if len(values) != 4 or not all(math.isfinite(h) and h >= 0 for h in values):
-        raise ValueError(f"dafc {name} must be 4 finite numbers >= 0, got {values!r}")
 
 
 class DirectAdaptiveFuzzy(PendulumController):

@@ -36,7 +36,17 @@ import math
 from dataclasses import dataclass, field, replace
 
 from ..base import register_controller
-from .adaptive import PendulumBasis, distance_squared, frobenius, projected_step, repeated_rows, sgn, ts_value
+from .adaptive import (
+    PendulumBasis,
+    distance_squared,
+    frobenius,
+    projected_step,
+    repeated_rows,
+    require,
+    require_four,
+    sgn,
+    ts_value,
+)
 from .prior import PendulumPrior
 from .supervisor import PendulumController, State, SupervisorParams
 
@@ -78,28 +88,19 @@ class IafcParams:
 
     def __post_init__(self) -> None:
         for name in ("k0", "eta", "m_e", "f_beta_fraction"):
-            _require(name, getattr(self, name), positive=True)
+            require("iafc", name, getattr(self, name), positive=True)
         for name in ("w_alpha", "w_beta", "eta_alpha", "eta_beta", "f_alpha_offset", "beta_other_fraction"):
-            _require(name, getattr(self, name), positive=False)
+            require("iafc", name, getattr(self, name), positive=False)
         if not (0 < self.beta0_fraction < 1 < self.beta1_fraction):
             raise ValueError("iafc needs 0 < beta0_fraction < 1 < beta1_fraction, got "
                              f"{self.beta0_fraction!r}, {self.beta1_fraction!r}")
-        if len(self.alpha_half_width) != 4:
-            raise ValueError(f"iafc alpha_half_width must have 4 entries, got {self.alpha_half_width!r}")
-        for i, value in enumerate(self.alpha_half_width):
-            _require(f"alpha_half_width[{i}]", value, positive=False)
+        require_four("iafc", "alpha_half_width", self.alpha_half_width)
 
     @classmethod
     def implementation_defaults(cls, **changes) -> "IafcParams":
         """The laboratory column (models.md A.8, A.11): W = 2, M_e = 1, eta_a = 2.5, eta_b = 0.25."""
         lab = cls(w_alpha=2.0, w_beta=2.0, m_e=1.0, eta_alpha=2.5, eta_beta=0.25)
         return replace(lab, **changes)
-
-
-def _require(name: str, value: float, positive: bool) -> None:
-    ok = math.isfinite(value) and (value > 0 if positive else value >= 0)
-    if isinstance(value, bool) or not ok:
-        raise ValueError(f"iafc {name} must be a finite number {'>' if positive else '>='} 0, got {value!r}")
 
 
 def model_rows(prior: PendulumPrior) -> tuple[list[float], list[float]]:
