@@ -14,9 +14,10 @@
 /* Photodiode pitch: one unit of eq. (26) in metres (0.75 in). [seed] (models.md C.1) */
 #define DIODE_PITCH_M 0.01905
 
-/* The ball and beam has no non-ODE state. */
+/* No non-ODE state; the anti-windup gain K_aw of the fixed servo gains, computed once at
+ * initialization (model_initialize) instead of in every derivative evaluation. */
 typedef struct {
-    int unused;
+    double k_aw; /* antiwindup_gain(K_P, K_I, K_D) (A/rad) */
 } ModelExtra;
 
 #endif

@@ -97,6 +97,7 @@ void model_initialize(ModelInstance *m) {
     m->x[2] = p->beam_angle_0 * p->gear_ratio;
     m->x[3] = p->beam_rate_0 * p->gear_ratio;
     m->x[4] = 0.0;
+    m->extra.k_aw = antiwindup_gain(p->K_P, p->K_I, p->K_D); /* K_P, K_I, K_D are fixed */
 }
 
 void model_parameters_changed(ModelInstance *m) {
@@ -119,7 +120,7 @@ void model_derivatives(ModelInstance *m, double t, const double x[], double dx[]
     dx[1] = ball_acceleration(beam_angle_rad, x[1], p->a, p->b, p->eps, p->level_offset);
     dx[2] = x[3];
     dx[3] = -p->c_m * x[3] + p->d_m * i_a;
-    dx[4] = integrator_rate(shaft_error_rad, i_a, i_unlimited, antiwindup_gain(p->K_P, p->K_I, p->K_D));
+    dx[4] = integrator_rate(shaft_error_rad, i_a, i_unlimited, m->extra.k_aw);
 }
 
 void model_end_substep(ModelInstance *m, double t, double h) {

@@ -125,7 +125,8 @@ class BallBeam(PythonPlant):
             )
 
     def initialize(self) -> None:
-        """x from the ``*_0`` parameters (metres to units, beam to shaft); integrator 0."""
+        """x from the ``*_0`` parameters (metres to units, beam to shaft); integrator 0; the
+        anti-windup gain of the (fixed) servo gains."""
         p = self.p
         self.x = [
             p["ball_position_0"] / DIODE_PITCH_M,
@@ -134,6 +135,7 @@ class BallBeam(PythonPlant):
             p["beam_rate_0"] * p["gear_ratio"],
             0.0,
         ]
+        self._k_aw = antiwindup_gain(p["K_P"], p["K_I"], p["K_D"])  # K_P, K_I, K_D are fixed
 
     def derivatives(self, t: float, x: Sequence[float]) -> list[float]:
         """Eq. (26) for the ball, models.md C.2 for the motor, C.3 for the servo.
@@ -150,7 +152,7 @@ class BallBeam(PythonPlant):
             ball_acceleration(beam_angle_rad, x[1], p["a"], p["b"], p["eps"], p["level_offset"]),
             x[3],
             -p["c_m"] * x[3] + p["d_m"] * i_a,
-            integrator_rate(shaft_error_rad, i_a, i_unlimited, antiwindup_gain(p["K_P"], p["K_I"], p["K_D"])),
+            integrator_rate(shaft_error_rad, i_a, i_unlimited, self._k_aw),
         ]
 
     def end_substep(self, t: float, h: float) -> None:
