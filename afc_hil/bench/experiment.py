@@ -133,11 +133,6 @@ class Experiment:
         """Condition names this experiment can run in (``ideal``, ``implementation``)."""
         return tuple(self.plant_conditions.conditions)
 
-    @property
-    def disturbances_available(self) -> tuple[str, ...]:
-        """Every disturbance name of the plant; :meth:`disturbances_for` says which act where."""
-        return tuple(self.plant_conditions.disturbances)
-
     def disturbances_for(self, conditions: str) -> tuple[str, ...]:
         """The disturbances allowed in ``conditions``."""
         return self.condition(conditions).disturbances

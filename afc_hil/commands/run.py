@@ -14,10 +14,10 @@ from pathlib import Path
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
+from afc_hil.bench.experiment import BACKENDS
 from afc_hil.cli import COMMANDS, UserError
 
 CONDITIONS = ("ideal", "implementation")
-BACKENDS = ("fmu2", "fmu3", "python")
 
 
 @COMMANDS.register("run")
@@ -71,8 +71,7 @@ def run(args: argparse.Namespace) -> int:
     console = Console()
     try:
         exp = load_experiment(args.experiment)
-        _check_choice(exp, "conditions", args.conditions, exp.conditions_available)
-        _check_choice(exp, "disturbance", args.disturbance, exp.disturbances_available)
+        exp.disturbance(args.disturbance, args.conditions)  # both known, and allowed together: before any folder
         out = args.out or Path("runs") / f"{exp.name}-{args.conditions}-{args.disturbance}"
         out.mkdir(parents=True, exist_ok=True)
         session = out / "session.mcap"
@@ -87,8 +86,3 @@ def run(args: argparse.Namespace) -> int:
     for path in (session, metrics_path, figure_path):
         console.print(f"wrote {path}")
     return 0
-
-
-def _check_choice(exp, what: str, value: str, available) -> None:
-    if value not in tuple(available):
-        raise UserError(f"experiment {exp.name!r} has no {what} {value!r} (has: {', '.join(available)})")

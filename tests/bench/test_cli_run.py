@@ -56,7 +56,12 @@ def test_default_folder_and_bad_choices(tmp_path, monkeypatch, capsys):
     capsys.readouterr()
     assert main(["run", str(EXPERIMENTS / "p97_rip_lqr.toml"), "--conditions", "ideal", "--disturbance", "bolts",
                  "--duration", "1", "--out", str(tmp_path / "x")]) == 2
-    assert "bolts" in capsys.readouterr().err
+    assert "disturbance 'bolts' acts only in implementation, not in 'ideal'" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()  # refused before the output folder is made
+    assert main(["run", str(EXPERIMENTS / "p97_rip_lqr.toml"), "--disturbance", "wind",
+                 "--duration", "1", "--out", str(tmp_path / "y")]) == 2
+    assert "RotaryPendulum has no disturbance 'wind'" in capsys.readouterr().err
+    assert not (tmp_path / "y").exists()
     assert main(["run", str(tmp_path / "missing.toml")]) == 2
     assert "missing.toml" in capsys.readouterr().err
     assert main(["run", str(EXPERIMENTS / "p97_rip_lqr.toml"), "--duration", "-1"]) == 2
