@@ -12,6 +12,7 @@ units, e.g. diode for the ball). The ball and beam also shows the measured photo
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -80,10 +81,15 @@ def axis_label(name: str, unit: str) -> str:
     return f"{name} ({unit})" if unit else name
 
 
+def session_heading(metadata: Mapping[str, str]) -> str:
+    """``plant · controller · conditions · disturbance`` of a session ("?" for a missing one)."""
+    return " · ".join(metadata.get(k, "?") for k in ("plant", "controller", "conditions", "disturbance"))
+
+
 def figure_title(data: SessionData) -> str:
-    """``plant · controller · conditions · disturbance`` and the paper figure reproduced."""
+    """:func:`session_heading` and the paper figure reproduced."""
     md = data.metadata
-    head = " · ".join(md.get(k, "?") for k in ("plant", "controller", "conditions", "disturbance"))
+    head = session_heading(md)
     paper = md.get("paper_figure", "")
     return f"{head}\n(cf. {paper})" if paper and paper != "none" else head
 

@@ -23,7 +23,7 @@ def add_review(sub: argparse._SubParsersAction) -> None:
 
 
 def review(args: argparse.Namespace) -> int:
-    from afc_hil.bench.figures import session_figure
+    from afc_hil.bench.figures import session_figure, session_heading
     from afc_hil.bench.mcap_log import SessionFileError, read_session_status
     from afc_hil.bench.metrics import MetricsError, compute_metrics
     from afc_hil.bench.session_outputs import metrics_table
@@ -38,7 +38,7 @@ def review(args: argparse.Namespace) -> int:
     except (SessionFileError, MetricsError) as exc:
         raise UserError(str(exc)) from exc
     md = data.metadata
-    title = " · ".join(md.get(k, "?") for k in ("plant", "controller", "conditions", "disturbance"))
+    title = session_heading(md)
     console.print(f"{args.session}: {status.describe()}")
     if not status.complete:
         console.print("[yellow]the session is truncated: the metrics cover only the recovered part[/yellow]")
