@@ -144,3 +144,11 @@ def test_bool_parameters_are_refused():
         CONTROLLERS.get("rip_iafc").Params(k0=True)
     with pytest.raises(ValueError, match="dafc eta_u must be a finite number >= 0"):
         CONTROLLERS.get("rip_dafc_lqr").Params(eta_u=True)
+
+
+def test_alpha_bound_is_f_alpha_of_the_adaptive_laws():
+    prior = PendulumPrior()
+    x1, x2, x4 = -0.2, 1.5, -3.0
+    assert prior.alpha_bound(math.sin(x1), x2, x4, 5.0) == (
+        prior.a2 * abs(math.sin(x1)) + prior.a1 * abs(x2) + prior.a3 * abs(x4) + 5.0)
+    assert prior.alpha_bound(math.sin(x1), x2, x4, 0.0) >= abs(prior.alpha(x1, x2, x4))

@@ -164,30 +164,31 @@ class DirectAdaptiveFuzzy(PendulumController):
         """Half-widths of the A_u box, per entry of z_u."""
         return self.params.half_width
 
-    def regressor(self, x: State) -> tuple[float, float, float, float]:
-        """z_u(x)."""
-        x1, x2, _, x4 = x
-        return (1.0, math.sin(x1), x2, x4)
+    def regressor(self, x: State, sin_x1: float) -> tuple[float, float, float, float]:
+        """z_u(x) (``sin_x1`` = sin x1, computed once per tick)."""
+        _, x2, _, x4 = x
+        return (1.0, sin_x1, x2, x4)
 
-    def known_voltage(self, x: State) -> float:
-        """u_k(x)."""
+    def known_voltage(self, x: State, sin_x1: float) -> float:
+        """u_k(x) (``sin_x1`` = sin x1, computed once per tick)."""
         return 0.0
 
     def balance(self, x: State) -> float:
         p, prior = self.params, self.prior
         x1, x2, _, x4 = x
-        z = self.regressor(x)
+        sin_x1 = math.sin(x1)
+        z = self.regressor(x, sin_x1)
         xi = self.basis.xi(x1)
         e, e_dot = -x1, -x2
         e_s = e_dot + p.k0 * e
         nu = p.eta * e_s + p.k0 * e_dot
-        u_k = self.known_voltage(x)
+        u_k = self.known_voltage(x, sin_x1)
         u_hat = ts_value(self.A_u, xi, z)
         s = sgn(e_s)
         u_sd = -p.d_u * s
         u_bd = 0.0
         if abs(e_s) >= p.m_e:
-            f_alpha = prior.a2 * abs(math.sin(x1)) + prior.a1 * abs(x2) + prior.a3 * abs(x4) + p.f_alpha_offset
+            f_alpha = prior.alpha_bound(sin_x1, x2, x4, p.f_alpha_offset)
             u_bd = -((f_alpha + abs(nu)) / self.beta0 + abs(u_k + u_hat)) * s
         self._last = dict(e_s=e_s, u_k=u_k, u_hat=u_hat, u_sd=u_sd, u_bd=u_bd)
         if p.adapt:
@@ -256,7 +257,7 @@ class DafcFeedbackLinearizing(DirectAdaptiveFuzzy):
         self.alpha1, self.alpha2 = FlPoles.from_params(self.params.poles, "dafc").gains
         super().reset_law()
 
-    def known_voltage(self, x: State) -> float:
+    def known_voltage(self, x: State, sin_x1: float) -> float:
         return fl_voltage(self.prior, self.alpha1, self.alpha2, x)
 
     def ideal_matrix(self, true_model: PendulumPrior) -> list[list[float]]:
@@ -293,5 +294,5 @@ class DafcLqr(DirectAdaptiveFuzzy):
     def box_half_width(self) -> tuple[float, ...]:
         return tuple(self.params.half_width_fraction * abs(float(k)) for k in self.gain)
 
-    def regressor(self, x: State) -> tuple[float, float, float, float]:
+    def regressor(self, x: State, sin_x1: float) -> tuple[float, float, float, float]:
         return x

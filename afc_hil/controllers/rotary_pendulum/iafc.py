@@ -162,7 +162,7 @@ class IndirectAdaptiveFuzzy(PendulumController):
         u_sd = -((p.w_alpha + p.w_beta * abs(u_ce)) / self.beta0) * s
         u_bd = 0.0
         if abs(e_s) >= p.m_e:
-            f_alpha = prior.a2 * abs(sin_x1) + prior.a1 * abs(x2) + prior.a3 * abs(x4) + p.f_alpha_offset
+            f_alpha = prior.alpha_bound(sin_x1, x2, x4, p.f_alpha_offset)
             f_beta = p.f_beta_fraction * prior.a4
             u_bd = -((f_alpha + f_beta * abs(u_ce) + abs(ebar_s_dot)) / self.beta0) * s
         self._last = dict(e_s=e_s, beta_hat=beta_hat, u_ce=u_ce, u_sd=u_sd, u_bd=u_bd)

@@ -76,6 +76,11 @@ class PendulumPrior:
         """alpha(x) = -a1 x2 + a2 sin x1 + a3 x4, eq. (9)/(19) of [P97] (models.md A.8)."""
         return -self.a1 * x2 + self.a2 * math.sin(x1) + self.a3 * x4
 
+    def alpha_bound(self, sin_x1: float, x2: float, x4: float, offset: float) -> float:
+        """F_alpha = a2 |sin x1| + a1 |x2| + a3 |x4| + F_0 >= |alpha(x)| + F_0, the bound of the
+        adaptive laws' bounding terms (models.md A.8, A.9); ``sin_x1`` is sin x1, already computed."""
+        return self.a2 * abs(sin_x1) + self.a1 * abs(x2) + self.a3 * abs(x4) + offset
+
     @property
     def beta(self) -> float:
         """beta = -a4, eq. (10)/(20) of [P97] (models.md A.8): d(y'')/du upright."""
