@@ -58,12 +58,6 @@ def _number(value: float | int, integer: bool) -> str:
     return str(int(value)) if integer else repr(float(value))
 
 
-def _state_outputs(spec: PlantSpec) -> set[str]:
-    """Outputs that are states: those with a ``<output>_0`` parameter."""
-    params = {v.name for v in spec.of("parameter")}
-    return {v.name for v in spec.of("output") if f"{v.name}_0" in params}
-
-
 def _variability(v: Variable) -> str:
     if v.causality == "parameter":
         return v.variability
@@ -71,11 +65,9 @@ def _variability(v: Variable) -> str:
 
 
 def _initial(v: Variable) -> str | None:
-    if v.causality == "parameter":
-        return "exact"
-    if v.causality in ("output", "local"):
-        return "calculated"
-    return None
+    """The ``initial`` attribute written: outputs and locals are calculated; inputs and
+    parameters carry none (their default, ``exact``)."""
+    return "calculated" if v.causality in ("output", "local") else None
 
 
 def _has_start(v: Variable) -> bool:
@@ -123,7 +115,7 @@ def _fmi2_variable(v: Variable) -> str:
     head = (
         f'    <ScalarVariable name={quoteattr(v.name)} valueReference="{v.value_reference}" '
         f'causality="{v.causality}" variability="{_variability(v)}"'
-        + (f' initial="{initial}"' if initial and v.causality != "parameter" else "")
+        + (f' initial="{initial}"' if initial else "")
         + f" description={quoteattr(_description(v))}>"
     )
     return f"{head}\n      <{v.type} {_type_attrs(v)}/>\n    </ScalarVariable>"
@@ -138,7 +130,7 @@ def _fmi3_variable(v: Variable) -> str:
         f'causality="{v.causality}"',
         f'variability="{_variability(v)}"',
     ]
-    if initial and v.causality != "parameter":
+    if initial:
         attrs.append(f'initial="{initial}"')
     attrs.append(f"description={quoteattr(_description(v))}")
     type_attrs = _type_attrs(v)
@@ -149,12 +141,12 @@ def fmi2_model_description(spec: PlantSpec, token: str, source_files: Sequence[s
     """The FMI 2.0 co-simulation ``modelDescription.xml`` of ``spec``.
 
     Outputs are ``initial="calculated"`` (from the ``<output>_0`` parameters) and listed in
-    ``ModelStructure/Outputs`` and ``InitialUnknowns``; ``source_files`` are the C files of
+    ``ModelStructure/Outputs`` and ``InitialUnknowns`` by their 1-based index in
+    ``ModelVariables``, which is the value reference (the row number); ``source_files`` are the C files of
     ``sources/`` to compile.
     """
     outputs = spec.of("output")
     files = "\n".join(f"        <File name={quoteattr(f)}/>" for f in source_files)
-    index = {v.name: i + 1 for i, v in enumerate(spec.variables)}  # FMI 2: 1-based list index
     parts = [
         '<?xml version="1.0" encoding="UTF-8"?>',
         f'<fmiModelDescription fmiVersion="2.0" modelName={quoteattr(spec.name)} guid="{token}"'
@@ -174,10 +166,10 @@ def fmi2_model_description(spec: PlantSpec, token: str, source_files: Sequence[s
         "  </ModelVariables>",
         "  <ModelStructure>",
         "    <Outputs>",
-        *(f'      <Unknown index="{index[v.name]}"/>' for v in outputs),
+        *(f'      <Unknown index="{v.value_reference}"/>' for v in outputs),
         "    </Outputs>",
         "    <InitialUnknowns>",
-        *(f'      <Unknown index="{index[v.name]}"/>' for v in outputs),
+        *(f'      <Unknown index="{v.value_reference}"/>' for v in outputs),
         "    </InitialUnknowns>",
         "  </ModelStructure>",
         "</fmiModelDescription>",
