@@ -62,10 +62,20 @@ class RotaryPendulumMetrics:
              "base_rate_final": "{base_rate}", "max_abs_angle_after_catch": "{pend_angle}",
              "max_abs_u_balance": "{in}", "mean_u_final": "{in}"}
 
+    #: (the /control mode array, its caught_at): compute_metrics asks three times per session
+    #: (window_start, extras, max_abs_u_balance); the scan of the mode column is done once.
+    _caught: tuple[np.ndarray, np.ndarray, float] | None = None
+
     def caught_at(self, data: SessionData) -> float:
         control = data.channel("/control")
-        balance = np.nonzero(control["mode"] == "balance")[0]
-        return float(control["t"][balance[0]]) if len(balance) else math.nan
+        mode, t = control["mode"], control["t"]
+        cached = self._caught
+        if cached is not None and cached[0] is mode and cached[1] is t:
+            return cached[2]
+        balance = np.nonzero(mode == "balance")[0]
+        caught = float(t[balance[0]]) if len(balance) else math.nan
+        self._caught = (mode, t, caught)
+        return caught
 
     def window_start(self, data: SessionData) -> float:
         caught = self.caught_at(data)
@@ -178,6 +188,6 @@ def _true_parameter(data: SessionData, plant: str, name: str) -> float:
         params = {}
     if name in params:
         return float(params[name])
-    from plant_emulators.variables import FMU_SOURCE_DIR, read_table
+    from plant_emulators.variables import plant_spec
 
-    return float(read_table(FMU_SOURCE_DIR / plant / "variables.toml").parameter_defaults[name])
+    return float(plant_spec(plant).parameter_defaults[name])
