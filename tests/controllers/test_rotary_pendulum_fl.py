@@ -65,3 +65,16 @@ def test_every_pole_parameter_names_its_controller(cid, where):
         cls.Params(poles=(-1.0, 0.0))
     c = cls(cls.Params(poles=(-3.0, -5.0)), period=0.01)
     assert (c.alpha1, c.alpha2) == (8.0, 15.0)
+
+
+def test_fl_law_on_scalars_is_law_4():
+    import math
+
+    from afc_hil.controllers.rotary_pendulum.fl import fl_law, fl_voltage
+
+    prior = PendulumPrior()
+    for x in [(0.1, -0.5, 2.0, 3.0), (-0.25, 1.0, -1.0, -7.5)]:
+        x1, x2, _, x4 = x
+        expected = (-prior.alpha(x1, x2, x4) + (-8.0 * x2 - 15.0 * x1)) / prior.beta
+        assert fl_voltage(prior, 8.0, 15.0, x) == expected
+        assert fl_law(prior.a1, prior.a2, prior.a3, prior.a4, 8.0, 15.0, x1, math.sin(x1), x2, x4) == expected

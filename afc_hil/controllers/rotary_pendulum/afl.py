@@ -27,7 +27,7 @@ import math
 from dataclasses import dataclass, field
 
 from ..base import register_controller
-from .fl import FlPoles
+from .fl import FlPoles, fl_law
 from .prior import PendulumPrior
 from .supervisor import PendulumController, State, SupervisorParams
 
@@ -84,13 +84,12 @@ class AdaptiveFeedbackLinearizing(PendulumController):
 
     def balance(self, x: State) -> float:
         x1, x2, _, x4 = x
-        a1, a2, a3, a4 = self.theta_hat
-        v = -self.alpha1 * x2 - self.alpha2 * x1
-        u = (-(-a1 * x2 + a2 * math.sin(x1) + a3 * x4) + v) / (-a4)
+        sin_x1 = math.sin(x1)
+        u = fl_law(*self.theta_hat, self.alpha1, self.alpha2, x1, sin_x1, x2, x4)
         e1 = self.params.gamma1 * (-x1) + (-x2)
         self._e1 = e1
         if self.params.adapt and math.isfinite(u):
-            self._adapt(e1, (-x2, math.sin(x1), x4, -u))
+            self._adapt(e1, (-x2, sin_x1, x4, -u))
         return u
 
     def _adapt(self, e1: float, w: tuple[float, float, float, float]) -> None:

@@ -40,7 +40,7 @@ from .adaptive import (
     sgn,
     ts_value,
 )
-from .fl import FlPoles, fl_voltage
+from .fl import FlPoles, fl_law
 from .lqr import lqr_design
 from .prior import PendulumPrior
 from .supervisor import PendulumController, State, SupervisorParams
@@ -258,7 +258,8 @@ class DafcFeedbackLinearizing(DirectAdaptiveFuzzy):
         super().reset_law()
 
     def known_voltage(self, x: State, sin_x1: float) -> float:
-        return fl_voltage(self.prior, self.alpha1, self.alpha2, x)
+        n = self.prior
+        return fl_law(n.a1, n.a2, n.a3, n.a4, self.alpha1, self.alpha2, x[0], sin_x1, x[1], x[3])
 
     def ideal_matrix(self, true_model: PendulumPrior) -> list[list[float]]:
         """A_u* with u* = (-alpha + nu)/beta of ``true_model`` and u_k of the prior.

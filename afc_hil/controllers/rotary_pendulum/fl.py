@@ -61,8 +61,15 @@ class FlPoles:
 def fl_voltage(prior: PendulumPrior, alpha1: float, alpha2: float, x: State) -> float:
     """Law (4) of [P97] with y_r = 0: u = (-(-a1 x2 + a2 sin x1 + a3 x4) - alpha1 x2 - alpha2 x1) / (-a4)."""
     x1, x2, _, x4 = x
+    return fl_law(prior.a1, prior.a2, prior.a3, prior.a4, alpha1, alpha2, x1, math.sin(x1), x2, x4)
+
+
+def fl_law(a1: float, a2: float, a3: float, a4: float, alpha1: float, alpha2: float,
+           x1: float, sin_x1: float, x2: float, x4: float) -> float:
+    """Law (4) of :func:`fl_voltage` on scalars: model constants a1..a4 (the prior's, or
+    rip_afl's estimates), gains alpha1, alpha2, the state and sin x1 (already computed)."""
     v = -alpha1 * x2 - alpha2 * x1
-    return (-prior.alpha(x1, x2, x4) + v) / prior.beta
+    return (-(-a1 * x2 + a2 * sin_x1 + a3 * x4) + v) / (-a4)
 
 
 @dataclass(frozen=True)
