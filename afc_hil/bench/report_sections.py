@@ -45,6 +45,11 @@ def verdict_text(v: Verdict) -> str:
     return f"{v.verdict} ({v.seed_count} seeds)" if v.seeds > 1 else v.verdict
 
 
+def check_lines(v: Verdict) -> list[str]:
+    """The verdict's evaluated checks, one ``[ok] …`` or ``[NO] …`` line each (empty if none)."""
+    return [f"[{'ok' if ln.passed else 'NO'}] {ln.text}" for ln in v.lines]
+
+
 def claims_section(doc: Doc, verdicts: Sequence[Verdict]) -> None:
     doc.heading("Claims of the papers", 2)
     doc.para("Each verdict is computed from the measured metrics by the rule shown (afc_hil/bench/claims.py, "
@@ -57,7 +62,7 @@ def claims_section(doc: Doc, verdicts: Sequence[Verdict]) -> None:
               [[v.claim.id, v.claim.paper, v.verdict, v.seed_count, v.claim.text] for v in verdicts])
     for v in verdicts:
         doc.heading(f"{v.claim.id}: {verdict_text(v)}", 3)
-        doc.pre([f"[{'ok' if ln.passed else 'NO'}] {ln.text}" for ln in v.lines] or [f"not measured: {v.reason}"])
+        doc.pre(check_lines(v) or [f"not measured: {v.reason}"])
 
 
 # ----------------------------------------------------------------------------- seeds
@@ -143,10 +148,7 @@ def _per_seed(runs: Sequence[JobResult], metric: str) -> str:
 # ----------------------------------------------------------------------------- plants
 
 
-def _panel_figure(path: Path, conditions: str, disturbance: str, variant: str) -> str:
-    from .experiment import load_experiment
-
-    exp = load_experiment(path)
+def _panel_figure(exp, conditions: str, disturbance: str, variant: str) -> str:
     for panel in exp.panels:
         if (panel.conditions, panel.disturbance) == (conditions, disturbance) and not variant:
             return panel.figure
@@ -156,18 +158,27 @@ def _panel_figure(path: Path, conditions: str, disturbance: str, variant: str) -
 def plant_sections(doc: Doc, results: Sequence[JobResult], out_dir: Path) -> None:
     """One table per plant (each run at its file's own seed; the other seeds are in "Seeds"),
     with units in the headers, and the figures captioned with the paper figure they reproduce."""
+    from .experiment import load_experiment
+
     main = [r for r in results if not r.job.disturbance_params and r.job.replicate == 0]
+    experiments: dict[Path, object] = {}  # each file loaded once for the whole report
+
+    def panel_figure(r: JobResult) -> str:
+        path = r.job.experiment
+        if path not in experiments:
+            experiments[path] = load_experiment(path)
+        return _panel_figure(experiments[path], r.job.conditions, r.job.disturbance, r.job.variant)
+
     for plant in sorted({r.plant for r in main if r.plant}):
         runs = [r for r in main if r.plant == plant]
         columns = REPORT_COLUMNS.get(plant) if plant in REPORT_COLUMNS else DEFAULT_COLUMNS
         doc.heading(f"{plant}", 2)
+        figures = [panel_figure(r) for r in runs]  # once per run, for its row and its figure's caption
         rows = [[r.controller, r.job.conditions, r.job.disturbance + (f" ({r.job.variant})" if r.job.variant else ""),
-                 _panel_figure(r.job.experiment, r.job.conditions, r.job.disturbance, r.job.variant),
-                 *(format_metric(r.metrics.get(c, math.nan)) for c in columns)] for r in runs]
+                 fig, *(format_metric(r.metrics.get(c, math.nan)) for c in columns)] for r, fig in zip(runs, figures)]
         doc.table(["controller", "conditions", "disturbance", "paper figure", *(with_unit(c, runs) for c in columns)], rows)
-        for r in runs:
+        for r, fig in zip(runs, figures):
             if r.job.figure is not None and r.job.figure.exists():
-                fig = _panel_figure(r.job.experiment, r.job.conditions, r.job.disturbance, r.job.variant)
                 doc.image(str(r.job.figure.relative_to(out_dir)),
                           f"{r.controller}, {r.job.conditions}, {r.job.disturbance} {r.job.variant}: reproduces {fig}")
 

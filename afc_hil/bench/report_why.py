@@ -13,7 +13,7 @@ from .claims import Run, Verdict, evaluate
 from .report_doc import Doc
 from .report_findings import DERIVED_COLUMNS, FINDINGS, Finding, Probe, rig_volts_per_base_rate
 from .report_plan import by_seed
-from .report_sections import verdict_text
+from .report_sections import check_lines, verdict_text
 from .session_outputs import format_metric
 from .sweep import VARIANTS, JobResult
 
@@ -76,7 +76,7 @@ def _alternative_verdict(doc: Doc, verdict: Verdict, substitute: tuple[str, str]
     alt_verdict = evaluate(verdict.claim, swapped)
     doc.para(f"Alternative verdict (labelled, not the bench's): with {controller} run as variant {variant!r}, "
              f"{verdict.claim.id} {verdict_text(alt_verdict)}.")
-    doc.pre([f"[{'ok' if ln.passed else 'NO'}] {ln.text}" for ln in alt_verdict.lines] or [alt_verdict.reason])
+    doc.pre(check_lines(alt_verdict) or [alt_verdict.reason])
 
 
 def findings_section(doc: Doc, results: Sequence[JobResult], verdicts: Sequence[Verdict], main) -> None:
