@@ -141,7 +141,8 @@ static void update_coefficients(ModelInstance *m) {
     }
 }
 
-/* x[] from the *_0 parameters (A.3: hanging at rest by default); seed the PRNG. */
+/* x[] from the *_0 parameters (A.3: hanging at rest by default); seed the PRNG. The framework
+ * has zeroed m->extra (drive, impacts, stop_hits) just before. */
 void model_initialize(ModelInstance *m) {
     const Variables *v = &m->v;
     m->x[ALPHA] = v->pend_angle_0;
@@ -153,9 +154,6 @@ void model_initialize(ModelInstance *m) {
     if (v->model == RIG && v->disturbance != NO_DISTURBANCE) m->x[Q] = v->tip_offset_0;
     prng_seed(&m->extra.prng, v->seed);
     m->extra.seeded_with = v->seed;
-    m->extra.drive = 0.0;
-    m->extra.impacts = 0;
-    m->extra.stop_hits = 0;
     update_coefficients(m);
 }
 

@@ -27,14 +27,6 @@ void logError(ModelInstance *m, const char *fmt, ...) {
     va_end(args);
 }
 
-void logDebug(ModelInstance *m, const char *fmt, ...) {
-    va_list args;
-    if (!m || !m->logging_on) return;
-    va_start(args, fmt);
-    log_v(m, OK, "logAll", fmt, args);
-    va_end(args);
-}
-
 Status fw_not_supported(ModelInstance *m, const char *function) {
     logError(m, "%s: %s is not supported by this FMU", MODEL_IDENTIFIER_STRING, function);
     return Error;
@@ -71,8 +63,7 @@ void fw_free(ModelInstance *m) { free(m); }
 
 Status fw_reset(ModelInstance *m) {
     variables_set_defaults(&m->v);
-    memset(m->x, 0, sizeof m->x);
-    memset(&m->extra, 0, sizeof m->extra);
+    memset(m->x, 0, sizeof m->x); /* extra is zeroed by initialize_state, before any use */
     m->time = 0.0;
     m->mode = MODE_INSTANTIATED;
     m->state_ready = false;

@@ -47,7 +47,7 @@ typedef struct ModelInstance {
 
     /* framework bookkeeping */
     Mode mode;
-    bool logging_on;        /* debug (non-error) messages are passed on only if set */
+    bool logging_on;        /* the importer's loggingOn (kept; the FMUs log only errors, always) */
     bool state_ready;       /* x[] initialized from the current parameters */
     bool params_changed;    /* a parameter was set in the current set call */
     char instance_name[128];
@@ -60,13 +60,6 @@ typedef struct ModelInstance {
 
 /** Log an error through the FMI logger callback (always, whatever loggingOn says). */
 void logError(ModelInstance *m, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 2, 3)))
-#endif
-    ;
-
-/** Log a debug line (only when logging is on). */
-void logDebug(ModelInstance *m, const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 2, 3)))
 #endif
