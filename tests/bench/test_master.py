@@ -152,10 +152,11 @@ def test_controller_error_names_the_tick_and_observers_finish():
 
 def test_plant_error_from_an_event_stops_the_run_at_its_tick():
     rec = Watcher()
-    with pytest.raises(RunError, match=r"tick 3 .*PlantError.*tau"):
+    with pytest.raises(RunError, match=r"tick 3 .*PlantError.*tau") as raised:
         run_loop(_loop(events=[ScenarioEvent(0.03, {"tau": 1.0})]), [rec], {})
     assert rec.finished == 1
-    assert isinstance(PlantError("x"), RuntimeError)
+    assert isinstance(raised.value.__cause__, PlantError)  # the plant's own error, chained
+    assert "tau" in str(raised.value.__cause__)
 
 
 def test_diagnostics_and_mode_are_recorded():
