@@ -108,8 +108,3 @@ def require_four(prefix: str, name: str, values: tuple[float, ...]) -> None:
     ok = len(values) == 4 and all(not isinstance(h, bool) and math.isfinite(h) and h >= 0 for h in values)
     if not ok:
         raise ValueError(f"{prefix} {name} must be 4 finite numbers >= 0, got {values!r}")
-
-
-def sgn(value: float) -> float:
-    """sgn with sgn(0) = 0."""
-    return 1.0 if value > 0.0 else -1.0 if value < 0.0 else 0.0

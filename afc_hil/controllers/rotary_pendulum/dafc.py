@@ -29,6 +29,7 @@ import math
 from dataclasses import dataclass, field, replace
 
 from ..base import register_controller
+from ..scalar import sgn
 from .adaptive import (
     PendulumBasis,
     distance_squared,
@@ -37,7 +38,6 @@ from .adaptive import (
     repeated_rows,
     require,
     require_four,
-    sgn,
     ts_value,
 )
 from .fl import FlPoles, fl_law

@@ -36,6 +36,7 @@ import math
 from dataclasses import dataclass, field, replace
 
 from ..base import register_controller
+from ..scalar import sgn
 from .adaptive import (
     PendulumBasis,
     distance_squared,
@@ -44,7 +45,6 @@ from .adaptive import (
     repeated_rows,
     require,
     require_four,
-    sgn,
     ts_value,
 )
 from .prior import PendulumPrior

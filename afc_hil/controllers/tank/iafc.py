@@ -34,6 +34,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from afc_hil.controllers.base import ConfigError, Controller, Reference, register_controller
+from afc_hil.controllers.scalar import sgn
 from afc_hil.fuzzy import TakagiSugeno, TriangularPartition
 
 from .prior import TankPrior
@@ -107,8 +108,8 @@ class TankIndirectAdaptiveFuzzy(Controller):
         beta_hat = self._beta_k + float(xi @ self.theta_beta)
         nu = reference.rate + p.eta * error_gal
         u_ce = (nu - alpha_hat) / beta_hat
-        u_sd = (p.w_alpha + p.w_beta * abs(u_ce)) / self._beta_min * math.copysign(1.0, error_gal)
-        u_sd = u_sd if error_gal != 0.0 else 0.0
+        # e = 0 gives u_sd = 0 even when u_ce is not finite (an infinite reference rate)
+        u_sd = (p.w_alpha + p.w_beta * abs(u_ce)) / self._beta_min * sgn(error_gal) if error_gal != 0.0 else 0.0
         self._adapt(xi, error_gal, u_ce)
         self._last = {"error_gal": error_gal, "alpha_hat": alpha_hat, "beta_hat": beta_hat,
                       "u_ce": u_ce, "u_sd": u_sd}
