@@ -83,6 +83,15 @@ def integer_value(plant: str, name: str, value: object) -> int:
     raise PlantError(f"{plant}: Integer parameter {name} must be a whole number, got {value!r}")
 
 
+def check_parameter_names(spec: PlantSpec, params: Mapping[str, object]) -> None:
+    """Raise :class:`PlantError` for the first name in ``params`` that is no parameter of
+    ``spec`` (naming the known ones); every back end checks names with this before values."""
+    known = spec.parameter_defaults
+    for name in params:
+        if name not in known:
+            raise PlantError(f"{spec.name} has no parameter {name!r} (known: {', '.join(known)})")
+
+
 #: Back ends by name: "python", "fmu2", "fmu3". Each is a factory ``(plant_name, **options) -> Plant``.
 PLANT_BACKENDS: Registry = Registry("plant back end")
 

@@ -21,7 +21,7 @@ import fmpy
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.fmi3 import FMU3Slave
 
-from ..plant import PLANT_BACKENDS, ParameterValues, PlantError, integer_value
+from ..plant import PLANT_BACKENDS, ParameterValues, PlantError, check_parameter_names, integer_value
 from ..variables import PlantSpec, plant_spec
 from .errors import FmuFileError
 from .locate import fmu_path
@@ -218,13 +218,8 @@ class FmuPlant:
         self._step_tail = (ctypes.c_bool(True), *self._flag_ptrs) if fmi3 else (ctypes.c_int(1),)
 
     def _named_values(self, params: ParameterValues) -> dict[str, float | int]:
-        known = self.spec.parameter_defaults
-        out: dict[str, float | int] = {}
-        for name, value in params.items():
-            if name not in known:
-                raise PlantError(f"{self.spec.name} has no parameter {name!r} (known: {', '.join(known)})")
-            out[name] = value
-        return out
+        check_parameter_names(self.spec, params)
+        return dict(params)
 
     def _set(self, values: Mapping[str, float | int], what: str) -> None:
         """Set parameter values one call per type; a refusal raises PlantError with the FMU's log."""

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 
-from ..plant import ParameterValues, PlantError, integer_value
+from ..plant import ParameterValues, PlantError, check_parameter_names, integer_value
 from ..variables import PlantSpec
 
 
@@ -121,11 +121,9 @@ class PythonPlant:
 
     # --- helpers ----------------------------------------------------------------------------
     def _checked(self, params: ParameterValues) -> dict[str, float | int]:
+        check_parameter_names(self.spec, params)  # names first, as the FMU back end
         out: dict[str, float | int] = {}
-        names = self.spec.parameter_defaults
         for name, value in params.items():
-            if name not in names:
-                raise PlantError(f"{self.spec.name} has no parameter {name!r} (known: {', '.join(names)})")
             value = integer_value(self.spec.name, name, value) if name in self._integer else float(value)
             if not math.isfinite(value):  # as the FMUs' check_range: NaN and +-inf
                 raise PlantError(f"{self.spec.name}: parameter {name} = {value!r} is not a finite number")

@@ -85,3 +85,19 @@ def test_the_python_back_end_refuses_a_non_finite_real_parameter_as_the_fmus_do(
             assert plant.p[v.name] == before
     plant.step(0.0, 0.01)
     assert all(math.isfinite(y) for y in plant.outputs())
+
+
+@pytest.mark.parametrize("version", [2, 3])
+def test_an_unknown_parameter_name_is_refused_alike_by_both_back_ends(fmu_file, version):
+    """One check (plant.check_parameter_names), before any value is looked at."""
+    messages = []
+    for plant in (make_plant("CartPole", backend="python"),
+                  make_plant("CartPole", backend=f"fmu{version}", path=fmu_file("CartPole", version))):
+        try:
+            for call in (lambda: plant.reset({"m": math.nan, "mass": 2.0}), lambda: plant.set_parameters({"mass": 2.0})):
+                with pytest.raises(PlantError, match=r"^CartPole has no parameter 'mass' \(known: .*m_c") as info:
+                    call()
+                messages.append(str(info.value))
+        finally:
+            plant.close()
+    assert len(set(messages)) == 1
