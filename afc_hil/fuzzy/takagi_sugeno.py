@@ -101,11 +101,10 @@ class TakagiSugeno:
             raise FuzzyInferenceError(f"TakagiSugeno: n_regressors must be an int >= 1, got {n_regressors!r}")
         self.n_regressors = n_regressors
         sizes = [p.size for p in self.premises]
-        if rules is None:
-            rules = list(itertools.product(*(range(s) for s in sizes)))
-        self.rules = tuple(tuple(int(j) for j in r) for r in rules)
+        grid = tuple(itertools.product(*(range(s) for s in sizes)))
+        self.rules = grid if rules is None else tuple(tuple(int(j) for j in r) for r in rules)
         self._check_rules(sizes)
-        self._grid = rules is None or self.rules == tuple(itertools.product(*(range(s) for s in sizes)))
+        self._grid = self.rules == grid  # the full grid in product order (given or by default)
 
     @classmethod
     def standard(cls, premises: Sequence[FuzzyPartition], rules=None) -> "TakagiSugeno":

@@ -93,3 +93,18 @@ def test_bad_rules_are_refused():
         TakagiSugeno([TriangularPartition([-1.0, 1.0])], 1, rules=[(2,)])
     with pytest.raises(FuzzyInferenceError, match="no rule fires"):
         TakagiSugeno([TriangularPartition([-1.0, 1.0], shoulders=False)], 1).basis([5.0])
+
+
+def test_default_rules_are_the_product_grid_and_a_given_grid_is_recognised():
+    import itertools
+
+    from afc_hil.fuzzy import TakagiSugeno, TriangularPartition
+
+    parts = [TriangularPartition([-1.0, 0.0, 1.0]), TriangularPartition([0.0, 1.0])]
+    grid = list(itertools.product(range(3), range(2)))
+    default, given, other = (TakagiSugeno(parts, 1), TakagiSugeno(parts, 1, grid),
+                             TakagiSugeno(parts, 1, grid[::-1]))
+    assert default.rules == given.rules == tuple(grid)
+    assert default._grid and given._grid and not other._grid
+    one = TakagiSugeno([parts[0]], 1)
+    assert one.grades([0.25]) == parts[0].grades(0.25)
