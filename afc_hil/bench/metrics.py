@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -376,10 +377,14 @@ def compute_metrics(data: SessionData) -> dict[str, float]:
     return metrics
 
 
+def metrics_for_json(metrics: Mapping[str, float]) -> dict[str, float | None]:
+    """The metrics by name in sorted order, NaN and infinities (which JSON lacks) as None."""
+    return {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in sorted(metrics.items())}
+
+
 def metrics_json(metrics: dict[str, float]) -> str:
     """The metrics as JSON text (NaN, which JSON lacks, as null)."""
-    clean = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in metrics.items()}
-    return json.dumps(clean, indent=2, sort_keys=True)
+    return json.dumps(metrics_for_json(metrics), indent=2, sort_keys=True)
 
 
 def metrics_from_json(text: str) -> dict[str, float]:

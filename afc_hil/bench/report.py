@@ -19,7 +19,7 @@ from pathlib import Path
 from afc_hil import __version__
 
 from .claims import evaluate_all
-from .metrics import metrics_json
+from .metrics import metrics_for_json
 from .report_doc import Doc
 from .report_findings import FINDINGS, rig_volts_per_base_rate
 from .report_plan import REPLICATES, SWEEPS, finding_jobs, main_results, plan, run_key, without_duplicates
@@ -35,7 +35,7 @@ EXPERIMENTS_DIR = Path(__file__).resolve().parents[2] / "experiments"
 def _metrics_file(results: Sequence[JobResult], out_dir: Path) -> None:
     (out_dir / "metrics.json").write_text(json.dumps(
         [{"run": str(run_key(r)), "overrides": dict(r.job.disturbance_params), "seed": r.job.seed,
-          "replicate": r.job.replicate, "error": r.error, "metrics": json.loads(metrics_json(dict(r.metrics)))}
+          "replicate": r.job.replicate, "error": r.error, "metrics": metrics_for_json(r.metrics)}
          for r in results], indent=1))
 
 
