@@ -111,9 +111,13 @@ def _stamp(fmu: Path) -> Path:
 
 def is_up_to_date(name: str, out_dir: Path, fmi_version: int, source_dir: Path = FMU_SOURCE_DIR) -> bool:
     """True if ``out_dir/fmi<v>/<name>.fmu`` exists and was built from the current sources."""
-    fmu = fmu_file(out_dir, name, fmi_version)
+    return _stamp_matches(fmu_file(out_dir, name, fmi_version), sources_digest(name, fmi_version, source_dir))
+
+
+def _stamp_matches(fmu: Path, digest: str) -> bool:
+    """True if ``fmu`` exists and its stamp holds ``digest``."""
     stamp = _stamp(fmu)
-    return fmu.is_file() and stamp.is_file() and stamp.read_text().strip() == sources_digest(name, fmi_version, source_dir)
+    return fmu.is_file() and stamp.is_file() and stamp.read_text().strip() == digest
 
 
 @contextmanager
@@ -145,9 +149,9 @@ def build_fmu(name: str, out_dir: Path, fmi_version: int = 2, force: bool = Fals
     out_dir = Path(out_dir)
     fmu = fmu_file(out_dir, name, fmi_version)
     with _locked(out_dir):
-        if not force and is_up_to_date(name, out_dir, fmi_version, source_dir):
+        digest = sources_digest(name, fmi_version, source_dir)  # once: the check and the stamp
+        if not force and _stamp_matches(fmu, digest):
             return BuildResult(name, fmi_version, fmu, built=False)
-        digest = sources_digest(name, fmi_version, source_dir)
         spec = read_table(_model_dir(name, source_dir) / "variables.toml")
         if spec.name != name:
             raise FmuBuildError(f"{spec.source}: [model] name {spec.name!r} differs from its folder {name!r}")
