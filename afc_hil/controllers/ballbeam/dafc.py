@@ -84,7 +84,6 @@ class BallBeamDAFC(Controller):
     def compute(self, k: int, t: float, sensors: Mapping[str, float], reference: Reference) -> float:
         """θ_r = Σ c_i ξ_i(e, ė), then c ← clip(c + T η_c ξ e_s) (models.md C.6)."""
         p = self.params
-        self.mode = "run"
         self._e, self._de = error_and_rate(k, sensors["ball_diode"], reference, self._rate)
         xi = np.asarray(self.system.basis((self._e, self._de)))
         self._out = float(xi @ self.centres)

@@ -63,7 +63,6 @@ class BallBeamFuzzy(Controller):
 
     def compute(self, k: int, t: float, sensors: Mapping[str, float], reference: Reference) -> float:
         """θ_r = Mamdani(e, ė) (models.md C.5)."""
-        self.mode = "run"
         self._e, self._de = error_and_rate(k, sensors["ball_diode"], reference, self._rate)
         self._w = self.system.strengths((self._e, self._de))
         self._out = self.system.infer_strengths(self._w)

@@ -95,7 +95,6 @@ class CartPoleDfls(Controller):
         ref = (reference.value, reference.rate, reference.accel)
         if not all(map(math.isfinite, ref)):
             return math.nan  # the base class outputs the safe 0 N and flags the tick
-        self.mode = "run"
         y_d = np.array(ref[:2])
         if SENSOR not in sensors:
             raise KeyError(f"cartpole_dfls needs the sensor {SENSOR!r}, got {sorted(sensors)}")

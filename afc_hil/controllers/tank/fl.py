@@ -89,7 +89,6 @@ class TankFeedbackLinearizing(Controller):
         """q = V̇_r + k_p (V_r − V) + d̂(V), then u = f⁻¹(q) (models.md B.3)."""
         p = self.params
         volume_gal = sensors["volume"]
-        self.mode = "run"
         self._error = reference.value - volume_gal
         self._disturbance = p.prior.disturbance_flow(volume_gal) if p.include_disturbance else 0.0
         self._demand = reference.rate + p.k_p * self._error + self._disturbance

@@ -100,7 +100,6 @@ class TankIndirectAdaptiveFuzzy(Controller):
     def compute(self, k: int, t: float, sensors: Mapping[str, float], reference: Reference) -> float:
         """u = clip(u_ce + u_sd) with the certainty-equivalence and sliding terms above."""
         p = self.params
-        self.mode = "run"
         volume_gal = sensors["volume"]
         xi = np.asarray(self.fuzzy.basis([volume_gal]))
         error_gal = reference.value - volume_gal
