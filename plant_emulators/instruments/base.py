@@ -107,23 +107,22 @@ class NormalStream:
 
     def __call__(self) -> float:
         if self._i >= len(self._buf):
-            self._buf = self._rng.standard_normal(self._block).tolist()
+            self._buf = self._refill(self._block).tolist()
             self._i = 0
         x = self._buf[self._i]
         self._i += 1
         return x
+
+    def _refill(self, n: int) -> np.ndarray:
+        """The next ``n`` draws (a subclass changes the distribution here)."""
+        return self._rng.standard_normal(n)
 
 
 class UniformStream(NormalStream):
     """Uniform draws on [0, 1) from ``rng``, in blocks (see :class:`NormalStream`)."""
 
-    def __call__(self) -> float:
-        if self._i >= len(self._buf):
-            self._buf = self._rng.random(self._block).tolist()
-            self._i = 0
-        x = self._buf[self._i]
-        self._i += 1
-        return x
+    def _refill(self, n: int) -> np.ndarray:
+        return self._rng.random(n)
 
 
 class Chain:

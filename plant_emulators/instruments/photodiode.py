@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..models.ball_beam import DIODE_PITCH_M
 from .base import Instrument, UniformStream, register_instrument
 
 
@@ -34,7 +35,7 @@ class PhotodiodeArray(Instrument):
         How long a spike lasts; 0 means one sample [proposed].
     """
 
-    spacing_m: float = 0.01905  # [seed] 0.75 in
+    spacing_m: float = DIODE_PITCH_M  # [seed] 0.75 in, the plant's photodiode unit
     n_diodes: int = 32  # [seed]
     spike_rate_hz: float = 0.0
     spike_size: int = 4  # [proposed]
