@@ -27,9 +27,6 @@ class WindowedDifference:
         self.n = max(1, round(window / period))
         self._samples: deque[tuple[int, float]] = deque()
 
-    def reset(self) -> None:
-        self._samples.clear()
-
     def update(self, k: int, y: float) -> float:
         """Add sample y at tick k and return the rate (0 until a previous sample exists)."""
         samples = self._samples

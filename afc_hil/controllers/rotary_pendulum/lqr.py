@@ -67,7 +67,6 @@ class LqrBalance(PendulumController):
     def reset_law(self) -> None:
         K, P = lqr_design(self.prior, self.params.q_diag, self.params.r)
         self.gain = K
-        self.riccati = P
         self._k = tuple(float(v) for v in K)
         self._p = tuple(tuple(float(v) for v in row) for row in P)
         self._v = 0.0

@@ -60,10 +60,6 @@ class PendulumStateEstimator:
         self._pend = BackwardDifference(period_s)
         self._base = BackwardDifference(period_s)
 
-    def reset(self) -> None:
-        self._pend.reset()
-        self._base.reset()
-
     def state(self, k: int, sensors: Mapping[str, float]) -> tuple[float, float, float, float]:
         """x1 (wrapped, rad), x2 (rad/s), x3 (rad), x4 (rad/s) at tick ``k``.
 
