@@ -11,6 +11,7 @@ Definitions in docs/metrics.md.
 
 from __future__ import annotations
 
+import json
 import math
 import tomllib
 
@@ -163,8 +164,10 @@ class TankProcessMetrics:
     """The tank's extra metrics (docs/metrics.md "Tank").
 
     ``beta_hat_final``: the controller's input-gain estimate β̂ (diagnostics ``beta_hat``)
-    at the last tick; ``k1_true``: the true pump gain of the run (the experiment file's
-    ``[plant.params] k1``, else the variables table's default);
+    at the last tick; ``k1_true``: the true pump gain of the run (the session's effective
+    ``plant_params``, i.e. the condition's with the file's over them, else the variables
+    table's default; sessions without ``plant_params``: the file's ``[plant.params] k1``, else
+    the default);
     ``beta_hat_relative_error`` = |β̂ − k1| / k1 (NaN if the controller has no β̂).
     """
 
@@ -181,11 +184,16 @@ class TankProcessMetrics:
 
 
 def _true_parameter(data: SessionData, plant: str, name: str) -> float:
-    """A true plant parameter: the experiment file's [plant.params], else the table default."""
-    try:
-        params = tomllib.loads(data.metadata.get("experiment_toml", "")).get("plant", {}).get("params", {})
-    except tomllib.TOMLDecodeError:
-        params = {}
+    """A true plant parameter: the run's effective ``plant_params`` (metadata JSON: the
+    condition's, then the file's), else the variables table's default. Sessions written before
+    ``plant_params`` was recorded: the experiment file's [plant.params], else the default."""
+    if "plant_params" in data.metadata:
+        params = json.loads(data.metadata["plant_params"])
+    else:
+        try:
+            params = tomllib.loads(data.metadata.get("experiment_toml", "")).get("plant", {}).get("params", {})
+        except tomllib.TOMLDecodeError:
+            params = {}
     if name in params:
         return float(params[name])
     from plant_emulators.variables import plant_spec

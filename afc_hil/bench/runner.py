@@ -146,7 +146,9 @@ def metadata(exp: Experiment, cond: Condition, disturbance: str, seed: int, dura
 
     The settling band is a rule (docs/metrics.md): ``settling_band_fraction`` (of each step's
     size) or an absolute ``settling_band`` (the file's ``[reference] settling_band``, else the
-    plant's, e.g. one photodiode); the metrics apply it per step segment. ``input_name``,
+    plant's, e.g. one photodiode); the metrics apply it per step segment. ``plant_params``
+    (JSON) are the parameters the plant is reset with (the condition's, then the file's, then
+    the plant's own seed): the metrics read the run's true parameters there. ``input_name``,
     ``input_units`` and ``variable_units`` (JSON) come from the plant's variables table, so a
     review prints the metrics in real units.
     """
@@ -162,6 +164,7 @@ def metadata(exp: Experiment, cond: Condition, disturbance: str, seed: int, dura
         "controller": exp.controller_id, "conditions": cond.name, "disturbance": disturbance,
         "seed": str(seed), "period_s": repr(cond.period_s), "duration_s": repr(duration),
         "u_min": _num(u_min), "u_max": _num(u_max),
+        "plant_params": json.dumps(dict(loop.plant_params), sort_keys=True),
         "output_name": pc.output, "output_units": pc.output_units,
         **pc.settling_band_metadata(exp.settling_band),
         "input_name": loop.plant.spec.input_names[0] if loop.plant.spec.input_names else "u",

@@ -259,3 +259,24 @@ def test_nan_metrics_survive_json_and_missing_fields_are_named():
     data.metadata["settling_band_fraction"] = "wide"
     with pytest.raises(MetricsError, match="settling_band_fraction"):
         compute_metrics(data)
+
+
+def test_the_tanks_true_k1_is_the_runs_effective_parameter():
+    # implementation sets the rig's k1 = 0.0114 (plant_conditions); the metrics measure beta_hat
+    # against that, not against the experiment file's or the variables table's value
+    import json
+    from pathlib import Path
+
+    from afc_hil.bench.experiment import load_experiment
+    from afc_hil.bench.runner import run_experiment
+    from plant_emulators.variables import plant_spec
+
+    exp = load_experiment(Path(__file__).resolve().parents[2] / "experiments" / "p97_tank_iafc.toml")
+    data = run_experiment(exp, "implementation", duration=5.0, backend="python")
+    params = json.loads(data.metadata["plant_params"])
+    assert params["k1"] == 0.0114 and params["delta1"] == 2.1  # the condition's rig constants
+    m = compute_metrics(data)
+    assert m["k1_true"] == 0.0114
+    assert m["beta_hat_relative_error"] == abs(m["beta_hat_final"] - 0.0114) / 0.0114
+    del data.metadata["plant_params"]  # a session written before plant_params: the old rule
+    assert compute_metrics(data)["k1_true"] == float(plant_spec("TankProcess").parameter_defaults["k1"])
