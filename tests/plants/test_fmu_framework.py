@@ -101,19 +101,60 @@ def test_bad_values_raise_plant_error_with_the_fmus_message(fmu_file, version):
     plant.close()
 
 
-def test_tunable_parameter_can_change_between_steps_and_is_revalidated(fmu_file):
-    tunable = [(n, v) for n in plant_names() for v in VERSIONS
-               if any(p.variability == "tunable" and p.type == "Real" for p in _spec(n).of("parameter"))]
-    assert tunable, "some plant has a tunable Real parameter (the disturbances are)"
-    name, version = tunable[0]
-    param = next(p for p in _spec(name).of("parameter") if p.variability == "tunable" and p.type == "Real")
-    plant = FmuPlant(name, version, fmu_file(name, version))
-    plant.step(0.0, 0.01)
-    plant.set_parameters({param.name: param.start})
-    with pytest.raises(PlantError, match=param.name):
-        plant.set_parameters({param.name: math.inf})
-    plant.step(0.0, 0.01)
-    plant.close()
+@pytest.mark.parametrize("version", VERSIONS)
+def test_tunable_parameter_can_change_between_steps_and_is_revalidated(fmu_file, version):
+    """A tuned value acts from the next step on, in the FMU as in the Python emulator; a value
+    inside the table's bounds that model_validate refuses (or a non-finite one) is a
+    PlantError, and the whole set call is undone: the old values stay in force."""
+    spec = _spec("RotaryPendulum")
+    tip_mass, slosh_freq = spec.variable("tip_mass"), spec.variable("slosh_freq")
+    assert tip_mass.variability == slosh_freq.variability == "tunable"
+    assert slosh_freq.min == 0.0 and slosh_freq.max is None  # 0 is inside the table's bounds
+    params = {"model": 2, "disturbance": 2}  # the rig with water: both parameters act
+    fmu = FmuPlant("RotaryPendulum", version, fmu_file("RotaryPendulum", version))
+    emulator, untuned = make_plant("RotaryPendulum", backend="python"), make_plant("RotaryPendulum", backend="python")
+    plants = (fmu, emulator, untuned)
+    step = 0
+
+    def run(n, who=plants):
+        nonlocal step
+        for _ in range(n):
+            u = 1.5 * math.sin(2.0 * math.pi * 0.8 * step * 0.01)
+            for plant in who:
+                plant.step(u, 0.01)
+            step += 1
+
+    for plant in plants:
+        plant.reset(params)
+    run(50)
+    new_mass = 0.3
+    assert new_mass != tip_mass.start and new_mass >= tip_mass.min
+    for plant in (fmu, emulator):
+        plant.set_parameters({tip_mass.name: new_mass})
+    run(100)
+    assert_close(fmu.outputs(), emulator.outputs(), what="FMU vs emulator after tuning tip_mass")
+    assert max(abs(a - b) for a, b in zip(emulator.outputs(), untuned.outputs())) > 1e-6  # it acted
+    refused = r"slosh_freq \(slosh frequency\) = 0(\.0)? must be > 0"
+    for plant in (fmu, emulator):  # all or nothing: tip_mass is not changed either
+        with pytest.raises(PlantError, match=refused):
+            plant.set_parameters({tip_mass.name: 0.5, slosh_freq.name: 0.0})
+        with pytest.raises(PlantError, match=tip_mass.name):
+            plant.set_parameters({tip_mass.name: math.inf})
+    assert emulator.p[slosh_freq.name] == slosh_freq.start and emulator.p[tip_mass.name] == new_mass
+    reference = make_plant("RotaryPendulum", backend="python")  # the same run, never sent the refused values
+    reference.reset(params)
+    step = 0
+    run(50, (reference,))
+    reference.set_parameters({tip_mass.name: new_mass})
+    run(100, (reference,))
+    assert reference.outputs() == emulator.outputs()
+    run(50, (fmu, emulator, reference))
+    for plant in (fmu, emulator, reference):  # a later tuning recomputes from all the current values
+        plant.set_parameters({"slosh_damping": 0.06})
+    run(150, (fmu, emulator, reference))
+    assert reference.outputs() == emulator.outputs()
+    assert_close(fmu.outputs(), emulator.outputs(), what="FMU vs emulator after the refused values")
+    fmu.close()
 
 
 def _spec(name):
