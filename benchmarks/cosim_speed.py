@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 from fmpy import simulate_fmu
 
-from afc_hil.bench.experiment import load_experiment
-from afc_hil.bench.mcap_log import McapSessionWriter
-from afc_hil.bench.runner import run_experiment
+from afc_hil.experiment.loading import load_experiment
+from afc_hil.sessions.mcap_log import McapSessionWriter
+from afc_hil.experiment.runner import run_experiment
 
 EXPERIMENT = Path(__file__).resolve().parents[1] / "experiments" / "p97_rip_iafc_known.toml"
 REPEATS = 5

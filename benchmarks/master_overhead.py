@@ -13,10 +13,10 @@ import json
 import time
 from pathlib import Path
 
-from afc_hil.bench.experiment import load_experiment
-from afc_hil.bench.master import run_loop
-from afc_hil.bench.runner import _loop, _make_plant, make_controller  # the runner's own wiring
-from afc_hil.bench.session_data import Recorder
+from afc_hil.experiment.loading import load_experiment
+from afc_hil.loop.master import run_loop
+from afc_hil.experiment.runner import _loop, _make_plant, make_controller  # the runner's own wiring
+from afc_hil.sessions.data import Recorder
 
 ROOT = Path(__file__).resolve().parents[1]
 

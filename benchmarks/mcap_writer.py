@@ -1,5 +1,5 @@
 """Microseconds per message added: mcap's ``Writer.add_message`` against the session files'
-``McapFile.add_message`` (afc_hil/bench/mcap_file.py), same messages, same chunking. Prints JSON.
+``McapFile.add_message`` (afc_hil/sessions/mcap_file.py), same messages, same chunking. Prints JSON.
 
 The messages are a pendulum run's: 7 channels, JSON payloads of ~120 bytes, zstd chunks of
 64 kB written to memory (chunk compression included, as in the writer process).
@@ -17,7 +17,7 @@ import time
 
 from mcap.writer import CompressionType, Writer
 
-from afc_hil.bench.mcap_file import McapFile
+from afc_hil.sessions.mcap_file import McapFile
 
 CHANNELS = 7
 CHUNK_BYTES = 64 * 1024

@@ -32,7 +32,7 @@ BACKENDS = ("file", "python")
 def cases() -> list[tuple[str, str, str, str]]:
     """(experiment file, conditions, disturbance, backend) for every experiment of the project."""
     sys.path.insert(0, str(ROOT))
-    from afc_hil.bench.experiment import load_experiment
+    from afc_hil.experiment.loading import load_experiment
 
     out = []
     for path in sorted((ROOT / "experiments").glob("*.toml")):

@@ -12,7 +12,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from afc_hil.bench.report import reproduce
+from afc_hil.reproduction.report import reproduce
 
 TARGET_S = 300.0
 

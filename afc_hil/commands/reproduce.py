@@ -22,8 +22,8 @@ def add_reproduce(sub: argparse._SubParsersAction) -> None:
 
 
 def reproduce_command(args: argparse.Namespace) -> int:
-    from afc_hil.bench.experiment import ExperimentError
-    from afc_hil.bench.report import EXPERIMENTS_DIR, reproduce
+    from afc_hil.experiment.loading import ExperimentError
+    from afc_hil.reproduction.report import EXPERIMENTS_DIR, reproduce
 
     if args.workers is not None and args.workers < 1:
         raise UserError(f"--workers must be >= 1, got {args.workers}")

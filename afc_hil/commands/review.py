@@ -23,10 +23,10 @@ def add_review(sub: argparse._SubParsersAction) -> None:
 
 
 def review(args: argparse.Namespace) -> int:
-    from afc_hil.bench.figures import session_figure, session_heading
-    from afc_hil.bench.mcap_log import SessionFileError, read_session_status
-    from afc_hil.bench.metrics import MetricsError, compute_metrics
-    from afc_hil.bench.session_outputs import metrics_table
+    from afc_hil.review.figures import session_figure, session_heading
+    from afc_hil.sessions.mcap_log import SessionFileError, read_session_status
+    from afc_hil.review.metrics import MetricsError, compute_metrics
+    from afc_hil.review.outputs import metrics_table
 
     console = Console()
     try:

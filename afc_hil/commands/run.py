@@ -14,7 +14,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-from afc_hil.bench.experiment import BACKENDS
+from afc_hil.experiment.loading import BACKENDS
 from afc_hil.cli import COMMANDS, UserError
 
 CONDITIONS = ("ideal", "implementation")
@@ -35,10 +35,10 @@ def add_run(sub: argparse._SubParsersAction) -> None:
 
 def bench_errors() -> tuple[type[BaseException], ...]:
     """The errors a user's input can cause in a run (reported as one line, not a traceback)."""
-    from afc_hil.bench.experiment import ExperimentError
-    from afc_hil.bench.master import RunError
-    from afc_hil.bench.mcap_log import SessionFileError
-    from afc_hil.bench.metrics import MetricsError
+    from afc_hil.experiment.loading import ExperimentError
+    from afc_hil.loop.master import RunError
+    from afc_hil.sessions.mcap_log import SessionFileError
+    from afc_hil.review.metrics import MetricsError
     from plant_emulators.plant import PlantError
 
     errors: list[type[BaseException]] = [ExperimentError, RunError, PlantError, SessionFileError, MetricsError]
@@ -61,10 +61,10 @@ def progress_bar(console: Console, label: str):
 
 
 def run(args: argparse.Namespace) -> int:
-    from afc_hil.bench.experiment import load_experiment
-    from afc_hil.bench.mcap_log import McapSessionWriter
-    from afc_hil.bench.runner import run_experiment
-    from afc_hil.bench.session_outputs import metrics_table, write_outputs
+    from afc_hil.experiment.loading import load_experiment
+    from afc_hil.sessions.mcap_log import McapSessionWriter
+    from afc_hil.experiment.runner import run_experiment
+    from afc_hil.review.outputs import metrics_table, write_outputs
 
     if args.duration is not None and not args.duration > 0:
         raise UserError(f"--duration must be > 0 s, got {args.duration}")

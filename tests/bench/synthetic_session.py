@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from afc_hil.bench.session_data import SessionData
+from afc_hil.sessions.data import SessionData
 
 
 def session_from_arrays(t, y, ref, u, u_applied=None, mode="run", plant="TankProcess",

@@ -1,4 +1,4 @@
-"""Claims' verdicts come from the metrics, by the rules in afc_hil.bench.claims."""
+"""Claims' verdicts come from the metrics, by the rules in afc_hil.reproduction.claims."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from afc_hil.bench.claims import BOLTS, CLAIMS, IDEAL, PUMP, WATER, Run, evaluate, evaluate_all, runs_needed
+from afc_hil.reproduction.claims import BOLTS, CLAIMS, IDEAL, PUMP, WATER, Run, evaluate, evaluate_all, runs_needed
 
 CLAIM = {c.id: c for c in CLAIMS}
 
@@ -138,7 +138,7 @@ def test_ratio_lines_say_the_rule_in_words():
 
 
 def test_failed_checks_skip_what_a_not_wants_to_fail():
-    from afc_hil.bench.report import failed_checks
+    from afc_hil.reproduction.report import failed_checks
 
     verdict = evaluate(CLAIM["P97-7"], _pendulum_all({"rip_dafc_lqr", "rip_lqr"}))
     # only "rip_lqr also has all of it" is wrong; the other designs' inner failures are what the claim wants
@@ -147,7 +147,7 @@ def test_failed_checks_skip_what_a_not_wants_to_fail():
 
 def test_rig_volts_per_base_rate_is_the_steady_torque_balance():
     # (N K_t/R_m)(k_a u - N K_b w) = b0 w with A.12's constants: N 6, K_t = K_b 0.045, R_m 2, k_a 2.4, b0 2e-3
-    from afc_hil.bench.report import rig_volts_per_base_rate
+    from afc_hil.reproduction.report import rig_volts_per_base_rate
 
     motor_gain, emf = 6 * 0.045 / 2.0, 6 * 0.045
     assert rig_volts_per_base_rate() == pytest.approx((2e-3 / motor_gain + emf) / 2.4, rel=1e-12)
@@ -190,7 +190,7 @@ def test_runs_with_different_seed_counts_are_not_compared():
 
 
 def test_replicate_seeds_are_the_files_then_derived_deterministically():
-    from afc_hil.bench.sweep import replicate_seeds
+    from afc_hil.reproduction.sweep import replicate_seeds
 
     seeds = replicate_seeds(1, 3)
     assert seeds[0] == 1 and len(set(seeds)) == 3 and seeds == replicate_seeds(1, 3)

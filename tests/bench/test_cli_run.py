@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from afc_hil.bench.mcap_log import read_session_status
-from afc_hil.bench.metrics import compute_metrics
+from afc_hil.sessions.mcap_log import read_session_status
+from afc_hil.review.metrics import compute_metrics
 from afc_hil.cli import main
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"

@@ -9,8 +9,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from afc_hil.bench.experiment import load_experiment
-from afc_hil.bench.runner import run_experiment
+from afc_hil.experiment.loading import load_experiment
+from afc_hil.experiment.runner import run_experiment
 from plant_emulators.instruments import instrument_rng
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"

@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from afc_hil.bench.experiment import ExperimentError, load_experiment
-from afc_hil.bench.runner import run_experiment
+from afc_hil.experiment.loading import ExperimentError, load_experiment
+from afc_hil.experiment.runner import run_experiment
 
 ROOT = Path(__file__).resolve().parents[2]
 FILES = sorted((ROOT / "experiments").glob("*.toml"))
@@ -125,7 +125,7 @@ def test_missing_file_and_broken_toml(tmp_path):
 
 
 def test_condition_specific_controller_params_reach_that_condition_only():
-    from afc_hil.bench.experiment import make_controller
+    from afc_hil.experiment.loading import make_controller
 
     exp = load_experiment(ROOT / "experiments" / "h13_cartpole_dfls.toml")
     assert make_controller(exp, "implementation").params.u_max_N == 200.0
@@ -135,7 +135,7 @@ def test_condition_specific_controller_params_reach_that_condition_only():
 @pytest.mark.parametrize("stem", ["p97_rip_iafc", "p97_rip_iafc_known", "p97_rip_dafc_fl", "p97_rip_dafc_lqr"])
 def test_adaptive_pendulum_files_use_the_lab_column_in_implementation_only(stem):
     # models.md A.8-A.9, A.11: the laboratory values, as the controllers' own implementation_defaults()
-    from afc_hil.bench.experiment import make_controller
+    from afc_hil.experiment.loading import make_controller
 
     exp = load_experiment(ROOT / "experiments" / f"{stem}.toml")
     lab, sim = make_controller(exp, "implementation").params, make_controller(exp, "ideal").params
@@ -148,8 +148,8 @@ def test_variants_change_only_what_they_name():
     # a controller variant goes over [controller.conditions.implementation] too
     import math
 
-    from afc_hil.bench.experiment import make_controller
-    from afc_hil.bench.sweep import STATIC_TILT_RAD, with_variant
+    from afc_hil.experiment.loading import make_controller
+    from afc_hil.reproduction.sweep import STATIC_TILT_RAD, with_variant
 
     exp = load_experiment(ROOT / "experiments" / "p97_rip_iafc_known.toml")
     tilted = with_variant(exp, "static_tilt")

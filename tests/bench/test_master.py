@@ -13,10 +13,10 @@ from pathlib import Path
 
 import pytest
 
-from afc_hil.bench.master import Loop, RunError, SensorPath, run_loop
-from afc_hil.bench.references import Constant
-from afc_hil.bench.scenario import Scenario, ScenarioEvent
-from afc_hil.bench.session_data import Recorder
+from afc_hil.loop.master import Loop, RunError, SensorPath, run_loop
+from afc_hil.loop.references import Constant
+from afc_hil.loop.scenario import Scenario, ScenarioEvent
+from afc_hil.sessions.data import Recorder
 from afc_hil.controllers.base import Controller
 from plant_emulators.instruments import Chain, build_instrument
 from plant_emulators.models.base import PythonPlant

@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from afc_hil.bench.mcap_log import (
+from afc_hil.sessions.mcap_log import (
     READ_STATUS_KEY, McapSessionWriter, SessionFileError, read_session, read_session_status, write_session,
 )
-from afc_hil.bench.session_data import Recorder
+from afc_hil.sessions.data import Recorder
 from synthetic_session import first_order_step
 
 
@@ -90,7 +90,7 @@ def test_a_file_cut_past_its_first_chunks_reads_back_to_its_last_whole_chunk(tmp
 
 _KILLED_WRITER = textwrap.dedent("""
     import sys, time
-    from afc_hil.bench.mcap_log import McapSessionWriter
+    from afc_hil.sessions.mcap_log import McapSessionWriter
     w = McapSessionWriter(sys.argv[1], chunk_seconds=0.1)
     w.start({"plant": "CartPole", "period_s": "0.01"}, {"/a": ("x", "mode")})
     k = 0
@@ -158,8 +158,8 @@ from mcap.records import Chunk  # noqa: E402
 from mcap.stream_reader import StreamReader  # noqa: E402
 from mcap.writer import CompressionType, Writer  # noqa: E402
 
-from afc_hil.bench.mcap_encoding import ChannelCodec  # noqa: E402
-from afc_hil.bench.mcap_file import McapFile  # noqa: E402
+from afc_hil.sessions.encoding import ChannelCodec  # noqa: E402
+from afc_hil.sessions.mcap_file import McapFile  # noqa: E402
 
 
 def _same_calls(writer, finish: bool) -> bytes:
@@ -266,7 +266,7 @@ def test_the_writer_process_is_reaped_after_finish(tmp_path):
 
 _DYING_WRITER = textwrap.dedent("""
     import os, sys
-    from afc_hil.bench.mcap_log import McapSessionWriter
+    from afc_hil.sessions.mcap_log import McapSessionWriter
     w = McapSessionWriter(sys.argv[1], chunk_seconds=10.0)  # one chunk would hold 10 s: none closes by size
     w.start({"plant": "CartPole", "period_s": "0.01"}, {"/a": ("x",)})
     for k in range(64):

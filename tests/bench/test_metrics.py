@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from afc_hil.bench.metrics import MetricsError, compute_metrics, metrics_from_json, metrics_json, wrap_angle
+from afc_hil.review.metrics import MetricsError, compute_metrics, metrics_from_json, metrics_json, wrap_angle
 from synthetic_session import first_order_step, session_from_arrays
 
 
@@ -267,8 +267,8 @@ def test_the_tanks_true_k1_is_the_runs_effective_parameter():
     import json
     from pathlib import Path
 
-    from afc_hil.bench.experiment import load_experiment
-    from afc_hil.bench.runner import run_experiment
+    from afc_hil.experiment.loading import load_experiment
+    from afc_hil.experiment.runner import run_experiment
     from plant_emulators.variables import plant_spec
 
     exp = load_experiment(Path(__file__).resolve().parents[2] / "experiments" / "p97_tank_iafc.toml")

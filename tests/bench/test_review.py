@@ -41,7 +41,7 @@ def test_review_refuses_what_is_not_a_session(tmp_path, capsys):
 
 
 def test_figure_axes_carry_the_variables_tables_units():
-    from afc_hil.bench.figures import FIGURE_STYLES, PlantLabels
+    from afc_hil.review.figures import FIGURE_STYLES, PlantLabels
 
     ball = PlantLabels.of("BallBeam")
     assert ball.label("ball_velocity") == "ball_velocity (m/s)" and ball.label(ball.input_name) == "beam_angle_ref (rad)"
@@ -52,7 +52,7 @@ def test_figure_axes_carry_the_variables_tables_units():
 
 
 def _units(plant: str, output_units: str, **extra):
-    from afc_hil.bench.session_outputs import MetricUnits
+    from afc_hil.review.outputs import MetricUnits
 
     return MetricUnits.of({"plant": plant, "output_units": output_units, **extra})
 
@@ -82,7 +82,7 @@ def test_metric_units_come_from_the_variables_table_and_the_condition():
 
 def _result(stem: str, controller: str, disturbance: str, replicate: int, balanced: bool, error: str = "",
             seed: int | None = None, **overrides):
-    from afc_hil.bench.sweep import Job, JobResult
+    from afc_hil.reproduction.sweep import Job, JobResult
 
     job = Job(EXPERIMENTS / f"{stem}.toml", "implementation", disturbance, seed=seed, replicate=replicate, **overrides)
     metrics = {"balanced": balanced, "saturated_fraction": 0.0 if balanced else 0.5, "caught_at": 2.5,
@@ -91,8 +91,8 @@ def _result(stem: str, controller: str, disturbance: str, replicate: int, balanc
 
 
 def test_plan_repeats_the_disturbed_pendulum_runs_and_the_sweep_cells_under_three_seeds(tmp_path):
-    from afc_hil.bench.report_plan import REPLICATES, SWEEPS, plan
-    from afc_hil.bench.sweep import replicate_seeds
+    from afc_hil.reproduction.plan import REPLICATES, SWEEPS, plan
+    from afc_hil.reproduction.sweep import replicate_seeds
 
     jobs = plan(sorted(EXPERIMENTS.glob("*.toml")), tmp_path)
     lqr_bolts = [j for j in jobs if j.experiment.stem == "p97_rip_lqr" and j.disturbance == "bolts"
@@ -108,8 +108,8 @@ def test_plan_repeats_the_disturbed_pendulum_runs_and_the_sweep_cells_under_thre
 
 
 def test_main_results_keep_seed_order_and_drop_runs_with_a_failed_seed():
-    from afc_hil.bench.claims import Run
-    from afc_hil.bench.report_plan import main_results
+    from afc_hil.reproduction.claims import Run
+    from afc_hil.reproduction.plan import main_results
 
     results = [_result("p97_rip_lqr", "rip_lqr", "bolts", i, b) for i, b in ((2, False), (0, True), (1, True))]
     results += [_result("p97_rip_fl", "rip_fl", "bolts", i, True, error="RunError: x" if i == 1 else "") for i in range(3)]
@@ -121,7 +121,7 @@ def test_main_results_keep_seed_order_and_drop_runs_with_a_failed_seed():
 
 
 def test_cell_status_counts_the_seeds_and_marks_identical_runs():
-    from afc_hil.bench.report_seeds import CellStatus
+    from afc_hil.reproduction.seed_status import CellStatus
 
     kept, lost = {"balanced": True, "saturated_fraction": 0.0, "caught_at": 2.5}, {"balanced": False, "caught_at": 2.5}
     never = {"balanced": False, "caught_at": float("nan")}
@@ -133,9 +133,9 @@ def test_cell_status_counts_the_seeds_and_marks_identical_runs():
 
 
 def test_report_on_repeated_runs_prints_the_seed_counts(tmp_path):
-    from afc_hil.bench.report import write_report
-    from afc_hil.bench.report_plan import without_duplicates
-    from afc_hil.bench.sweep import Job
+    from afc_hil.reproduction.report import write_report
+    from afc_hil.reproduction.plan import without_duplicates
+    from afc_hil.reproduction.sweep import Job
 
     results = [_result("p97_rip_lqr", "rip_lqr", "bolts", i, b, seed=s)
                for i, (b, s) in enumerate(((True, 1), (False, 7), (True, 9)))]

@@ -10,8 +10,8 @@ import pytest
 
 from plant_emulators.fmu.locate import fmu_path
 
-from afc_hil.bench.experiment import ExperimentError, load_experiment
-from afc_hil.bench.runner import run_experiment
+from afc_hil.experiment.loading import ExperimentError, load_experiment
+from afc_hil.experiment.runner import run_experiment
 from plant_emulators.instruments import instrument_rng
 
 HERE = Path(__file__).resolve().parent
@@ -140,7 +140,7 @@ def test_a_class_that_is_not_a_controller_is_refused(tmp_path, cartpole_fmu):
 
 def test_an_integer_parameter_of_a_user_fmu_refuses_a_fraction():
     # as the bench's own back ends do (plant_emulators.plant.integer_value): 1.5 is not truncated to 1
-    from afc_hil.bench.user_models import MappedFmuPlant
+    from afc_hil.experiment.user_models import MappedFmuPlant
     from plant_emulators.plant import PlantError
 
     plant = MappedFmuPlant(fmu_path("RotaryPendulum", 2), "MyPendulum", {"u": "voltage"},
@@ -156,7 +156,7 @@ def test_an_integer_parameter_of_a_user_fmu_refuses_a_fraction():
 
 
 def test_the_user_fmu_is_read_once_when_the_experiment_loads(tmp_path, cartpole_fmu, monkeypatch):
-    from afc_hil.bench import user_models
+    from afc_hil.experiment import user_models
 
     calls = []
     parse = user_models._fmu_variables

@@ -24,8 +24,8 @@ import numpy as np  # noqa: E402
 
 from afc_hil.registry import Registry  # noqa: E402
 
-from .metrics import wrap_angle  # noqa: E402
-from .session_data import SessionData  # noqa: E402
+from afc_hil.review.metrics import wrap_angle  # noqa: E402
+from afc_hil.sessions.data import SessionData  # noqa: E402
 
 
 @dataclass(frozen=True)

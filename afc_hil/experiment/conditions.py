@@ -196,4 +196,4 @@ def conditions_pair(ideal: Condition, implementation: Condition) -> Mapping[str,
     return frozen(ideal=ideal, implementation=implementation)
 
 
-from . import plant_conditions  # noqa: E402,F401  (registers the bench's four plants)
+from afc_hil.experiment import plant_conditions  # noqa: E402,F401  (registers the bench's four plants)

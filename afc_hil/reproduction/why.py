@@ -9,13 +9,13 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 
-from .claims import Run, Verdict, evaluate
-from .report_doc import Doc
-from .report_findings import DERIVED_COLUMNS, FINDINGS, Finding, Probe, rig_volts_per_base_rate
-from .report_plan import by_seed
-from .report_sections import check_lines, verdict_text
-from .session_outputs import format_metric
-from .sweep import VARIANTS, JobResult
+from afc_hil.reproduction.claims import Run, Verdict, evaluate
+from afc_hil.reproduction.doc import Doc
+from afc_hil.reproduction.findings import DERIVED_COLUMNS, FINDINGS, Finding, Probe, rig_volts_per_base_rate
+from afc_hil.reproduction.plan import by_seed
+from afc_hil.reproduction.sections import check_lines, verdict_text
+from afc_hil.review.outputs import format_metric
+from afc_hil.reproduction.sweep import VARIANTS, JobResult
 
 
 def _probe_rows(probe: Probe, groups: Mapping[tuple, Sequence[JobResult]]) -> list[list[str]]:

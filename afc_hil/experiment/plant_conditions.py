@@ -6,7 +6,7 @@ Every value carries its models.md tag; docs/experiments.md repeats the table.
 from __future__ import annotations
 
 
-from .conditions import (
+from afc_hil.experiment.conditions import (
     Condition,
     Disturbance,
     PlantConditions,

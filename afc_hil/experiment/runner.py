@@ -21,14 +21,14 @@ from plant_emulators.instruments.converters import Adc, Dac
 from plant_emulators.instruments.nonlinear import Saturation
 from plant_emulators.plant import Plant, make_plant
 
-from .conditions import Condition
-from .experiment import Experiment, ExperimentError, make_controller
-from .experiment_schema import SchemaError
-from .master import Loop, SensorPath, run_loop
-from .references import build_reference
-from .scenario import Scenario, ScenarioEvent
-from .seeds import check_seed, derived_seed
-from .session_data import Observer, Recorder, SessionData
+from afc_hil.experiment.conditions import Condition
+from afc_hil.experiment.loading import Experiment, ExperimentError, make_controller
+from afc_hil.experiment.schema import SchemaError
+from afc_hil.loop.master import Loop, SensorPath, run_loop
+from afc_hil.loop.references import build_reference
+from afc_hil.loop.scenario import Scenario, ScenarioEvent
+from afc_hil.loop.seeds import check_seed, derived_seed
+from afc_hil.sessions.data import Observer, Recorder, SessionData
 
 
 def run_experiment(exp: Experiment, conditions: str = "implementation", disturbance: str = "nominal",
@@ -39,7 +39,7 @@ def run_experiment(exp: Experiment, conditions: str = "implementation", disturba
     Parameters
     ----------
     exp : Experiment
-        From :func:`~afc_hil.bench.experiment.load_experiment`.
+        From :func:`~afc_hil.experiment.loading.load_experiment`.
     conditions : str
         ``"ideal"`` or ``"implementation"`` (design.md's conditions table).
     disturbance : str
@@ -83,7 +83,7 @@ def run_experiment(exp: Experiment, conditions: str = "implementation", disturba
 
 def _make_plant(exp: Experiment, backend: str) -> tuple[Plant, Path | None]:
     if exp.plant_config.fmu is not None:
-        from .user_models import make_mapped_plant
+        from afc_hil.experiment.user_models import make_mapped_plant
 
         try:
             return make_mapped_plant(exp.plant_config), exp.plant_config.fmu

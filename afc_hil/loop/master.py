@@ -23,9 +23,9 @@ from afc_hil.controllers.base import Controller, Reference
 from plant_emulators.instruments import Chain, instrument_rng
 from plant_emulators.plant import Plant
 
-from .references import ReferenceFn
-from .scenario import Scenario
-from .session_data import Observer, values_at
+from afc_hil.loop.references import ReferenceFn
+from afc_hil.loop.scenario import Scenario
+from afc_hil.sessions.data import Observer, values_at
 
 
 class RunError(RuntimeError):
@@ -43,7 +43,7 @@ class SensorPath:
 
 @dataclass
 class Loop:
-    """Everything one run wires together (built by :mod:`afc_hil.bench.runner` or a test).
+    """Everything one run wires together (built by :mod:`afc_hil.experiment.runner` or a test).
 
     Attributes
     ----------
@@ -119,7 +119,7 @@ def run_loop(loop: Loop, observers: Sequence[Observer], metadata: Mapping[str, s
              progress: Callable[[float], None] | None = None) -> None:
     """Run ``loop.n_ticks`` ticks, recording to ``observers``.
 
-    An observer with a ``record_rows`` method (:class:`~afc_hil.bench.session_data.RowObserver`)
+    An observer with a ``record_rows`` method (:class:`~afc_hil.sessions.data.RowObserver`)
     gets each tick as one tuple of value tuples, in the order of :func:`channel_fields`; any
     other gets ``record(t, messages)`` with a dict per channel.
 

@@ -4,7 +4,7 @@
 with each disturbance allowed there, the report's controller variants, and the sweeps;
 :func:`finding_jobs` adds the findings' variant runs. The pendulum's disturbed runs in
 implementation (the claims' robustness runs) and every sweep cell are made under
-``REPLICATES`` seeds (the file's seed and two derived from it, :func:`~afc_hil.bench.sweep
+``REPLICATES`` seeds (the file's seed and two derived from it, :func:`~afc_hil.reproduction.sweep
 .replicate_seeds`): one seed per cell was not enough to call a design robust (docs/reproduction.md).
 """
 
@@ -15,9 +15,9 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from .claims import BOLTS, IMPL, WATER, Run
-from .report_findings import FINDINGS
-from .sweep import REPORT_VARIANTS, Job, JobResult, replicate_seeds
+from afc_hil.reproduction.claims import BOLTS, IMPL, WATER, Run
+from afc_hil.reproduction.findings import FINDINGS
+from afc_hil.reproduction.sweep import REPORT_VARIANTS, Job, JobResult, replicate_seeds
 
 #: Seeds per repeated cell: the experiment's own and two derived (models.md A.12 ran 3 per cell).
 REPLICATES = 3
@@ -62,7 +62,7 @@ def plan(experiments: Sequence[Path], out_dir: Path) -> list[Job]:
     """Every run of the report: each file × its conditions × the disturbances allowed there
     (``REPLICATED`` ones under ``REPLICATES`` seeds), the controller variants (ideal
     conditions), and the sweeps (every cell under ``REPLICATES`` seeds)."""
-    from .experiment import load_experiment
+    from afc_hil.experiment.loading import load_experiment
 
     jobs: list[Job] = []
     for path in experiments:

@@ -27,8 +27,8 @@ from afc_hil.registry import UnknownNameError
 from plant_emulators.plant import PlantError, integer_value
 from plant_emulators.variables import PlantSpec, Variable
 
-from .conditions import CONDITIONS, Condition, Disturbance, PlantConditions, exact, frozen
-from .experiment_schema import SchemaError, check_keys, get_number, get_str, get_table
+from afc_hil.experiment.conditions import CONDITIONS, Condition, Disturbance, PlantConditions, exact, frozen
+from afc_hil.experiment.schema import SchemaError, check_keys, get_number, get_str, get_table
 
 _MAP_KEYS = ("input", "outputs", "parameters", "reference_output", "reference_units", "period_s")
 

@@ -17,8 +17,8 @@ import tomllib
 
 import numpy as np
 
-from .metrics import ls_slope, register_plant_metrics, wrap_angle
-from .session_data import SessionData
+from afc_hil.review.metrics import ls_slope, register_plant_metrics, wrap_angle
+from afc_hil.sessions.data import SessionData
 
 #: The pendulum counts as caught-and-settled this long after the first "balance" tick.
 SETTLE_AFTER_CATCH_S = 1.0

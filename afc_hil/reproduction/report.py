@@ -2,10 +2,10 @@
 disturbance where its condition has it, the claims' verdicts, and the disturbance sweeps.
 
 ``reproduce(out_dir, progress, experiments_dir, workers)`` plans the runs
-(:mod:`afc_hil.bench.report_plan`), runs them in parallel (:func:`afc_hil.bench.sweep.run_jobs`),
-and writes ``report.md`` and ``report.html`` (the same content, :mod:`afc_hil.bench.report_doc`)
+(:mod:`afc_hil.reproduction.plan`), runs them in parallel (:func:`afc_hil.reproduction.sweep.run_jobs`),
+and writes ``report.md`` and ``report.html`` (the same content, :mod:`afc_hil.reproduction.doc`)
 with the figures under ``figures/`` and every run's metrics in ``metrics.json``. The sections
-are :mod:`afc_hil.bench.report_sections` and :mod:`afc_hil.bench.report_why`; docs/review.md
+are :mod:`afc_hil.reproduction.sections` and :mod:`afc_hil.reproduction.why`; docs/review.md
 describes the report.
 """
 
@@ -18,15 +18,15 @@ from pathlib import Path
 
 from afc_hil import __version__
 
-from .claims import evaluate_all
-from .metrics import metrics_for_json
-from .report_doc import Doc
-from .report_findings import FINDINGS, rig_volts_per_base_rate
-from .report_plan import REPLICATES, SWEEPS, finding_jobs, main_results, plan, run_key, without_duplicates
-from .report_sections import (claims_section, errors_section, lqr_statement, plant_sections, seeds_section,
+from afc_hil.reproduction.claims import evaluate_all
+from afc_hil.review.metrics import metrics_for_json
+from afc_hil.reproduction.doc import Doc
+from afc_hil.reproduction.findings import FINDINGS, rig_volts_per_base_rate
+from afc_hil.reproduction.plan import REPLICATES, SWEEPS, finding_jobs, main_results, plan, run_key, without_duplicates
+from afc_hil.reproduction.sections import (claims_section, errors_section, lqr_statement, plant_sections, seeds_section,
                               sweep_section)
-from .report_why import failed_checks, findings_section
-from .sweep import JobResult, run_jobs
+from afc_hil.reproduction.why import failed_checks, findings_section
+from afc_hil.reproduction.sweep import JobResult, run_jobs
 
 #: Where the project's experiment files live.
 EXPERIMENTS_DIR = Path(__file__).resolve().parents[2] / "experiments"

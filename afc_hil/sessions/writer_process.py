@@ -24,9 +24,9 @@ import signal
 import struct
 import threading
 
-from .mcap_encoding import ChannelCodec, json_schema
-from .mcap_file import McapFile
-from .session_data import Message as TickMessage
+from afc_hil.sessions.encoding import ChannelCodec, json_schema
+from afc_hil.sessions.mcap_file import McapFile
+from afc_hil.sessions.data import Message as TickMessage
 
 __all__ = ["SessionSink", "WriterProcess", "frame"]
 

@@ -26,7 +26,7 @@ import numpy as np
 
 from afc_hil.registry import Registry
 
-from .session_data import SessionData
+from afc_hil.sessions.data import SessionData
 
 #: Fraction of a step segment at its end over which the steady-state error is averaged.
 STEADY_STATE_FRACTION = 0.1
@@ -393,4 +393,4 @@ def metrics_from_json(text: str) -> dict[str, float]:
 
 
 # Importing the per-plant metrics registers them.
-from . import plant_metrics as _plant_metrics  # noqa: E402,F401
+from afc_hil.review import plant_metrics as _plant_metrics  # noqa: E402,F401

@@ -21,8 +21,8 @@ from typing import Any
 from afc_hil.controllers.base import ConfigError, Controller
 from plant_emulators.instruments import InstrumentError, build_instrument
 
-from .conditions import CONDITIONS, Condition, ConditionsError, Disturbance, PlantConditions, Sensor, frozen
-from .experiment_schema import (
+from afc_hil.experiment.conditions import CONDITIONS, Condition, ConditionsError, Disturbance, PlantConditions, Sensor, frozen
+from afc_hil.experiment.schema import (
     SchemaError,
     check_keys,
     get_int,
@@ -32,7 +32,7 @@ from .experiment_schema import (
     known_names,
     number_table,
 )
-from .references import ReferenceError, build_reference
+from afc_hil.loop.references import ReferenceError, build_reference
 
 BACKENDS = ("python", "fmu2", "fmu3")
 _TOP = ("name", "description", "paper_figure", "duration_s", "seed", "plant", "controller", "reference",
@@ -195,7 +195,7 @@ def make_controller(exp: Experiment, conditions: str) -> Controller:
 
     Raises SchemaError / ConfigError (the loader and the runner turn them into ExperimentError).
     """
-    from .user_models import controller_class
+    from afc_hil.experiment.user_models import controller_class
 
     cls = controller_class(exp.controller)
     if cls.plant and exp.plant_config.mapping is None and cls.plant != exp.plant:
@@ -283,7 +283,7 @@ def _base_conditions(plant: PlantConfig, path: Path) -> tuple[PlantConfig, Plant
     parsed here once (the run's plant reuses it)."""
     if plant.mapping is None:
         return plant, CONDITIONS.get(plant.name)
-    from .user_models import checked_fmu, mapped_conditions
+    from afc_hil.experiment.user_models import checked_fmu, mapped_conditions
 
     checked = checked_fmu(plant)
     plant = dataclasses.replace(plant, checked_fmu=checked)

@@ -17,9 +17,9 @@ from pathlib import Path
 
 from rich.table import Table
 
-from .figures import PlantLabels, session_figure
-from .metrics import compute_metrics, metrics_json
-from .session_data import SessionData
+from afc_hil.review.figures import PlantLabels, session_figure
+from afc_hil.review.metrics import compute_metrics, metrics_json
+from afc_hil.sessions.data import SessionData
 
 _STEP_SUFFIX = re.compile(r"_step\d+$")
 _STEP_AT = re.compile(r"^step\d+_at$")
@@ -47,7 +47,7 @@ class MetricUnits:
 
     @classmethod
     def of(cls, metadata: Mapping[str, str]) -> "MetricUnits":
-        from .metrics import PLANT_METRICS
+        from afc_hil.review.metrics import PLANT_METRICS
 
         plant = metadata.get("plant", "")
         labels = PlantLabels.of(plant)
@@ -57,7 +57,7 @@ class MetricUnits:
         return cls(metadata.get("output_units", ""), input_units, variables, dict(getattr(extra, "units", {})))
 
     def template(self, metric: str) -> str | None:
-        from .metrics import METRIC_UNITS
+        from afc_hil.review.metrics import METRIC_UNITS
 
         if metric in self.plant_units:
             return self.plant_units[metric]

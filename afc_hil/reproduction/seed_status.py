@@ -1,9 +1,9 @@
 """What the seeds of one repeated cell say: in how many the pendulum keeps balance.
 
 A cell is one design under one disturbance (and strength) run under several seeds
-(:data:`~afc_hil.bench.report_plan.REPLICATES`). Its status counts the seeds under which the
+(:data:`~afc_hil.reproduction.plan.REPLICATES`). Its status counts the seeds under which the
 design keeps balance (balanced, at most 5 % of the window's ticks at the input limit: the
-claims' rule, :func:`~afc_hil.bench.claims.keeps_balance_metrics`) and those under which
+claims' rule, :func:`~afc_hil.reproduction.claims.keeps_balance_metrics`) and those under which
 the swing-up never handed over, and says whether every seed gave the very same run (then
 no random stream acts in that cell).
 """
@@ -14,7 +14,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
-from .claims import keeps_balance_metrics
+from afc_hil.reproduction.claims import keeps_balance_metrics
 
 
 def caught(metrics: Mapping[str, float]) -> bool:

@@ -38,11 +38,11 @@ from mcap.stream_reader import StreamReader
 
 from afc_hil import __version__
 
-from .mcap_encoding import ChannelCodec, json_schema
-from .mcap_file import COMPRESSION, McapFile
-from .mcap_writer_process import SessionSink, WriterProcess
-from .session_data import Message as TickMessage
-from .session_data import SessionData
+from afc_hil.sessions.encoding import ChannelCodec, json_schema
+from afc_hil.sessions.mcap_file import COMPRESSION, McapFile
+from afc_hil.sessions.writer_process import SessionSink, WriterProcess
+from afc_hil.sessions.data import Message as TickMessage
+from afc_hil.sessions.data import SessionData
 
 __all__ = [
     "METADATA_RECORD", "READ_STATUS_KEY", "McapSessionWriter", "ReadStatus", "SessionFileError", "json_schema",

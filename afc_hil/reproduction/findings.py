@@ -1,6 +1,6 @@
 """The findings behind every failed claim: what the paper says, why the bench disagrees, and the
 targeted runs (labelled variants) that show it. docs/reproduction.md has the discussion; the
-report renders these (:mod:`afc_hil.bench.report_why`).
+report renders these (:mod:`afc_hil.reproduction.why`).
 """
 
 from __future__ import annotations
@@ -9,7 +9,7 @@ import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
-from .claims import BOLTS, IMPL, WATER
+from afc_hil.reproduction.claims import BOLTS, IMPL, WATER
 
 
 @dataclass(frozen=True)

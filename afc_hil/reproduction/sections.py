@@ -1,7 +1,7 @@
 """The sections of the reproduction report, each from the finished runs: the claims and their
 evaluated rules, the seeds of the disturbed runs, the LQR's robustness, the sweeps, one
 comparison table per plant with its figures, and the runs that stopped with an error.
-(The findings of the failed claims are :mod:`afc_hil.bench.report_why`.)
+(The findings of the failed claims are :mod:`afc_hil.reproduction.why`.)
 """
 
 from __future__ import annotations
@@ -12,12 +12,12 @@ from pathlib import Path
 
 from afc_hil.registry import Registry
 
-from .claims import BOLTS, IMPL, WATER, Verdict
-from .report_doc import Doc
-from .report_plan import SWEEPS, SweepSpec, by_seed, sweep_cells
-from .report_seeds import LEGEND, CellStatus, status_word
-from .session_outputs import format_metric
-from .sweep import JobResult
+from afc_hil.reproduction.claims import BOLTS, IMPL, WATER, Verdict
+from afc_hil.reproduction.doc import Doc
+from afc_hil.reproduction.plan import SWEEPS, SweepSpec, by_seed, sweep_cells
+from afc_hil.reproduction.seed_status import LEGEND, CellStatus, status_word
+from afc_hil.review.outputs import format_metric
+from afc_hil.reproduction.sweep import JobResult
 
 #: Columns of the per-plant comparison table, by plant; others get ``DEFAULT_COLUMNS``.
 REPORT_COLUMNS: Registry = Registry("report columns")
@@ -52,7 +52,7 @@ def check_lines(v: Verdict) -> list[str]:
 
 def claims_section(doc: Doc, verdicts: Sequence[Verdict]) -> None:
     doc.heading("Claims of the papers", 2)
-    doc.para("Each verdict is computed from the measured metrics by the rule shown (afc_hil/bench/claims.py, "
+    doc.para("Each verdict is computed from the measured metrics by the rule shown (afc_hil/reproduction/claims.py, "
              "docs/review.md). A failed claim means the bench contradicts the paper at these settings. A claim "
              "that reads the pendulum's disturbed runs is decided under each of their seeds (the experiment file's "
              "and two derived from it, seed i of every repeated run together); it holds only if it holds under "
@@ -158,7 +158,7 @@ def _panel_figure(exp, conditions: str, disturbance: str, variant: str) -> str:
 def plant_sections(doc: Doc, results: Sequence[JobResult], out_dir: Path) -> None:
     """One table per plant (each run at its file's own seed; the other seeds are in "Seeds"),
     with units in the headers, and the figures captioned with the paper figure they reproduce."""
-    from .experiment import load_experiment
+    from afc_hil.experiment.loading import load_experiment
 
     main = [r for r in results if not r.job.disturbance_params and r.job.replicate == 0]
     experiments: dict[Path, object] = {}  # each file loaded once for the whole report

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
 
-from .seeds import check_seed, derived_seed
+from afc_hil.loop.seeds import check_seed, derived_seed
 
 
 @dataclass(frozen=True)
@@ -217,7 +217,7 @@ def _with_controller_params(exp, overrides: Mapping[str, object]):
 def _with_condition(exp, v: Variant):
     if not (v.plant_params or v.sensors or v.actuator is not None):
         return exp
-    from .conditions import Sensor
+    from afc_hil.experiment.conditions import Sensor
 
     pc = exp.plant_conditions
     cond = pc.conditions[v.conditions]
@@ -242,11 +242,11 @@ def with_disturbance_params(exp, name: str, overrides: Iterable[tuple[str, float
 
 def run_job(job: Job) -> JobResult:
     """Run one job in this process; errors are returned, not raised."""
-    from .experiment import load_experiment
-    from .figures import session_figure
-    from .metrics import compute_metrics
-    from .runner import run_experiment
-    from .session_outputs import MetricUnits
+    from afc_hil.experiment.loading import load_experiment
+    from afc_hil.review.figures import session_figure
+    from afc_hil.review.metrics import compute_metrics
+    from afc_hil.experiment.runner import run_experiment
+    from afc_hil.review.outputs import MetricUnits
 
     try:
         exp = load_experiment(job.experiment)

@@ -70,7 +70,7 @@ class Run:
 
 
 #: The metrics of each run: one mapping (one seed), or a sequence of them (one per seed, in
-#: the order of :func:`~afc_hil.bench.sweep.replicate_seeds`: the file's seed first).
+#: the order of :func:`~afc_hil.reproduction.sweep.replicate_seeds`: the file's seed first).
 Results = Mapping[Run, "Mapping[str, float] | Sequence[Mapping[str, float]]"]
 
 

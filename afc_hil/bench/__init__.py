@@ -1,1 +1,0 @@
-"""The bench: co-simulation master, conditions, experiment files, sessions, review."""

@@ -1,0 +1,1 @@
+"""Experiment files: loading, schema, conditions, user models, and running one."""

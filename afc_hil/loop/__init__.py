@@ -1,0 +1,1 @@
+"""The tick: the master, scenario events, references, seeds."""

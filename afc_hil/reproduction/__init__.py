@@ -1,0 +1,1 @@
+"""The papers' reproduction: claims, sweeps, the report."""

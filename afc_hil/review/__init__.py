@@ -1,0 +1,1 @@
+"""Review of a session: metrics, figures, the outputs a run leaves."""

@@ -1,0 +1,1 @@
+"""MCAP sessions: the recorded data, its encoding, writing and reading."""
