@@ -1,0 +1,151 @@
+"""The codec both nodes use: CAN messages to checked signal values and back, from one DBC.
+
+Encoding fills the ``alive`` counter (one :class:`AliveCounter` per frame) and the CRC;
+every signal is range-checked against the DBC, never clipped or wrapped. Decoding
+checks, in this order, the id (and that this node receives it), the length, the CRC,
+the unused bits and every signal's range, then the alive counter; a frame failing any
+check raises a :class:`FrameError` and is counted under its ``reason`` in
+:attr:`PlantCodec.rejected`. Layouts are compiled once from the cantools database
+(:mod:`afc_hil.can.layout`); tests show the bytes equal cantools' ``encode_message``.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Mapping
+from os import PathLike
+
+import can
+import cantools.database
+
+from afc_hil.can.alive import AliveCheck, AliveCounter
+from afc_hil.can.errors import BadLengthError, FrameError, UnknownIdError
+from afc_hil.can.layout import ALIVE, FrameLayout, compile_layout
+
+
+class SignalSetError(FrameError):
+    """``encode`` was given missing or unknown signal names."""
+
+    reason = "bad_signals"
+
+
+class PlantCodec:
+    """Encode and decode the frames of one plant's DBC for one node.
+
+    Parameters
+    ----------
+    dbc_path : path-like
+        The plant's DBC file (see :func:`afc_hil.can.dbc.dbc_path`).
+    node : str or None
+        ``"RIG"`` or ``"CONTROLLER"``: encode only frames this node sends and decode
+        only frames it receives (others are ``unknown_id``); None allows every frame.
+
+    Attributes
+    ----------
+    database : cantools.database.can.Database
+        The loaded DBC.
+    layouts : dict of str to FrameLayout
+        The compiled frames by name.
+    alive_check : AliveCheck
+        The receiver's alive-counter state (``alive_check.resync()`` to resynchronize).
+    rejected : collections.Counter
+        Rejected received frames by reason (``bad_crc``, ``bad_length``, ...).
+    refused : collections.Counter
+        Refused ``encode`` calls by reason (``out_of_range``, ``bad_signals``, ...).
+    """
+
+    def __init__(self, dbc_path: str | PathLike[str], node: str | None = None) -> None:
+        self.database = cantools.database.load_file(str(dbc_path), strict=True)
+        self.layouts: dict[str, FrameLayout] = {
+            m.name: compile_layout(m) for m in self.database.messages
+        }
+        nodes = {n.name for n in self.database.nodes}
+        if node is not None and node not in nodes:
+            raise ValueError(f"node {node!r} is not in {dbc_path} (nodes: {', '.join(sorted(nodes))})")
+        self.node = node
+        self._rx = {
+            lay.frame_id: lay for lay in self.layouts.values() if node is None or node in lay.receivers
+        }
+        self._tx_counters = {name: AliveCounter() for name in self.layouts}
+        self.alive_check = AliveCheck()
+        self.rejected: Counter[str] = Counter()
+        self.refused: Counter[str] = Counter()
+
+    @property
+    def rejected_total(self) -> int:
+        """All rejected received frames (the Status frame's ``rejected_frames``)."""
+        return sum(self.rejected.values())
+
+    def encode(self, name: str, signals: Mapping[str, int], timestamp: float = 0.0) -> can.Message:
+        """The CAN message of frame ``name`` carrying ``signals``.
+
+        Parameters
+        ----------
+        name : str
+            Frame name in the DBC (``"Command"``, ``"Sensors"``, ...).
+        signals : mapping of str to int
+            Every signal of the frame except ``alive`` and ``crc``, which the codec sets.
+        timestamp : float
+            Stored in the message (s); the caller's clock.
+
+        Raises
+        ------
+        FrameError
+            Unknown frame or one this node does not send (``unknown_id``), missing or
+            unknown signals (``bad_signals``), a value out of range (``out_of_range``).
+        """
+        try:
+            layout, values = self._encode_values(name, signals)
+            data = layout.pack(values)
+        except FrameError as err:
+            self.refused[err.reason] += 1
+            raise
+        self._tx_counters[name].next()
+        return can.Message(
+            arbitration_id=layout.frame_id, is_extended_id=False, data=data, timestamp=timestamp
+        )
+
+    def _encode_values(self, name: str, signals: Mapping[str, int]) -> tuple[FrameLayout, dict]:
+        layout = self.layouts.get(name)
+        if layout is None or (self.node is not None and self.node not in layout.senders):
+            who = "in the DBC" if layout is None else f"sent by {self.node}"
+            raise UnknownIdError(name, f"no such frame {who}")
+        expected = set(layout.signal_names) - {ALIVE}
+        if signals.keys() != expected:
+            missing = ", ".join(sorted(expected - signals.keys())) or "none"
+            extra = ", ".join(sorted(set(signals) - expected)) or "none"
+            raise SignalSetError(name, f"missing signals: {missing}; unknown signals: {extra}")
+        values = dict(signals)
+        values[ALIVE] = self._tx_counters[name].value
+        return layout, values
+
+    def decode(self, msg: can.Message) -> tuple[str, dict[str, int]]:
+        """Frame name and checked signal values (``alive`` included, ``crc`` not) of ``msg``.
+
+        Raises
+        ------
+        FrameError
+            The first failing check (see the module docstring); counted in :attr:`rejected`.
+        """
+        try:
+            layout = self._rx_layout(msg)
+            values = layout.unpack(msg.data)
+            self.alive_check.check(layout.frame_id, values[ALIVE], layout.name)
+        except FrameError as err:
+            self.rejected[err.reason] += 1
+            raise
+        return layout.name, values
+
+    def _rx_layout(self, msg: can.Message) -> FrameLayout:
+        if msg.is_extended_id or msg.is_error_frame or msg.is_fd:
+            raise UnknownIdError(f"0x{msg.arbitration_id:X}", "not a classical 11-bit data frame")
+        layout = self._rx.get(msg.arbitration_id)
+        if layout is None:
+            raise UnknownIdError(f"0x{msg.arbitration_id:03X}", f"no frame with this id for {self.node or 'any node'}")
+        if msg.is_remote_frame:
+            raise BadLengthError(layout.name, "remote frame carries no data")
+        return layout
+
+    def resync(self) -> None:
+        """Forget every received alive counter: the next frame of each id is accepted as a first."""
+        self.alive_check.resync()
