@@ -1,31 +1,19 @@
-"""The claims of [P97] and [H13], and their verdicts computed from measured metrics.
+"""The engine of the claims: checks over the metrics of named runs, their verdicts, and the
+claims and rules read from data files (``experiments/claims/*.toml``, docs/reproduction.md).
 
-Each claim is a small declarative expression over the metrics of named runs, written once
-here and printed in the report as it is evaluated, with the numbers behind it. A claim
-whose runs were not made (or whose metric is missing) is "not measured"; a claim that the
-bench contradicts is reported as "fails", never hidden.
+Each claim is a small declarative expression over the metrics of named runs, written once in
+a claims file and printed in the report as it is evaluated, with the numbers behind it. A
+claim whose runs were not made (or whose metric is missing) is "not measured"; a claim that
+the bench contradicts is reported as "fails", never hidden.
 
-A run is named by :class:`Run` (controller id, conditions, disturbance, variant). The rules
-(docs/review.md, "Claims and their rules"):
-
-========================  =================================================================
-balanced                  ``balanced`` (wrapped angle < 0.1 rad over the last 2 s)
-fails                     not balanced, or ``saturated_fraction`` > 5 % after the catch
-base bounded              ``base_excursion_final`` < 0.5 rad (changed from ``base_drift``)
-base keeps rotating       ``|base_rate_final|`` > 0.2 rad/s
-input near zero           ``|mean_u|`` < 0.2 V
-input settles non-zero    ``|mean_u|`` ≥ 0.2 V
-input peaks above 5 V     ``max_abs_u_balance`` > 5 V (from the catch on: the catch transient)
-no saturation             ``saturated_fraction`` ≤ 1 %
-limit within 6 s          ``time_to_first_saturation`` ≤ 6 s
-tracks better             ``iae`` lower by at least 10 %
-about as well             ``iae`` at most 30 % higher
-degrades                  ``iae`` or ``overshoot`` up by at least 30 %
-cuts                      lower by at least 10 %
-H13 tracks                ``max_abs_error_after_10s`` < 0.05 rad
-H13 bounded               ``all_finite`` and ``max_abs_pole_angle`` < π/2
-H13 estimates converge    ``estimation_error_max`` < 0.01 over the last 5 s
-========================  =================================================================
+A run is named by :class:`Run` (controller id, conditions, disturbance, variant), in a file
+as ``controller/conditions/disturbance[/variant]``. The checks are :class:`Threshold`
+(``metric(run) op value``), :class:`Ratio` (``metric(a) op factor · metric(b)``),
+:class:`AllOf`, :class:`AnyOf` and :class:`Not`; named rules (``rules.toml``: balanced,
+fails, keeps balance, base bounded, ... each with its thresholds and their provenance, see
+docs/review.md "The claims and their rules") are templates of checks with parameters, which
+the claims (``papers.toml``) and a user's own claims files use. :func:`load_claims` reads a
+claims folder, :data:`CLAIMS` are the project's, :func:`evaluate` gives a :class:`Verdict`.
 
 NaN means "never" for ``settling_time`` and ``time_to_first_saturation`` (compared as +∞).
 
@@ -41,7 +29,11 @@ from __future__ import annotations
 import math
 import operator
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from afc_hil.reproduction.data_files import (PROJECT_CLAIMS_DIR, ClaimsData, Entry, check_keys, get_typed,
+                                             read_claims_data)
 
 #: Disturbance names as the experiment files spell them.
 NOMINAL, BOLTS, WATER, PUMP = "nominal", "bolts", "water", "pump"
@@ -260,152 +252,227 @@ def _combine(node, results: Results, how, word: str) -> list[Line]:
     return [Line.of(f"{node.label or word}", oks)] + body
 
 
-# ----------------------------------------------------------------------------- the rules
-
-
-def balanced(run: Run):
-    return Threshold(run, "balanced", "==", True)
-
-
-#: "Keeps balance" allows at most this fraction of the window's ticks at the input limit.
-KEEPS_BALANCE_MAX_SATURATION = 0.05
-
-
-def fails(run: Run):
-    return AnyOf((Threshold(run, "balanced", "==", False),
-                  Threshold(run, "saturated_fraction", ">", KEEPS_BALANCE_MAX_SATURATION)), f"fails [{run}]")
-
-
-def keeps_balance(run: Run):
-    return AllOf((balanced(run), Threshold(run, "saturated_fraction", "<=", KEEPS_BALANCE_MAX_SATURATION)),
-                 f"keeps balance [{run}]")
-
-
-def keeps_balance_metrics(metrics: Mapping[str, float]) -> bool:
-    """:func:`keeps_balance` on one run's metrics (the sweeps' cells): balanced, saturated ≤ 5 %."""
-    return bool(metrics.get("balanced", False)) and metrics.get("saturated_fraction", 0.0) <= KEEPS_BALANCE_MAX_SATURATION
-
-
-def base_bounded(run: Run):
-    """Changed from the brief's ``base_drift`` < 0.5 rad: the LQR brings the base back to its
-    start after the catch (1.26 rad at catch + 1 s, 0.00 from 4 s on), which ``base_drift``
-    reads as drift; the excursion over the last 5 s is what "bounded, no drift" means."""
-    return Threshold(run, "base_excursion_final", "<", 0.5)
-
-
-def base_rotates(run: Run):
-    return Threshold(run, "base_rate_final", ">", 0.2, absolute=True)
-
-
-def input_near_zero(run: Run):
-    return Threshold(run, "mean_u", "<", 0.2, absolute=True)
-
-
-def input_nonzero(run: Run):
-    return Threshold(run, "mean_u", ">=", 0.2, absolute=True)
-
-
-def no_saturation(run: Run):
-    return Threshold(run, "saturated_fraction", "<=", 0.01)
-
-
-def limit_within_6s(run: Run):
-    return Threshold(run, "time_to_first_saturation", "<=", 6.0)
-
-
-def tracks_better(a: Run, b: Run):
-    return Ratio(a, b, "iae", "<=", 0.9)
-
-
-def about_as_well(a: Run, b: Run):
-    return Ratio(a, b, "iae", "<=", 1.3, strict=False)
-
-
-def degrades(a: Run, b: Run):
-    """``a`` is worse than ``b``: iae or overshoot up by at least 30 %."""
-    return AnyOf((Ratio(a, b, "iae", ">=", 1.3), Ratio(a, b, "overshoot", ">=", 1.3)), f"degrades [{a} vs {b}]")
-
-
-def cuts(a: Run, b: Run, metric: str):
-    return Ratio(a, b, metric, "<=", 0.9)
-
-
-def h13_holds(run: Run):
-    return AllOf((Threshold(run, "all_finite", "==", 1.0), Threshold(run, "max_abs_pole_angle", "<", math.pi / 2),
-                  Threshold(run, "max_abs_error_after_10s", "<", 0.05),
-                  Threshold(run, "estimation_error_max", "<", 0.01)), f"bounded, tracks, estimates converge [{run}]")
-
-
-# ----------------------------------------------------------------------------- the claims
+# ----------------------------------------------------------------------------- rules and claims from data
 
 
 @dataclass(frozen=True)
 class Claim:
-    """A paper's claim: its id, its text and the rule its verdict is computed by."""
+    """A paper's claim (or a user's): its id, its text and the rule its verdict is computed by.
+
+    ``source`` is the claims file it was read from (not part of the claim's identity).
+    """
 
     id: str
     paper: str
     text: str
     rule: object
+    source: str = field(default="", compare=False)
 
 
-def _pendulum_designs() -> tuple[str, ...]:
-    return ("rip_lqr", "rip_fl", "rip_afl", "rip_iafc", "rip_iafc_known", "rip_dafc_fl")
+#: Parameters of a rule that name runs: their values are normalized to ``controller/conditions/
+#: disturbance[/variant]`` before they are put into the rule's strings (its labels included).
+RUN_PARAMS = ("run", "a", "b")
+
+_CHECK_KEYS = {"threshold": ("metric", "op", "value", "run", "abs", "source"),
+               "ratio": ("metric", "op", "factor", "a", "b", "strict", "source")}
+_RULE_KEYS = ("doc", "params", "source")
 
 
-def _dafc_lqr_property(c: str):
-    n, b, w = Run(c), Run(c, disturbance=BOLTS), Run(c, disturbance=WATER)
-    return AllOf((balanced(n), base_bounded(n), keeps_balance(b), base_bounded(b), input_near_zero(b),
-                  keeps_balance(w), base_bounded(w), input_near_zero(w)), f"LQR-like and robust [{c}]")
+def parse_run(text: str) -> Run:
+    """``controller[/conditions[/disturbance[/variant]]]`` (defaults implementation, nominal, none)."""
+    parts = text.split("/")
+    if not 1 <= len(parts) <= 4 or not all(parts[:3]):
+        raise ValueError(f"a run is controller[/conditions[/disturbance[/variant]]], got {text!r}")
+    return Run(*parts)
 
 
-def _r(c, cond=IMPL, dist=NOMINAL, variant=""):
-    return Run(c, cond, dist, variant)
+@dataclass(frozen=True)
+class RuleBook:
+    """The named rules (templates of checks) claims are built from, each with its file.
+
+    A rule is a node (a check, ``all_of``, ``any_of``, ``not``, or another rule's use) whose
+    strings may hold ``{param}`` placeholders, filled in where the rule is used.
+    """
+
+    rules: Mapping[str, Entry]
+
+    def instantiate(self, name: str, params: Mapping[str, str], where: Entry, key: str, depth: int = 0):
+        """The node of rule ``name`` with ``params`` filled in (errors name ``where`` at ``key``)."""
+        if name not in self.rules:
+            raise where.error(f"unknown rule {name!r} (known: {', '.join(sorted(self.rules))})", key)
+        if depth > 20:
+            raise where.error(f"rule {name!r} uses itself", key)
+        entry = self.rules[name]
+        declared = get_typed(entry, entry.value, "params", list, default=[]) if isinstance(entry.value, dict) else []
+        if sorted(params) != sorted(declared):
+            raise where.error(f"rule {name!r} takes the parameters {declared}, got {sorted(params)}", key)
+        filled = {p: str(parse_run(v)) if p in RUN_PARAMS else v for p, v in params.items()}
+        body = {k: v for k, v in entry.value.items() if k not in _RULE_KEYS}
+        return build_node(_fill(body, filled, entry), entry, "", self, depth + 1)
 
 
-CLAIMS: tuple[Claim, ...] = (
-    Claim("P97-1", "P97", "LQR balances the nominal pendulum with every state bounded; it fails with bolts and with water.",
-          AllOf((balanced(_r("rip_lqr")), base_bounded(_r("rip_lqr")), Threshold(_r("rip_lqr"), "all_finite", "==", 1.0),
-                 fails(_r("rip_lqr", dist=BOLTS)), fails(_r("rip_lqr", dist=WATER))))),
-    Claim("P97-2", "P97", "FL balances the nominal pendulum while the base keeps rotating at a nearly constant rate; "
-          "its input settles at a non-zero value; in ideal conditions its input peaks above 5 V.",
-          AllOf((balanced(_r("rip_fl")), base_rotates(_r("rip_fl")), input_nonzero(_r("rip_fl")),
-                 Threshold(_r("rip_fl", IDEAL), "max_abs_u_balance", ">", 5.0)))),
-    Claim("P97-3", "P97", "AFL works nominally; with bolts its input reaches the 5 V limit within 6 s.",
-          AllOf((balanced(_r("rip_afl")), limit_within_6s(_r("rip_afl", dist=BOLTS))))),
-    Claim("P97-4", "P97", "IAFC without plant knowledge behaves like AFL: fine nominally, hits the input limit with bolts.",
-          AllOf((balanced(_r("rip_iafc")), limit_within_6s(_r("rip_iafc", dist=BOLTS))))),
-    Claim("P97-5", "P97", "IAFC with plant knowledge keeps balance with bolts and with water without saturating.",
-          AllOf((keeps_balance(_r("rip_iafc_known", dist=BOLTS)), no_saturation(_r("rip_iafc_known", dist=BOLTS)),
-                 keeps_balance(_r("rip_iafc_known", dist=WATER)), no_saturation(_r("rip_iafc_known", dist=WATER))))),
-    Claim("P97-6", "P97", "DAFC with the FL known controller keeps balance with bolts and water, input small around zero, "
-          "base still drifting.",
-          AllOf(tuple(p for d in (BOLTS, WATER) for p in (keeps_balance(_r("rip_dafc_fl", dist=d)),
-                input_near_zero(_r("rip_dafc_fl", dist=d)), base_rotates(_r("rip_dafc_fl", dist=d)))))),
-    Claim("P97-7", "P97", "DAFC initialized as LQR behaves like LQR nominally and keeps balance with bolts and water with "
-          "the base bounded and mean input near zero; it is the only design with all of this.",
-          AllOf((_dafc_lqr_property("rip_dafc_lqr"),
-                 *(Not(_dafc_lqr_property(c), f"{c} also has all of it") for c in _pendulum_designs())))),
-    Claim("P97-8", "P97", "Tank: FL tracks well with the degraded pump, worse on the nominal plant; IAFC tracks about as "
-          "well with the pump and better nominally; the fuzzy parameters do not converge to the true plant.",
-          AllOf((degrades(_r("tank_fl"), _r("tank_fl", dist=PUMP)),
-                 about_as_well(_r("tank_iafc", dist=PUMP), _r("tank_fl", dist=PUMP)),
-                 tracks_better(_r("tank_iafc"), _r("tank_fl")),
-                 Threshold(_r("tank_iafc", dist=PUMP), "beta_hat_relative_error", ">", 0.1)))),
-    Claim("P97-9", "P97", "Ball and beam: the fuzzy controller tracks well in ideal conditions and degrades with the "
-          "photodiode's quantization and noise; DAFC in implementation cuts settling time, overshoot and steady-state "
-          "error compared with the fuzzy controller.",
-          AllOf((Threshold(_r("ballbeam_fuzzy", IDEAL), "settling_time", "<", math.inf),
-                 degrades(_r("ballbeam_fuzzy"), _r("ballbeam_fuzzy", IDEAL)),
-                 cuts(_r("ballbeam_dafc"), _r("ballbeam_fuzzy"), "settling_time"),
-                 cuts(_r("ballbeam_dafc"), _r("ballbeam_fuzzy"), "overshoot"),
-                 cuts(_r("ballbeam_dafc"), _r("ballbeam_fuzzy"), "steady_state_error")))),
-    Claim("H13", "H13", "Every signal stays bounded, the output tracks (π/30) sin t with a small error after the "
-          "transient, and the state estimation errors converge (the consistent reading).",
-          h13_holds(_r("cartpole_dfls", IDEAL))),
-    Claim("H13-printed", "H13", "The same, with the equations as printed (controller parameter reading = \"printed\").",
-          h13_holds(_r("cartpole_dfls", IDEAL, variant="printed"))),
-)
+def _fill(value, params: Mapping[str, str], entry: Entry):
+    """``value`` with every ``{param}`` of its strings replaced by the parameter's value."""
+    if isinstance(value, str):
+        try:
+            return value.format_map(params)
+        except (KeyError, ValueError, IndexError) as exc:
+            raise entry.error(f"placeholder {exc} in {value!r} is not one of its params {sorted(params)}") from None
+    if isinstance(value, dict):
+        return {k: _fill(v, params, entry) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_fill(v, params, entry) for v in value]
+    return value
+
+
+def _run_at(entry: Entry, table, key: str, subkey: str) -> Run:
+    try:
+        return parse_run(get_typed(entry, table, key, str, subkey=subkey))
+    except ValueError as exc:
+        raise entry.error(str(exc), f"{subkey}.{key}") from None
+
+
+def _op_at(entry: Entry, table, subkey: str) -> str:
+    op = get_typed(entry, table, "op", str, subkey=subkey)
+    if op not in _OPS:
+        raise entry.error(f"unknown operator {op!r} (known: {', '.join(_OPS)})", f"{subkey}.op")
+    return op
+
+
+def _threshold(entry: Entry, table, subkey: str) -> Threshold:
+    check_keys(entry, table, _CHECK_KEYS["threshold"], ("metric", "op", "value", "run"), subkey)
+    value = get_typed(entry, table, "value", (bool, int, float), subkey=subkey)
+    return Threshold(_run_at(entry, table, "run", subkey), get_typed(entry, table, "metric", str, subkey=subkey),
+                     _op_at(entry, table, subkey), value if isinstance(value, bool) else float(value),
+                     get_typed(entry, table, "abs", bool, default=False, subkey=subkey))
+
+
+def _ratio(entry: Entry, table, subkey: str) -> Ratio:
+    check_keys(entry, table, _CHECK_KEYS["ratio"], ("metric", "op", "factor", "a", "b"), subkey)
+    return Ratio(_run_at(entry, table, "a", subkey), _run_at(entry, table, "b", subkey),
+                 get_typed(entry, table, "metric", str, subkey=subkey), _op_at(entry, table, subkey),
+                 float(get_typed(entry, table, "factor", (int, float), subkey=subkey)),
+                 get_typed(entry, table, "strict", bool, default=True, subkey=subkey))
+
+
+def _combinator(kind, word: str):
+    def build(entry: Entry, table, subkey: str, book: RuleBook, depth: int):
+        check_keys(entry, table, (word, "label", "source"), (word,), subkey)
+        parts = get_typed(entry, table, word, list, subkey=subkey)
+        if not parts:
+            raise entry.error("needs at least one part", f"{subkey}.{word}")
+        return kind(tuple(build_node(p, entry, f"{subkey}.{word}[{i}]", book, depth) for i, p in enumerate(parts)),
+                    get_typed(entry, table, "label", str, default="", subkey=subkey))
+    return build
+
+
+def _not(entry: Entry, table, subkey: str, book: RuleBook, depth: int) -> Not:
+    check_keys(entry, table, ("not", "label", "source"), ("not",), subkey)
+    return Not(build_node(table["not"], entry, f"{subkey}.not", book, depth),
+               get_typed(entry, table, "label", str, default="", subkey=subkey))
+
+
+def _use(entry: Entry, table, subkey: str, book: RuleBook, depth: int):
+    name = get_typed(entry, table, "rule", str, subkey=subkey)
+    params = {k: v for k, v in table.items() if k != "rule"}
+    bad = next((k for k, v in params.items() if not isinstance(v, str)), None)
+    if bad is not None:
+        raise entry.error(f"a rule's parameter is a string, got {params[bad]!r}", f"{subkey}.{bad}")
+    return book.instantiate(name, params, entry, subkey, depth)
+
+
+#: How a node is built, by the key that says what it is.
+_NODE_KINDS: Mapping[str, Callable] = {"all_of": _combinator(AllOf, "all_of"), "any_of": _combinator(AnyOf, "any_of"),
+                                       "not": _not, "rule": _use}
+
+
+def build_node(table, entry: Entry, subkey: str, book: RuleBook, depth: int = 0):
+    """The check tree of one node of a claims file: ``{metric, op, value, run}`` (a
+    :class:`Threshold`), ``{metric, op, factor, a, b}`` (a :class:`Ratio`), ``{all_of = [...]}``,
+    ``{any_of = [...]}``, ``{not = {...}}`` (each with an optional ``label``) or ``{rule = "name",
+    <param> = "..."}`` (a named rule's use)."""
+    if not isinstance(table, dict):
+        raise entry.error(f"a check must be a table, got {table!r}", subkey)
+    kind = next((k for k in _NODE_KINDS if k in table), None)
+    if kind is not None:
+        return _NODE_KINDS[kind](entry, table, subkey, book, depth)
+    if "factor" in table:
+        return _ratio(entry, table, subkey)
+    if "value" in table:
+        return _threshold(entry, table, subkey)
+    raise entry.error("a check needs 'value' (a threshold), 'factor' (a ratio), 'all_of', 'any_of', 'not' or "
+                      f"'rule'; got the keys {sorted(table)}", subkey)
+
+
+def _claim(entry: Entry, book: RuleBook) -> Claim:
+    table = check_keys(entry, entry.value, ("id", "paper", "text", "rule"), ("id", "paper", "text", "rule"))
+    return Claim(get_typed(entry, table, "id", str), get_typed(entry, table, "paper", str),
+                 get_typed(entry, table, "text", str), build_node(table["rule"], entry, ".rule", book), str(entry.file))
+
+
+def rule_book(data: ClaimsData) -> RuleBook:
+    """The named rules of the claims files (``[rules.<name>]``)."""
+    for entry in data.table("rules").values():
+        check_keys(entry, entry.value, (*_RULE_KEYS, *_NODE_KINDS, *_CHECK_KEYS["threshold"], *_CHECK_KEYS["ratio"],
+                                        "label"))
+    return RuleBook(data.table("rules"))
+
+
+def claims_of(data: ClaimsData) -> tuple[Claim, ...]:
+    """The claims of the claims files (``[[claims]]``), in file order; an id given twice is an error."""
+    book = rule_book(data)
+    claims, seen = [], {}
+    for entry in data.array("claims"):
+        claim = _claim(entry, book)
+        if claim.id in seen:
+            raise entry.error(f"claim id {claim.id!r} given twice (first in {seen[claim.id]})", ".id")
+        seen[claim.id] = entry.file
+        claims.append(claim)
+    return tuple(claims)
+
+
+def load_claims(folder: Path | str | None = None) -> tuple[Claim, ...]:
+    """The claims of a claims folder, built with the project's rules and the folder's own.
+
+    ``folder`` None: the project's claims (``experiments/claims/``). A user's folder (e.g.
+    ``my_experiments/claims/``) may use every rule of the project's ``rules.toml`` and define
+    its own; its claims are only its own.
+    """
+    if folder is None or Path(folder).resolve() == PROJECT_CLAIMS_DIR:
+        return claims_of(read_claims_data([PROJECT_CLAIMS_DIR]))
+    merged = read_claims_data([PROJECT_CLAIMS_DIR, folder])
+    own = read_claims_data([folder]).array("claims")
+    return claims_of(ClaimsData(merged.tables, {**merged.arrays, "claims": own}))
+
+
+def claims_for(experiments_dir: Path | str) -> tuple[Claim, ...]:
+    """The claims about the experiments of ``experiments_dir``: its ``claims/`` folder's, or
+    the project's when it has none."""
+    folder = Path(experiments_dir) / "claims"
+    return load_claims(folder if folder.is_dir() else None)
+
+
+def rule(name: str, **params: str):
+    """The project's rule ``name`` with its parameters, e.g. ``rule("keeps_balance", run="rip_lqr")``."""
+    data = read_claims_data([PROJECT_CLAIMS_DIR])
+    where = Entry({}, PROJECT_CLAIMS_DIR, f"rule({name!r})")
+    return rule_book(data).instantiate(name, params, where, "")
+
+
+#: The project's claims, read from ``experiments/claims/`` (P97-1 … P97-9, H13, H13-printed).
+CLAIMS: tuple[Claim, ...] = load_claims()
+
+#: The rule "keeps balance" on one run, as the sweeps' cells and the seed tables apply it.
+_KEEPS_BALANCE = rule("keeps_balance", run="cell")
+
+
+def keeps_balance_metrics(metrics: Mapping[str, float]) -> bool:
+    """The rule ``keeps_balance`` of ``rules.toml`` on one run's metrics (the sweeps' cells):
+    balanced, saturated ≤ 5 %; a missing metric counts as not keeping balance."""
+    try:
+        return _KEEPS_BALANCE.evaluate({parse_run("cell"): metrics})[0].passed is True
+    except NotMeasured:
+        return False
 
 
 @dataclass(frozen=True)
