@@ -64,6 +64,13 @@ def module_name(path: Path) -> str:
     return ".".join(parts)
 
 
+def is_module(dotted: str) -> bool:
+    """True if ``dotted`` is a module or package of the tree (``from afc_hil.profiles import
+    ProfileField`` imports a name of the leaf, ``from afc_hil.profiles import tank_process`` a module)."""
+    path = ROOT.joinpath(*dotted.split("."))
+    return path.with_suffix(".py").is_file() or (path / "__init__.py").is_file()
+
+
 def imports(path: Path) -> list[tuple[int, str]]:
     """(line, absolute module) of every import in ``path``, relative ones resolved."""
     name = module_name(path)
@@ -79,17 +86,23 @@ def imports(path: Path) -> list[tuple[int, str]]:
             else:
                 target = node.module or ""
             found.append((node.lineno, target))
-            found += [(node.lineno, f"{target}.{a.name}") for a in node.names]
+            found += [(node.lineno, f"{target}.{a.name}") for a in node.names if is_module(f"{target}.{a.name}")]
     return [(line, m) for line, m in found if m.split(".")[0] in ("afc_hil", "plant_emulators")]
 
 
 def allowed(src: str, dst: str) -> bool:
     s, d = wing_of(src), wing_of(dst)
-    if d is None or s == d:
+    if d is None:
         return True
-    if s in LEAVES or s in EXACT_LEAVES:
+    if src in EXACT_LEAVES:  # a leaf by itself: not even the modules of its own folder
+        return dst == src or d == "afc_hil.registry"
+    if dst in EXACT_LEAVES:
+        return True
+    if s == d:
+        return True
+    if s in LEAVES:
         return d == "afc_hil.registry"
-    if d in LEAVES or d in EXACT_LEAVES:
+    if d in LEAVES:
         return True
     if (s, d) in FORBIDDEN:
         return False
@@ -118,3 +131,11 @@ def test_the_checker_catches_a_wrong_way_import(tmp_path: Path) -> None:
     assert not allowed("afc_hil.sessions.data", "afc_hil.review.metrics")
     assert not allowed("afc_hil.controllers.base", "plant_emulators.plant")
     assert not allowed("afc_hil.fuzzy.mamdani", "afc_hil.controllers.base")
+    # the profiles' table is a leaf; the profile modules beside it are the profiles wing
+    assert allowed("afc_hil.review.metrics", "afc_hil.profiles")
+    assert allowed("plant_emulators.models", "afc_hil.profiles")
+    assert not allowed("afc_hil.review.metrics", "afc_hil.profiles.tank_process")
+    assert not allowed("afc_hil.profiles", "afc_hil.profiles.plant_profile")
+    assert not allowed("afc_hil.profiles", "afc_hil.experiment.conditions")
+    assert allowed("afc_hil.profiles.tank_process", "afc_hil.review.metrics")
+    assert not allowed("afc_hil.profiles.tank_process", "afc_hil.reproduction.sections")

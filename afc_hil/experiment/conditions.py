@@ -1,9 +1,8 @@
 """The two columns of design.md's conditions table, per plant: "ideal" (the paper's
 simulation) and "implementation" (its lab), plus the disturbances each plant knows.
 
-A plant's conditions are registered in one place::
-
-    CONDITIONS.register("TankProcess")(PlantConditions(...))
+A plant's conditions are its profile's (``afc_hil/profiles/<snake_name>.py``,
+``PROFILE.conditions``), read by name at run time through :data:`CONDITIONS`.
 
 A condition says: the controller period, the plant parameters it sets at reset (the rig
 vs the identified model, the rig's mismatch to the model), the sensors the controller gets
@@ -19,12 +18,9 @@ from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
 
-from afc_hil.registry import Registry
+from afc_hil.profiles import ProfileField
 
 InstrumentConfig = Mapping[str, Any]
-
-#: One photodiode spacing (m): 0.75 in [seed] (models.md C.1).
-DIODE_SPACING_M = 0.01905
 
 
 def frozen(mapping: Mapping[str, Any] | None = None, **items: Any) -> Mapping[str, Any]:
@@ -36,11 +32,6 @@ def wrap_pi(angle_rad: float) -> float:
     """The angle wrapped to (−π, π] (models.md A.3: "use x1 wrapped to (−π, π]")."""
     wrapped = math.remainder(angle_rad, 2.0 * math.pi)
     return math.pi if wrapped == -math.pi else wrapped
-
-
-def diode_units(position_m: float) -> float:
-    """Ball position from the left end in photodiode units, r / 0.01905 m (models.md C.2)."""
-    return position_m / DIODE_SPACING_M
 
 
 class ConditionsError(ValueError):
@@ -174,13 +165,8 @@ class PlantConditions:
         return ", ".join(c.name for c in self.conditions.values() if disturbance in c.disturbances) or "no conditions"
 
 
-#: Conditions by plant name, filled by the plant modules below (and by user plants).
-CONDITIONS: Registry[PlantConditions] = Registry("plant conditions")
-
-
-def register_conditions(pc: PlantConditions) -> PlantConditions:
-    """Register ``pc`` under its plant name."""
-    return CONDITIONS.register(pc.plant)(pc)
+#: Conditions by plant name: each plant's profile's ``conditions`` (afc_hil.profiles).
+CONDITIONS = ProfileField("plant conditions", "conditions")
 
 
 def saturation(lo: float, hi: float) -> InstrumentConfig:
@@ -196,4 +182,8 @@ def conditions_pair(ideal: Condition, implementation: Condition) -> Mapping[str,
     return frozen(ideal=ideal, implementation=implementation)
 
 
-from afc_hil.experiment import plant_conditions  # noqa: E402,F401  (registers the bench's four plants)
+#: 4096 counts [proposed] models.md A.11, D.7; the disc's power-on phase φ ~ U[0, 1) count, drawn
+#: per run from the encoder's own seeded stream [proposed]: a real incremental encoder starts
+#: wherever its disc happens to stand, while the lab reads that start as π (hanging) or 0 (A.1).
+#: The pendulum's and the cart-pole's implementation condition use it.
+ENCODER_4096 = frozen(kind="encoder", counts_per_rev=4096, initial_phase="random")

@@ -10,7 +10,8 @@ import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
-from afc_hil.registry import Registry
+from afc_hil.profiles import ProfileField
+from afc_hil.profiles.plant_profile import DEFAULT_REPORT_COLUMNS as DEFAULT_COLUMNS
 
 from afc_hil.reproduction.claims import BOLTS, IMPL, WATER, Verdict
 from afc_hil.reproduction.doc import Doc
@@ -19,16 +20,9 @@ from afc_hil.reproduction.seed_status import LEGEND, CellStatus, status_word
 from afc_hil.review.outputs import format_metric
 from afc_hil.reproduction.sweep import JobResult
 
-#: Columns of the per-plant comparison table, by plant; others get ``DEFAULT_COLUMNS``.
-REPORT_COLUMNS: Registry = Registry("report columns")
-DEFAULT_COLUMNS = ("iae", "rms_error", "max_abs_error", "settling_time", "overshoot", "steady_state_error",
-                   "control_energy", "max_abs_u", "mean_u", "saturated_fraction")
-REPORT_COLUMNS.register("RotaryPendulum")(("caught_at", "balanced", "base_drift", "base_excursion_final", "base_rate_final", "iae",
-                                           "max_abs_error", "max_abs_u", "mean_u", "saturated_fraction",
-                                           "time_to_first_saturation"))
-REPORT_COLUMNS.register("CartPole")(("all_finite", "max_abs_error_after_10s", "rms_error_after_10s",
-                                     "estimation_error_e1", "estimation_error_e2", "max_abs_u", "max_abs_pole_angle"))
-REPORT_COLUMNS.register("TankProcess")(DEFAULT_COLUMNS + ("input_total_variation", "beta_hat_relative_error"))
+#: Columns of the per-plant comparison table, by plant: each plant's profile's ``report_columns``
+#: (afc_hil.profiles); a plant without a profile gets ``DEFAULT_COLUMNS``.
+REPORT_COLUMNS = ProfileField("report columns", "report_columns")
 
 
 def with_unit(column: str, runs: Sequence[JobResult]) -> str:

@@ -10,7 +10,8 @@ registered extras say: for the rotary pendulum 1 s after the catch) to the end o
 Integrals are trapezoidal over the ticks. A metric that does not exist for a run (no step,
 never saturated, never settled) is NaN; ``metrics_json`` writes it as ``null``.
 
-A plant adds its own metrics by registering a :class:`PlantMetrics` under its FMU name in
+A plant adds its own metrics in its profile (``afc_hil/profiles/<snake_name>.py``,
+``PROFILE.metrics``: a :class:`PlantMetrics`), read by name at run time through
 ``PLANT_METRICS``; nothing here tests a plant's name.
 """
 
@@ -24,8 +25,7 @@ from typing import Protocol
 
 import numpy as np
 
-from afc_hil.registry import Registry
-
+from afc_hil.profiles import ProfileField
 from afc_hil.sessions.data import SessionData
 
 #: Fraction of a step segment at its end over which the steady-state error is averaged.
@@ -36,7 +36,7 @@ MAX_STEPS_REPORTED = 10
 #: Units of the metrics every plant has, as templates over the session's units: ``{out}`` the
 #: output's (the reference's units: rad, gal, diode), ``{in}`` the input's (V, N, rad),
 #: ``{out2}``/``{in2}`` their squares; "" = no unit. A per-step metric ``<name>_step<i>``
-#: has ``<name>``'s unit. A plant's own metrics name theirs in its ``units`` (plant_metrics.py).
+#: has ``<name>``'s unit. A plant's own metrics name theirs in its ``units`` (its profile's metrics).
 METRIC_UNITS: dict[str, str] = {
     "window_start": "s", "iae": "{out}·s", "ise": "{out2}·s", "rms_error": "{out}", "max_abs_error": "{out}",
     "settling_time": "s", "overshoot": "of step", "steady_state_error": "{out}", "steps": "",
@@ -64,18 +64,8 @@ class PlantMetrics(Protocol):
     units: dict[str, str]
 
 
-#: Per-plant metrics by plant (FMU) name, filled by ``register_plant_metrics``.
-PLANT_METRICS: Registry = Registry("plant metrics")
-
-
-def register_plant_metrics(plant: str):
-    """Class decorator: register a :class:`PlantMetrics` implementation for ``plant``."""
-
-    def add(cls):
-        PLANT_METRICS.register(plant)(cls())
-        return cls
-
-    return add
+#: Per-plant metrics by plant (FMU) name: each plant's profile's ``metrics`` (afc_hil.profiles).
+PLANT_METRICS = ProfileField("plant metrics", "metrics")
 
 
 @dataclass(frozen=True)
@@ -124,6 +114,11 @@ def integral(t: np.ndarray, f: np.ndarray) -> float:
 def wrap_angle(angle_rad: np.ndarray) -> np.ndarray:
     """Angle wrapped to (−π, π]: the pendulum's distance from upright (models.md A.3)."""
     return np.pi - np.mod(np.pi - np.asarray(angle_rad, dtype=float), 2.0 * np.pi)
+
+
+def final_stretch(t: np.ndarray, stretch_s: float) -> np.ndarray:
+    """The ticks of the run's last ``stretch_s`` seconds: t ≥ t_last − stretch_s (a mask)."""
+    return t >= t[-1] - stretch_s - 1e-12
 
 
 def ls_slope(t: np.ndarray, y: np.ndarray) -> float:
@@ -390,7 +385,3 @@ def metrics_json(metrics: dict[str, float]) -> str:
 def metrics_from_json(text: str) -> dict[str, float]:
     """Inverse of :func:`metrics_json` (null back to NaN)."""
     return {k: (math.nan if v is None else v) for k, v in json.loads(text).items()}
-
-
-# Importing the per-plant metrics registers them.
-from afc_hil.review import plant_metrics as _plant_metrics  # noqa: E402,F401

@@ -25,7 +25,8 @@ from pathlib import Path
 
 import fmpy
 
-from ..variables import FMU_SOURCE_DIR, PlantSpec, read_table
+from .. import variables
+from ..variables import PlantSpec, read_table
 from . import codegen
 
 FMI_HEADERS_DIR = Path(fmpy.__file__).resolve().parent / "c-code"
@@ -55,9 +56,17 @@ class BuildResult:
     built: bool
 
 
-def plant_names(source_dir: Path = FMU_SOURCE_DIR) -> list[str]:
-    """The plants with C sources: every ``<source_dir>/<Name>/`` holding a ``variables.toml``."""
-    return sorted(p.parent.name for p in Path(source_dir).glob("*/variables.toml"))
+def sources_root(source_dir: Path | None = None) -> Path:
+    """``source_dir``, or (None) the plants' sources root ``plant_emulators.variables.FMU_SOURCE_DIR``
+    as it is at the call: the one folder where plant ``Name``'s sources are ``<root>/<Name>/``
+    (the same root the variables tables are read from)."""
+    return Path(source_dir) if source_dir is not None else Path(variables.FMU_SOURCE_DIR)
+
+
+def plant_names(source_dir: Path | None = None) -> list[str]:
+    """The plants with C sources: every ``<source_dir>/<Name>/`` holding a ``variables.toml``
+    (the folder's name is the plant's name; default root: :func:`sources_root`)."""
+    return sorted(p.parent.name for p in sources_root(source_dir).glob("*/variables.toml"))
 
 
 def fmu_file(out_dir: Path, name: str, fmi_version: int) -> Path:
@@ -71,8 +80,8 @@ def _check_version(fmi_version: int) -> None:
         raise ValueError(f"fmi_version must be one of {FMI_VERSIONS}, got {fmi_version!r}")
 
 
-def _model_dir(name: str, source_dir: Path) -> Path:
-    folder = Path(source_dir) / name
+def _model_dir(name: str, source_dir: Path | None) -> Path:
+    folder = sources_root(source_dir) / name
     if not (folder / "variables.toml").is_file():
         raise KeyError(f"no plant {name!r}: {folder / 'variables.toml'} does not exist "
                        f"(plants with sources: {plant_names(source_dir)})")
@@ -84,15 +93,15 @@ def _c_files(folder: Path, exclude: Iterable[str] = ()) -> list[Path]:
     return sorted(p for p in folder.glob("*.[ch]") if p.name not in skip and p.name != "variables.h")
 
 
-def source_files(name: str, fmi_version: int, source_dir: Path = FMU_SOURCE_DIR) -> list[Path]:
+def source_files(name: str, fmi_version: int, source_dir: Path | None = None) -> list[Path]:
     """The hand-written C files of one FMU: the framework's (with one FMI version's entry
     points) and the model folder's ``*.c``/``*.h``."""
     other = _ENTRY_POINTS[5 - fmi_version]
-    framework = Path(source_dir) / "framework"
+    framework = sources_root(source_dir) / "framework"
     return _c_files(framework, exclude=[other]) + _c_files(_model_dir(name, source_dir))
 
 
-def sources_digest(name: str, fmi_version: int, source_dir: Path = FMU_SOURCE_DIR) -> str:
+def sources_digest(name: str, fmi_version: int, source_dir: Path | None = None) -> str:
     """SHA-256 over everything that goes into one FMU: the table, the C sources, the code
     generator and this module, the compiler flags and the FMI headers."""
     h = hashlib.sha256()
@@ -109,7 +118,7 @@ def _stamp(fmu: Path) -> Path:
     return fmu.with_name(fmu.name + ".stamp")
 
 
-def is_up_to_date(name: str, out_dir: Path, fmi_version: int, source_dir: Path = FMU_SOURCE_DIR) -> bool:
+def is_up_to_date(name: str, out_dir: Path, fmi_version: int, source_dir: Path | None = None) -> bool:
     """True if ``out_dir/fmi<v>/<name>.fmu`` exists and was built from the current sources."""
     return _stamp_matches(fmu_file(out_dir, name, fmi_version), sources_digest(name, fmi_version, source_dir))
 
@@ -133,10 +142,11 @@ def _locked(out_dir: Path) -> Iterator[None]:
 
 
 def build_fmu(name: str, out_dir: Path, fmi_version: int = 2, force: bool = False,
-              source_dir: Path = FMU_SOURCE_DIR) -> BuildResult:
+              source_dir: Path | None = None) -> BuildResult:
     """Build ``out_dir/fmi<fmi_version>/<name>.fmu`` unless it is up to date.
 
-    ``source_dir`` holds ``framework/`` and ``<name>/`` (default: the repository's ``fmus/``);
+    ``source_dir`` holds ``framework/`` and ``<name>/`` (default: :func:`sources_root`, the
+    repository's ``fmus/``);
     ``force`` rebuilds even an up-to-date FMU.
 
     Raises
@@ -167,13 +177,13 @@ def build_fmu(name: str, out_dir: Path, fmi_version: int = 2, force: bool = Fals
 
 
 def build_all(out_dir: Path, names: Sequence[str] | None = None, fmi_versions: Sequence[int] = FMI_VERSIONS,
-              source_dir: Path = FMU_SOURCE_DIR) -> list[BuildResult]:
+              source_dir: Path | None = None) -> list[BuildResult]:
     """Build every plant of ``names`` (default: all with sources) for each FMI version."""
     names = names or plant_names(source_dir)
     return [build_fmu(n, out_dir, v, source_dir=source_dir) for n in names for v in fmi_versions]
 
 
-def _stage(spec: PlantSpec, root: Path, fmi_version: int, digest: str, source_dir: Path) -> Path:
+def _stage(spec: PlantSpec, root: Path, fmi_version: int, digest: str, source_dir: Path | None) -> Path:
     """Lay out the FMU's tree under ``root``: sources/ (with generated files) and the XML."""
     sources = root / "sources"
     sources.mkdir(parents=True)
