@@ -1,12 +1,18 @@
 """The FMU back end: a plant behind an FMI 2.0 or 3.0 co-simulation FMU, through fmpy.
 
-Registers ``"fmu2"`` and ``"fmu3"`` in :data:`plant_emulators.plant.PLANT_BACKENDS`::
+One class, :class:`FmuPlant`, for the bench's own FMUs and a user's. Registers ``"fmu2"`` and
+``"fmu3"`` in :data:`plant_emulators.plant.PLANT_BACKENDS`::
 
     plant = make_plant("CartPole", backend="fmu2")             # default location, built if stale
     plant = make_plant("CartPole", backend="fmu3", path="x.fmu")
+    plant = make_plant("MyPole", backend="fmu2", path="user.fmu",   # a user's FMU, its names mapped
+                       names=NameMap(inputs={"push": "force"}, outputs={"theta": "pole_angle"}))
 
 It drives fmpy's middle layer (``FMU2Slave`` / ``FMU3Slave``, not ``simulate_fmu``); the per-step
-calls go straight to the FMU's C functions with ctypes buffers allocated once.
+calls go straight to the FMU's C functions with ctypes buffers allocated once. After an FMU
+error the instance is never asked to terminate (an FMU in the error state refuses, and that
+refusal would hide the first error): ``close()`` frees it, unloads the library and deletes
+the unpacked folder whatever happened.
 """
 
 from __future__ import annotations
@@ -14,20 +20,23 @@ from __future__ import annotations
 import ctypes
 import shutil
 import zipfile
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import fmpy
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.fmi3 import FMU3Slave
+from fmpy.model_description import ModelDescription
 
 from ..plant import PLANT_BACKENDS, ParameterValues, PlantError, check_parameter_names, integer_value
-from ..variables import PlantSpec, plant_spec
+from ..variables import PlantSpec, Variable, plant_spec
+from .description import fmi_major, read_description
 from .errors import FmuFileError
 from .locate import fmu_path
 from .model_check import check_model_description
+from .name_map import BoundNames, NameMap, bind_names, own_names
 
-__all__ = ["FmuFileError", "FmuPlant", "fmu2_plant", "fmu3_plant"]
+__all__ = ["FmuFileError", "FmuPlant", "NameMap", "fmu2_plant", "fmu3_plant"]
 
 _OK_OR_WARNING = 1  # fmi2Warning == fmi3Warning
 
@@ -54,43 +63,74 @@ class FmuPlant:
     Parameters
     ----------
     name : str
-        Plant name; its variables table (``plant_spec(name)``) must match the FMU's.
-    fmi_version : int
-        2 or 3.
+        Plant name. Without ``names``, the bench's plant whose variables table
+        (``plant_spec(name)``) the FMU must match; with ``names``, the name a user's FMU runs under.
+    fmi_version : int, optional
+        2 or 3 (default 2 for the bench's FMUs; a user's FMU's own version, which a given
+        ``fmi_version`` must equal).
     path : str or Path, optional
         A ``.fmu`` file; default: ``locate.fmu_path(name, fmi_version)`` (built if stale).
+        Required with ``names``.
+    names : NameMap, optional
+        Bench name -> FMU variable for a user's FMU (its inputs, outputs, renamed parameters).
+    description : ModelDescription, optional
+        ``path``'s model description if already read (a user's FMU).
 
     Raises
     ------
     FmuFileError
-        A missing or corrupt file, or variables that do not match the table.
+        A missing or corrupt file, another FMI version, variables that do not match the table,
+        or (:class:`~plant_emulators.fmu.name_map.FmuMapError`) a name map that does not fit.
     """
 
-    def __init__(self, name: str, fmi_version: int = 2, path: str | Path | None = None) -> None:
-        self.spec: PlantSpec = plant_spec(name)
-        self.fmi_version = fmi_version
-        self.path = Path(path) if path is not None else fmu_path(name, fmi_version)
-        self._md = check_model_description(self.path, self.spec, fmi_version)
+    def __init__(self, name: str, fmi_version: int | None = None, path: str | Path | None = None,
+                 names: NameMap | None = None, description: ModelDescription | None = None) -> None:
+        self._instantiated = self._failed = False
+        self._fmu = self._unzip_dir = None
+        if names is None:
+            self.fmi_version = fmi_version or 2
+            spec = plant_spec(name)
+            self.path = Path(path) if path is not None else fmu_path(name, self.fmi_version)
+            self._md = check_model_description(self.path, spec, self.fmi_version)
+            bound = own_names(spec)
+        else:
+            if path is None:
+                raise FmuFileError(f"{name}: a user's FMU needs its path")
+            self.path = Path(path)
+            self._md = description if description is not None else read_description(self.path)
+            self.fmi_version = _user_version(self._md, self.path, fmi_version)
+            bound = bind_names(self._md, self.path, name, names)
+        self._bind_names(bound)
         self._log = _LogCollector()
         self._unzip_dir = _extract(self.path)
-        self._fmu = self._load()
-        self._bind_functions()
-        self._time = 0.0
-        self._instantiated = False
-        self.reset()
+        try:
+            self._fmu = self._load()
+            self._bind_functions()
+            self._time = 0.0
+            self.reset()
+        except BaseException:
+            self.close()
+            raise
 
     # --- the Plant protocol ------------------------------------------------------------------
     @property
     def time(self) -> float:
         return self._time
 
+    @property
+    def fmi3(self) -> bool:
+        """True for an FMI 3.0 FMU (the session metadata's ``plant_backend``)."""
+        return self.fmi_version == 3
+
     def reset(self, params: ParameterValues | None = None, x0: Mapping[str, float] | None = None) -> None:
-        """Start again at t = 0: (re)instantiate or fmiReset, set ``params`` and the
-        ``<output>_0`` start values from ``x0``, and initialize."""
+        """Start again at t = 0: (re)instantiate or fmiReset, set ``params`` and the initial
+        values ``x0`` (an ``<output>_0`` parameter, or a start value on the FMU's own
+        variable, see :func:`~plant_emulators.fmu.name_map.bind_names`), and initialize."""
         values = self._named_values(params or {})
-        values.update(self._named_values({f"{k}_0": v for k, v in (x0 or {}).items()}))
+        values += self._initial_values(x0 or {})
         if self._instantiated:
             self._check(self._reset_fn(self._c), "reset")
+            self._failed = False
         else:
             self._instantiate()
         self._enter_initialization()
@@ -99,18 +139,22 @@ class FmuPlant:
         self._time = 0.0
 
     def set_parameters(self, params: ParameterValues) -> None:
-        """Set tunable parameters between steps; the FMU refuses fixed ones (PlantError)."""
+        """Set tunable parameters between steps; fixed ones raise PlantError."""
+        fixed = sorted(set(params) & self._fixed)
+        if fixed:
+            raise PlantError(f"{self.spec.name}: parameters {fixed} are not tunable in {self.path.name}")
         self._set(self._named_values(params), "set_parameters")
 
     def step(self, u: float, dt: float) -> None:
-        """Hold ``u`` on the input and advance ``dt`` seconds from the current time."""
+        """Hold ``u`` on the input and advance ``dt`` seconds from the current time.
+
+        A plant with several inputs takes a sequence ``u`` in ``spec.input_names`` order
+        (this method is then :meth:`_step_inputs`)."""
         self._u[0] = u
         if self._step_set_u(*self._set_u_args) > _OK_OR_WARNING:
-            raise PlantError(f"{self.spec.name} (FMI {self.fmi_version}): setting {self._input} = {u!r} "
-                             f"failed: {self._log.take()}")
+            self._fail(f"setting {self._inputs_text} = {u!r}")
         if self._step_do(self._c_ptr, _c_double(self._time), _c_double(dt), *self._step_tail) > _OK_OR_WARNING:
-            raise PlantError(f"{self.spec.name} (FMI {self.fmi_version}): doStep(t = {self._time!r}, "
-                             f"h = {dt!r}) failed: {self._log.take()}")
+            self._fail(f"doStep(t = {self._time!r}, h = {dt!r})")
         self._time = self._time + dt
 
     def outputs(self) -> tuple[float, ...]:
@@ -119,17 +163,25 @@ class FmuPlant:
         return tuple(self._out[:])
 
     def close(self) -> None:
-        """Terminate and free the instance, unload the library, delete the unpacked files."""
-        if getattr(self, "_instantiated", False):
-            self._fmu.terminate()
-            self._fmu.freeInstance()
-            self._instantiated = False
-        if getattr(self, "_fmu", None) is not None:
-            self._fmu.freeLibrary()
-            self._fmu = None
-        if getattr(self, "_unzip_dir", None):
-            shutil.rmtree(self._unzip_dir, ignore_errors=True)
-            self._unzip_dir = None
+        """Free the instance (terminated first unless it failed), unload the library, delete
+        the unpacked files. Everything is released even if a step failed; a refused
+        terminate of a healthy instance is raised afterwards, as PlantError."""
+        refused = None
+        try:
+            if self._instantiated:
+                self._instantiated = False
+                if not self._failed:
+                    refused = self._terminate_status()
+                self._fmu.freeInstance()
+        finally:
+            if self._fmu is not None:
+                self._fmu.freeLibrary()
+                self._fmu = None
+            if self._unzip_dir:
+                shutil.rmtree(self._unzip_dir, ignore_errors=True)
+                self._unzip_dir = None
+        if refused:
+            raise PlantError(f"{self._who}: terminate failed: {refused}")
 
     def __enter__(self) -> FmuPlant:
         return self
@@ -143,30 +195,58 @@ class FmuPlant:
         except Exception:  # interpreter shutdown: nothing left to free safely
             pass
 
+    # --- the per-step path -------------------------------------------------------------------
+    def _step_inputs(self, u: Sequence[float], dt: float) -> None:
+        """:meth:`step` of a plant with several inputs: ``u`` in ``spec.input_names`` order."""
+        if len(u) != self._n_in:
+            raise PlantError(f"{self._who}: step needs {self._n_in} inputs {self._inputs_text}, got {u!r}")
+        for i, value in enumerate(u):
+            self._u[i] = value
+        if self._step_set_u(*self._set_u_args) > _OK_OR_WARNING:
+            self._fail(f"setting {self._inputs_text} = {tuple(u)!r}")
+        if self._step_do(self._c_ptr, _c_double(self._time), _c_double(dt), *self._step_tail) > _OK_OR_WARNING:
+            self._fail(f"doStep(t = {self._time!r}, h = {dt!r})")
+        self._time = self._time + dt
+
+    def _fail(self, what: str) -> None:
+        """Mark the instance failed (close() then frees it without terminate) and raise."""
+        self._failed = True
+        raise PlantError(f"{self._who}: {what} failed: {self._log.take()}")
+
     # --- set-up ------------------------------------------------------------------------------
+    def _bind_names(self, bound: BoundNames) -> None:
+        self.spec: PlantSpec = bound.spec
+        self._initial = bound.initial
+        self._unsettable = bound.unsettable
+        self._fixed = bound.fixed
+        self._who = f"{self.spec.name} (FMI {self.fmi_version})"
+        if len(self.spec.input_names) > 1:
+            self.step = self._step_inputs  # same buffers, one setReal for every input
+
     def _load(self):
         cls = FMU2Slave if self.fmi_version == 2 else FMU3Slave
         try:
             return cls(guid=self._md.guid, unzipDirectory=self._unzip_dir,
                        modelIdentifier=self._md.coSimulation.modelIdentifier, instanceName=self.spec.name)
         except Exception as exc:  # no binary for this platform, unloadable library
-            shutil.rmtree(self._unzip_dir, ignore_errors=True)
             raise FmuFileError(f"{self.path}: cannot load the FMU's binary: {exc}") from exc
 
     def _bind_functions(self) -> None:
         """Raw C functions for the per-step path, and buffers allocated once."""
         dll = self._fmu.dll
-        p = "fmi2" if self.fmi_version == 2 else "fmi3"
-        self._set_real_fn = getattr(dll, f"{p}SetReal" if p == "fmi2" else "fmi3SetFloat64")
-        self._get_real_fn = getattr(dll, f"{p}GetReal" if p == "fmi2" else "fmi3GetFloat64")
-        self._set_int_fn = getattr(dll, "fmi2SetInteger" if p == "fmi2" else "fmi3SetInt32")
-        self._do_step_fn = getattr(dll, f"{p}DoStep")
-        self._reset_fn = getattr(dll, f"{p}Reset")
+        fmi2 = self.fmi_version == 2
+        self._set_real_fn = getattr(dll, "fmi2SetReal" if fmi2 else "fmi3SetFloat64")
+        self._get_real_fn = getattr(dll, "fmi2GetReal" if fmi2 else "fmi3GetFloat64")
+        self._set_int_fn = getattr(dll, "fmi2SetInteger" if fmi2 else "fmi3SetInt32")
+        self._do_step_fn = getattr(dll, "fmi2DoStep" if fmi2 else "fmi3DoStep")
+        self._reset_fn = getattr(dll, "fmi2Reset" if fmi2 else "fmi3Reset")
         self._step_set_u, self._step_do, self._step_get = map(_bare, (self._set_real_fn, self._do_step_fn,
                                                                       self._get_real_fn))
-        self._input = self.spec.input_names[0]
-        self._u_vr = (ctypes.c_uint32 * 1)(self.spec.variable(self._input).value_reference)
-        self._u = (ctypes.c_double * 1)()
+        inputs = [self.spec.variable(n).value_reference for n in self.spec.input_names]
+        self._n_in = len(inputs)
+        self._inputs_text = ", ".join(self.spec.input_names)
+        self._u_vr = (ctypes.c_uint32 * self._n_in)(*inputs)
+        self._u = (ctypes.c_double * self._n_in)()
         outs = [self.spec.variable(n).value_reference for n in self.spec.output_names]
         self._n_out = len(outs)
         self._out_vrs = (ctypes.c_uint32 * len(outs))(*outs)
@@ -187,8 +267,7 @@ class FmuPlant:
             else:
                 self._fmu.instantiate(logMessage=lambda env, status, cat, msg: self._log.add(cat, msg, False))
         except Exception as exc:
-            raise PlantError(f"{self.spec.name} (FMI {self.fmi_version}): instantiate failed: "
-                             f"{self._log.take()}") from exc
+            raise PlantError(f"{self._who}: instantiate failed: {self._log.take()}") from exc
         self._c = self._fmu.component
         self._instantiated = True
         self._bind_instance()
@@ -204,6 +283,12 @@ class FmuPlant:
     def _fmu_exit_init(self) -> int:
         return self._raw(f"fmi{self.fmi_version}ExitInitializationMode")(self._c)
 
+    def _terminate_status(self) -> str | None:
+        """Terminate the instance; the FMU's message if it refused, else None."""
+        if self._raw(f"fmi{self.fmi_version}Terminate")(self._c) > _OK_OR_WARNING:
+            return self._log.take()
+        return None
+
     def _raw(self, function: str):
         return getattr(self._fmu.dll, function)
 
@@ -211,35 +296,57 @@ class FmuPlant:
     def _bind_instance(self) -> None:
         """Argument tuples of the per-step C calls, once the instance exists."""
         fmi3 = self.fmi_version == 3
-        one, n_out = ctypes.c_size_t(1), ctypes.c_size_t(self._n_out)
+        n_in, n_out = ctypes.c_size_t(self._n_in), ctypes.c_size_t(self._n_out)
         self._c_ptr = ctypes.c_void_p(self._c)
-        self._set_u_args = (self._c_ptr, self._u_vr, one, self._u, *((one,) if fmi3 else ()))
+        self._set_u_args = (self._c_ptr, self._u_vr, n_in, self._u, *((n_in,) if fmi3 else ()))
         self._get_out_args = (self._c_ptr, self._out_vrs, n_out, self._out, *((n_out,) if fmi3 else ()))
         self._step_tail = (ctypes.c_bool(True), *self._flag_ptrs) if fmi3 else (ctypes.c_int(1),)
 
-    def _named_values(self, params: ParameterValues) -> dict[str, float | int]:
+    def _named_values(self, params: ParameterValues) -> list[tuple[Variable, float | int]]:
+        for name in params:
+            if name in self._unsettable:
+                raise PlantError(f"{self._who}: parameter {name} is a {self._unsettable[name]}; "
+                                 "the bench sets only Float64 and Int32 parameters")
         check_parameter_names(self.spec, params)
-        return dict(params)
+        return [(self.spec.variable(k), v) for k, v in params.items()]
 
-    def _set(self, values: Mapping[str, float | int], what: str) -> None:
-        """Set parameter values one call per type; a refusal raises PlantError with the FMU's log."""
-        reals = {k: float(v) for k, v in values.items() if self.spec.variable(k).type == "Real"}
-        ints = {k: integer_value(self.spec.name, k, v) for k, v in values.items()
-                if self.spec.variable(k).type == "Integer"}
+    def _initial_values(self, x0: Mapping[str, float]) -> list[tuple[Variable, float]]:
+        unknown = [k for k in x0 if k not in self._initial]
+        if unknown:
+            raise PlantError(f"{self.spec.name} has no initial value {unknown[0]!r}: neither a parameter "
+                             f"{unknown[0]}_0 nor a variable with a start value (known: {', '.join(self._initial)})")
+        return [(self._initial[k], v) for k, v in x0.items()]
+
+    def _set(self, values: Sequence[tuple[Variable, float | int]], what: str) -> None:
+        """Set values one call per type; a refusal raises PlantError with the FMU's log."""
+        reals = {var.name: (var, float(v)) for var, v in values if var.type == "Real"}
+        ints = {var.name: (var, integer_value(self.spec.name, var.name, v)) for var, v in values
+                if var.type == "Integer"}
         for group, ctype, fn in ((reals, ctypes.c_double, self._set_real_fn), (ints, ctypes.c_int32, self._set_int_fn)):
             if not group:
                 continue
-            vrs = (ctypes.c_uint32 * len(group))(*(self.spec.variable(k).value_reference for k in group))
-            vals = (ctype * len(group))(*group.values())
+            vrs = (ctypes.c_uint32 * len(group))(*(var.value_reference for var, _ in group.values()))
+            vals = (ctype * len(group))(*(v for _, v in group.values()))
             args = (self._c, vrs, len(group), vals) + ((len(group),) if self.fmi_version == 3 else ())
             if fn(*args) > _OK_OR_WARNING:
-                shown = ", ".join(f"{k} = {v!r}" for k, v in group.items())
-                raise PlantError(f"{self.spec.name} (FMI {self.fmi_version}): {what} ({shown}) refused: "
-                                 f"{self._log.take()}")
+                self._failed = True  # a foreign FMU may now be in its error state: reset or free it
+                shown = ", ".join(f"{k} = {v!r}" for k, (_, v) in group.items())
+                raise PlantError(f"{self._who}: {what} ({shown}) refused: {self._log.take()}")
 
     def _check(self, status: int, what: str) -> None:
         if status > _OK_OR_WARNING:
-            raise PlantError(f"{self.spec.name} (FMI {self.fmi_version}): {what} failed: {self._log.take()}")
+            self._fail(what)
+
+
+def _user_version(md: ModelDescription, path: Path, asked: int | None) -> int:
+    """A user FMU's FMI version, which a back end asked for (``fmu2``/``fmu3``) must equal."""
+    version = fmi_major(md)
+    if version not in (2, 3):
+        raise FmuFileError(f"{path}: it is an FMI {md.fmiVersion} FMU; the bench runs FMI 2.0 and 3.0")
+    if asked is not None and asked != version:
+        raise FmuFileError(f"{path}: it is an FMI {md.fmiVersion} FMU, not FMI {asked} "
+                           f"(back end fmu{asked}; use fmu{version} or leave backend out)")
+    return version
 
 
 def _bare(function):
@@ -267,12 +374,16 @@ def _extract(path: Path) -> str:
 
 
 @PLANT_BACKENDS.register("fmu2")
-def fmu2_plant(name: str, path: str | Path | None = None) -> FmuPlant:
-    """Plant ``name`` through its FMI 2.0 co-simulation FMU (default location, or ``path``)."""
-    return FmuPlant(name, 2, path)
+def fmu2_plant(name: str, path: str | Path | None = None, names: NameMap | None = None,
+               description: ModelDescription | None = None) -> FmuPlant:
+    """Plant ``name`` through its FMI 2.0 co-simulation FMU (default location, or ``path``;
+    a user's FMU with ``names``)."""
+    return FmuPlant(name, 2, path, names, description)
 
 
 @PLANT_BACKENDS.register("fmu3")
-def fmu3_plant(name: str, path: str | Path | None = None) -> FmuPlant:
-    """Plant ``name`` through its FMI 3.0 co-simulation FMU (default location, or ``path``)."""
-    return FmuPlant(name, 3, path)
+def fmu3_plant(name: str, path: str | Path | None = None, names: NameMap | None = None,
+               description: ModelDescription | None = None) -> FmuPlant:
+    """Plant ``name`` through its FMI 3.0 co-simulation FMU (default location, or ``path``;
+    a user's FMU with ``names``)."""
+    return FmuPlant(name, 3, path, names, description)
