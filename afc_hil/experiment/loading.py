@@ -237,16 +237,19 @@ def _parse(path: Path, text: str, data: Mapping[str, Any]) -> Experiment:
 def _plant(data: Mapping[str, Any], path: Path) -> PlantConfig:
     table = get_table(data, "plant", "[top level]")
     check_keys(table, "[plant]", ("name", "backend", "fmu", "params", "initial", "map"), required=("name",))
-    backend = get_str(table, "backend", "[plant]", "fmu2")
-    if backend not in BACKENDS:
+    backend = get_str(table, "backend", "[plant]")
+    if backend is not None and backend not in BACKENDS:
         raise SchemaError(f"[plant] backend {backend!r} is not one of {', '.join(BACKENDS)}")
     fmu = get_str(table, "fmu", "[plant]")
     mapping = table.get("map")
     if (fmu is None) != (mapping is None):
         raise SchemaError("[plant] 'fmu' and [plant.map] go together: a user FMU needs its mapping")
+    if fmu is not None and backend == "python":
+        raise SchemaError(f"[plant] backend 'python' cannot run fmu {fmu!r}: a user FMU runs on fmu2 or fmu3 "
+                          "(its own FMI version; leave backend out)")
     cfg = PlantConfig(
         name=get_str(table, "name", "[plant]"),
-        backend=backend,
+        backend=backend if fmu is not None else backend or "fmu2",  # a user FMU's: set from the FMU at load
         fmu=(path.parent / fmu) if fmu is not None else None,
         params=MappingProxyType(number_table(get_table(table, "params", "[plant]"), "[plant.params]")),
         initial=MappingProxyType(number_table(get_table(table, "initial", "[plant]"), "[plant.initial]")),
@@ -280,13 +283,14 @@ def _spec_or_none(name: str):
 
 def _base_conditions(plant: PlantConfig, path: Path) -> tuple[PlantConfig, PlantConditions]:
     """The plant's conditions; for a user FMU also the config with its model description,
-    parsed here once (the run's plant reuses it)."""
+    parsed here once (the run's plant reuses it), and its back end: the FMU's FMI version
+    (a ``backend`` the file names must be that one)."""
     if plant.mapping is None:
         return plant, CONDITIONS.get(plant.name)
     from afc_hil.experiment.user_models import checked_fmu, mapped_conditions
 
-    checked = checked_fmu(plant)
-    plant = dataclasses.replace(plant, checked_fmu=checked)
+    checked = checked_fmu(plant, plant.backend)
+    plant = dataclasses.replace(plant, checked_fmu=checked, backend=checked.backend)
     return plant, mapped_conditions(plant, path, checked)
 
 

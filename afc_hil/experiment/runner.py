@@ -82,13 +82,21 @@ def run_experiment(exp: Experiment, conditions: str = "implementation", disturba
 
 
 def _make_plant(exp: Experiment, backend: str) -> tuple[Plant, Path | None]:
+    """The run's plant (the bench's back end ``backend``, or the user's FMU with its name map,
+    on its own FMI version) and its ``.fmu`` (None for the Python emulator)."""
     if exp.plant_config.fmu is not None:
         from afc_hil.experiment.user_models import make_mapped_plant
+        from plant_emulators.fmu.errors import FmuFileError
 
         try:
-            return make_mapped_plant(exp.plant_config), exp.plant_config.fmu
-        except SchemaError as exc:
+            plant = make_mapped_plant(exp.plant_config, backend)
+        except (SchemaError, FmuFileError) as exc:
             raise ExperimentError(f"{exp.path}: {exc}") from None
+        if len(plant.spec.input_names) > 1:  # until the loop's tick takes several commands (docs/user_models.md)
+            plant.close()
+            raise ExperimentError(f"{exp.path}: [plant.map.inputs] maps {len(plant.spec.input_names)} inputs "
+                                  f"({', '.join(plant.spec.input_names)}): the run loop takes one command per tick for now")
+        return plant, exp.plant_config.fmu
     if backend == "python":
         return make_plant(exp.plant, backend="python"), None
     from plant_emulators.fmu.locate import fmu_path

@@ -1,9 +1,11 @@
 """A user's own FMU and controller, run exactly as the bench's own.
 
 * **FMU**: ``[plant] fmu = "path.fmu"`` with ``[plant.map]`` naming, for each bench signal,
-  the FMU variable behind it. :class:`MappedFmuPlant` is the Plant protocol on fmpy's middle
-  layer (``FMU2Slave`` / ``FMU3Slave``) that speaks the bench's names outside and the FMU's
-  names inside. A mapped name the FMU lacks is an error before the run starts.
+  the FMU variable behind it. The run's plant is the bench's one FMU back end
+  (:class:`plant_emulators.fmu.backend.FmuPlant`) given that name map; everything the map
+  names is checked (existence, causality, type) when the experiment loads.
+* **Several inputs**: ``[plant.map.inputs]`` maps several commands; :class:`ActuatorBank` puts
+  each through its own actuator chain.
 * **Controller**: ``[controller] class = "package.module:Class"`` (optionally
   ``python_path``, a folder to find the package in), any subclass of ``Controller``.
 
@@ -14,7 +16,6 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
-import shutil
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -24,13 +25,11 @@ from typing import Any
 
 from afc_hil.controllers.base import Controller
 from afc_hil.registry import UnknownNameError
-from plant_emulators.plant import PlantError, integer_value
-from plant_emulators.variables import PlantSpec, Variable
 
 from afc_hil.experiment.conditions import CONDITIONS, Condition, Disturbance, PlantConditions, exact, frozen
 from afc_hil.experiment.schema import SchemaError, check_keys, get_number, get_str, get_table
 
-_MAP_KEYS = ("input", "outputs", "parameters", "reference_output", "reference_units", "period_s")
+_MAP_KEYS = ("input", "inputs", "outputs", "parameters", "reference_output", "reference_units", "period_s")
 
 
 # --- controllers -----------------------------------------------------------------------------------
@@ -84,18 +83,15 @@ def _import_module(name: str, search_dir: Path | None):
 
 
 # --- FMU mapping ------------------------------------------------------------------------------------
-def _fmu_variables(path: Path) -> tuple[Any, dict[str, Any]]:
-    from fmpy import read_model_description
+def read_fmu(path: Path):
+    """``path``'s model description (read once per experiment), or a one-line SchemaError."""
+    from plant_emulators.fmu.description import read_description
+    from plant_emulators.fmu.errors import FmuFileError
 
-    if not path.is_file():
-        raise SchemaError(f"[plant] fmu {str(path)!r}: no such file")
     try:
-        md = read_model_description(str(path))
-    except Exception as exc:
-        raise SchemaError(f"[plant] fmu {str(path)!r} is not a readable FMU: {exc}") from None
-    if md.coSimulation is None:
-        raise SchemaError(f"[plant] fmu {str(path)!r} has no co-simulation interface")
-    return md, {v.name: v for v in md.modelVariables}
+        return read_description(path)
+    except FmuFileError as exc:
+        raise SchemaError(f"[plant] fmu {exc}") from None
 
 
 def _name_table(mapping: Mapping[str, Any], key: str) -> dict[str, str]:
@@ -106,35 +102,74 @@ def _name_table(mapping: Mapping[str, Any], key: str) -> dict[str, str]:
     return dict(table)
 
 
+def _inputs_table(mapping: Mapping[str, Any]) -> tuple[str, dict[str, str]]:
+    """``input`` (today's form: exactly one) or ``inputs`` (one or more), never both."""
+    if ("input" in mapping) == ("inputs" in mapping):
+        raise SchemaError("[plant.map] needs exactly one of 'input' (one actuator input) or 'inputs' (several)")
+    key = "input" if "input" in mapping else "inputs"
+    table = _name_table(mapping, key)
+    if key == "input" and len(table) != 1:
+        raise SchemaError(f"[plant.map.input] must map exactly one bench input, got {sorted(table)} "
+                          "(several go in [plant.map.inputs])")
+    return key, table
+
+
 @dataclass(frozen=True)
 class CheckedFmu:
-    """A user FMU's model description, parsed once, and its checked ``[plant.map]`` tables."""
+    """A user FMU's model description, parsed once, its checked ``[plant.map]`` tables and the
+    name map the back end gets.
+
+    Attributes
+    ----------
+    md : fmpy ModelDescription
+    names : NameMap
+        For ``make_plant(..., names=names, description=md)``.
+    tables : Mapping[str, Mapping[str, str]]
+        ``inputs``, ``outputs``, ``parameters``: bench name -> FMU variable.
+    backend : str
+        ``fmu2`` or ``fmu3``: the FMU's own FMI version.
+    """
 
     md: Any
-    variables: Mapping[str, Any]
+    names: Any
     tables: Mapping[str, Mapping[str, str]]
+    backend: str
 
 
-def checked_fmu(plant) -> CheckedFmu:
-    """``plant.fmu``'s model description (read once) and the ``[plant.map]`` tables, every
-    named FMU variable checked to exist with the right causality."""
+def checked_fmu(plant, backend: str | None = None) -> CheckedFmu:
+    """``plant.fmu``'s model description (read once) and ``[plant.map]``, checked before anything
+    runs: every named FMU variable exists with the right causality and type (inputs and
+    outputs scalar Float64, parameters Float64 or Int32), every ``[plant.initial]`` key has a
+    variable to set, and ``backend`` (the file's, if it names one) is the FMU's FMI version."""
+    from plant_emulators.fmu.name_map import FmuMapError, NameMap, bind_names
+
     mapping = plant.mapping
-    fmu_path = plant.fmu
-    check_keys(mapping, "[plant.map]", _MAP_KEYS, required=("input", "outputs"))
-    md, variables = _fmu_variables(fmu_path)
-    tables = {k: _name_table(mapping, k) for k in ("input", "outputs", "parameters")}
-    if len(tables["input"]) != 1:
-        raise SchemaError(f"[plant.map.input] must map exactly one bench input, got {sorted(tables['input'])}")
-    wanted = {"input": ("input",), "outputs": ("output",), "parameters": ("parameter",)}
-    for key, table in tables.items():
-        for bench, var in table.items():
-            if var not in variables:
-                raise SchemaError(f"[plant.map.{key}] {bench!r} -> {var!r}: the FMU {fmu_path.name} has no variable "
-                                  f"{var!r} (it has: {', '.join(sorted(variables))})")
-            if variables[var].causality not in wanted[key]:
-                raise SchemaError(f"[plant.map.{key}] {bench!r} -> {var!r}: {var!r} is a {variables[var].causality} "
-                                  f"of {fmu_path.name}, not a {wanted[key][0]}")
-    return CheckedFmu(md, variables, tables)
+    check_keys(mapping, "[plant.map]", _MAP_KEYS, required=("outputs",))
+    input_key, inputs = _inputs_table(mapping)
+    tables = {"inputs": inputs, "outputs": _name_table(mapping, "outputs"),
+              "parameters": _name_table(mapping, "parameters")}
+    md = read_fmu(plant.fmu)
+    names = NameMap(**tables)
+    try:
+        bound = bind_names(md, plant.fmu, plant.name, names)
+    except FmuMapError as exc:
+        table = input_key if exc.table == "inputs" else exc.table
+        raise SchemaError(f"[plant.map.{table}] {exc}") from None
+    for key in plant.initial:
+        if key not in bound.initial:
+            raise SchemaError(f"[plant.initial] {key!r}: {plant.fmu.name} has neither a parameter {key}_0 "
+                              f"nor a variable {key!r} with a start value (known: {', '.join(bound.initial)})")
+    return CheckedFmu(md, names, MappingProxyType(tables), _user_backend(md, plant.fmu, backend))
+
+
+def _user_backend(md, fmu: Path, asked: str | None) -> str:
+    own = f"fmu{md.fmiVersion.split('.')[0]}"
+    if own not in ("fmu2", "fmu3"):
+        raise SchemaError(f"[plant] fmu {str(fmu)!r} is an FMI {md.fmiVersion} FMU; the bench runs FMI 2.0 and 3.0")
+    if asked is not None and asked != own:
+        raise SchemaError(f"[plant] backend {asked!r} does not fit fmu {fmu.name!r}, an FMI {md.fmiVersion} FMU "
+                          f"(say backend = {own!r} or leave it out)")
+    return own
 
 
 def mapped_conditions(plant, experiment_path: Path, checked: CheckedFmu | None = None) -> PlantConditions:
@@ -167,145 +202,64 @@ def mapped_conditions(plant, experiment_path: Path, checked: CheckedFmu | None =
                            output=output, output_units=get_str(mapping, "reference_units", "[plant.map]", ""))
 
 
-class MappedFmuPlant:
-    """The Plant protocol on a user's FMU, with the bench's names mapped to the FMU's.
+def make_mapped_plant(plant, backend: str | None = None):
+    """The :class:`~plant_emulators.fmu.backend.FmuPlant` for a validated ``[plant]`` with ``fmu``
+    and ``[plant.map]`` (its model description as read when the experiment was loaded).
 
-    Parameters
-    ----------
-    path : Path
-        The ``.fmu`` (FMI 2.0 or 3.0 co-simulation).
-    name : str
-        The plant name the bench uses.
-    input_map, output_map, param_map : Mapping[str, str]
-        Bench name -> FMU variable name. Parameters not in ``param_map`` keep the FMU's names.
-    description : tuple, optional
-        ``(model description, {name: variable})`` of ``path`` if already read (else read here).
+    ``backend``: ``fmu2``/``fmu3`` (default: the FMU's own version); another raises SchemaError.
+    """
+    from plant_emulators.plant import make_plant
+
+    checked = getattr(plant, "checked_fmu", None) or checked_fmu(plant)
+    backend = backend or checked.backend
+    if backend not in ("fmu2", "fmu3"):
+        raise SchemaError(f"[plant] backend {backend!r} cannot run a user FMU ({plant.fmu.name}): "
+                          f"it runs on {checked.backend}")
+    _user_backend(checked.md, plant.fmu, backend)
+    return make_plant(plant.name, backend=backend, path=plant.fmu, names=checked.names, description=checked.md)
+
+
+# --- several commands --------------------------------------------------------------------------------
+def commands_in_order(u: Any, inputs: tuple[str, ...]) -> tuple[float, ...]:
+    """A controller's commands as a tuple in the plant's input order.
+
+    ``u`` is a number (one input), a sequence of ``len(inputs)`` numbers in input order, or a
+    mapping with exactly the input names as keys.
+
+    Raises
+    ------
+    ValueError
+        Naming the inputs expected and what came (a controller bug: the loop shows it as one).
+    """
+    if isinstance(u, Mapping):
+        if set(u) != set(inputs):
+            raise ValueError(f"the controller returned commands for {sorted(u)}, the plant's inputs are {list(inputs)}")
+        return tuple(float(u[name]) for name in inputs)
+    if isinstance(u, (tuple, list)):
+        if len(u) != len(inputs):
+            raise ValueError(f"the controller returned {len(u)} commands, the plant has {len(inputs)} inputs {list(inputs)}")
+        return tuple(float(v) for v in u)
+    if len(inputs) != 1:
+        raise ValueError(f"the controller returned one command {u!r}, the plant has inputs {list(inputs)}")
+    return (float(u),)
+
+
+@dataclass(frozen=True)
+class ActuatorBank:
+    """Several commands, each through its own actuator chain (the adapter a loop with several
+    plant inputs uses in place of its one actuator chain).
+
+    ``bank(u, t)`` takes what the controller returned (see :func:`commands_in_order`) and
+    returns the applied inputs as a tuple in ``inputs`` order, for ``plant.step(u_applied, dt)``.
+    Each chain is reset with the streams of ``actuator/<input>/<kind>#<n>`` (:meth:`stream_prefixes`).
     """
 
-    def __init__(self, path: Path, name: str, input_map: Mapping[str, str], output_map: Mapping[str, str],
-                 param_map: Mapping[str, str] | None = None, description: tuple[Any, Mapping[str, Any]] | None = None,
-                 ) -> None:
-        from fmpy import extract
+    inputs: tuple[str, ...]
+    chains: tuple[Any, ...]
 
-        md, variables = description if description is not None else _fmu_variables(Path(path))
-        self.path = Path(path)
-        self.fmi3 = md.fmiVersion.startswith("3")
-        self._vars = variables
-        self._param_map = dict(param_map or {})
-        self._output_map = dict(output_map)
-        inverse = {v: b for b, v in self._param_map.items()}
-        (self._input_bench, self._input_var), = input_map.items()
-        rows = [(self._input_bench, variables[self._input_var])]
-        rows += [(b, variables[v]) for b, v in output_map.items()]
-        rows += [(inverse.get(v.name, v.name), v) for v in md.modelVariables if v.causality == "parameter"]
-        self.spec = PlantSpec(name, md.description or "", tuple(_variable(b, v) for b, v in rows), self.path)
-        self._out_vrs = [variables[v].valueReference for v in output_map.values()]
-        self._in_vr = variables[self._input_var].valueReference
-        self._tunable = {b for b, v in rows if v.causality == "parameter" and v.variability == "tunable"}
-        self._unzip = extract(str(self.path))
-        self._md = md
-        self._fmu = None
-        self._time = 0.0
+    def __call__(self, u: Any, t: float) -> tuple[float, ...]:
+        return tuple(chain(v, t) for chain, v in zip(self.chains, commands_in_order(u, self.inputs)))
 
-    @property
-    def time(self) -> float:
-        return self._time
-
-    def _fmu_name(self, bench: str) -> str:
-        var = self._param_map.get(bench, bench)
-        if var not in self._vars or self._vars[var].causality != "parameter":
-            raise PlantError(f"{self.spec.name} ({self.path.name}) has no parameter {bench!r}")
-        return var
-
-    def _initial_name(self, output: str) -> str:
-        """The FMU parameter holding output ``output``'s initial value: ``<fmu output>_0``."""
-        if output in self._output_map and f"{self._output_map[output]}_0" in self._vars:
-            return f"{self._output_map[output]}_0"
-        return self._fmu_name(f"{output}_0")
-
-    def reset(self, params=None, x0=None) -> None:
-        fmu_values = {self._fmu_name(k): v for k, v in (params or {}).items()}
-        fmu_values.update({self._initial_name(k): v for k, v in (x0 or {}).items()})
-        self._instantiate()
-        if not self.fmi3:
-            self._fmu.setupExperiment(startTime=0.0)
-        self._set(fmu_values)
-        if self.fmi3:
-            self._fmu.enterInitializationMode(startTime=0.0)
-        else:
-            self._fmu.enterInitializationMode()
-        self._fmu.exitInitializationMode()
-        self._time = 0.0
-
-    def _instantiate(self) -> None:
-        from fmpy.fmi2 import FMU2Slave
-        from fmpy.fmi3 import FMU3Slave
-
-        if self._fmu is not None:
-            self._fmu.reset()
-            return
-        cls, token = (FMU3Slave, self._md.instantiationToken) if self.fmi3 else (FMU2Slave, self._md.guid)
-        self._fmu = cls(guid=token, unzipDirectory=self._unzip,
-                        modelIdentifier=self._md.coSimulation.modelIdentifier, instanceName=self.spec.name)
-        self._fmu.instantiate()
-
-    def _set(self, fmu_values: Mapping[str, float | int]) -> None:
-        for var, value in fmu_values.items():
-            v = self._vars[var]
-            # an Integer takes whole numbers only (1.5 is refused, as the bench's own back ends do)
-            whole = integer_value(f"{self.spec.name} ({self.path.name})", var, value) \
-                if v.type in ("Integer", "Int32") else None
-            try:
-                if whole is not None:
-                    (self._fmu.setInt32 if self.fmi3 else self._fmu.setInteger)([v.valueReference], [whole])
-                else:
-                    (self._fmu.setFloat64 if self.fmi3 else self._fmu.setReal)([v.valueReference], [float(value)])
-            except Exception as exc:
-                raise PlantError(f"{self.spec.name} ({self.path.name}): setting {var} = {value!r} failed: {exc}") from None
-
-    def set_parameters(self, params) -> None:
-        fixed = sorted(set(params) - self._tunable)
-        if fixed:
-            raise PlantError(f"{self.spec.name}: parameters {fixed} are not tunable in {self.path.name}")
-        self._set({self._fmu_name(k): v for k, v in params.items()})
-
-    def step(self, u: float, dt: float) -> None:
-        set_input = self._fmu.setFloat64 if self.fmi3 else self._fmu.setReal
-        try:
-            set_input([self._in_vr], [float(u)])
-            self._fmu.doStep(currentCommunicationPoint=self._time, communicationStepSize=dt)
-        except Exception as exc:
-            raise PlantError(f"{self.spec.name} ({self.path.name}): step at t = {self._time} s failed: {exc}") from None
-        self._time += dt
-
-    def outputs(self) -> tuple[float, ...]:
-        get = self._fmu.getFloat64 if self.fmi3 else self._fmu.getReal
-        return tuple(get(self._out_vrs))
-
-    def close(self) -> None:
-        if self._fmu is not None:
-            self._fmu.terminate()
-            self._fmu.freeInstance()
-            self._fmu = None
-        shutil.rmtree(self._unzip, ignore_errors=True)
-
-
-def _variable(bench: str, v) -> Variable:
-    kind = "Integer" if v.type in ("Integer", "Int32") else "Real"
-    start = v.start if v.start is not None else 0
-    try:
-        start = int(start) if kind == "Integer" else float(start)
-    except (TypeError, ValueError):
-        start = 0
-    return Variable(name=bench, causality=v.causality, type=kind, start=start, value_reference=v.valueReference,
-                    variability=v.variability or "continuous", unit=getattr(v, "unit", None) or "",
-                    description=v.description or "")
-
-
-def make_mapped_plant(plant) -> MappedFmuPlant:
-    """The MappedFmuPlant for a validated ``[plant]`` with ``fmu`` and ``[plant.map]`` (its
-    model description as read when the experiment was loaded, if it was)."""
-    checked = getattr(plant, "checked_fmu", None) or checked_fmu(plant)
-    tables = checked.tables
-    return MappedFmuPlant(plant.fmu, plant.name, tables["input"], tables["outputs"], tables["parameters"],
-                          description=(checked.md, checked.variables))
+    def stream_prefixes(self) -> tuple[tuple[str, Any], ...]:
+        """``(stream prefix, chain)`` per input: ``("actuator/<input>", chain)``."""
+        return tuple((f"actuator/{name}", chain) for name, chain in zip(self.inputs, self.chains))

@@ -140,16 +140,16 @@ def test_a_class_that_is_not_a_controller_is_refused(tmp_path, cartpole_fmu):
 
 def test_an_integer_parameter_of_a_user_fmu_refuses_a_fraction():
     # as the bench's own back ends do (plant_emulators.plant.integer_value): 1.5 is not truncated to 1
-    from afc_hil.experiment.user_models import MappedFmuPlant
+    from plant_emulators.fmu.backend import FmuPlant, NameMap
     from plant_emulators.plant import PlantError
 
-    plant = MappedFmuPlant(fmu_path("RotaryPendulum", 2), "MyPendulum", {"u": "voltage"},
-                           {"alpha": "pend_angle"}, {"rng_seed": "seed"})
+    names = NameMap(inputs={"u": "voltage"}, outputs={"alpha": "pend_angle"}, parameters={"rng_seed": "seed"})
+    plant = FmuPlant("MyPendulum", path=fmu_path("RotaryPendulum", 2), names=names)
     try:
         plant.reset({"rng_seed": 2.0})  # a whole number of any type is taken
-        with pytest.raises(PlantError, match=r"Integer parameter seed must be a whole number, got 1.5"):
+        with pytest.raises(PlantError, match=r"Integer parameter rng_seed must be a whole number, got 1.5"):
             plant.reset({"rng_seed": 1.5})
-        with pytest.raises(PlantError, match=r"Integer parameter seed must be a whole number, got the bool"):
+        with pytest.raises(PlantError, match=r"Integer parameter rng_seed must be a whole number, got the bool"):
             plant.set_parameters({"rng_seed": True})
     finally:
         plant.close()
@@ -159,8 +159,23 @@ def test_the_user_fmu_is_read_once_when_the_experiment_loads(tmp_path, cartpole_
     from afc_hil.experiment import user_models
 
     calls = []
-    parse = user_models._fmu_variables
-    monkeypatch.setattr(user_models, "_fmu_variables", lambda path: calls.append(path) or parse(path))
+    parse = user_models.read_fmu
+    monkeypatch.setattr(user_models, "read_fmu", lambda path: calls.append(path) or parse(path))
     exp = load_experiment(_user_file(tmp_path, cartpole_fmu))
     run_experiment(exp, "ideal", duration=0.1)
     assert len(calls) == 1
+
+
+def test_backend_must_be_the_user_fmus_fmi_version(tmp_path, cartpole_fmu):
+    path = _user_file(tmp_path, cartpole_fmu)
+    text = path.read_text()
+    for backend, message in (("fmu3", r"backend 'fmu3' does not fit fmu 'CartPole.fmu', an FMI 2.0 FMU"),
+                             ("python", r"backend 'python' cannot run fmu")):
+        path.write_text(text.replace('fmu = "', f'backend = "{backend}"\nfmu = "'))
+        with pytest.raises(ExperimentError, match=message):
+            load_experiment(path)
+    path.write_text(text.replace('fmu = "', 'backend = "fmu2"\nfmu = "'))
+    exp = load_experiment(path)
+    assert exp.plant_config.backend == "fmu2"
+    with pytest.raises(ExperimentError, match=r"backend .fmu3. does not fit fmu .CartPole.fmu., an FMI 2.0 FMU"):
+        run_experiment(exp, "ideal", duration=0.1, backend="fmu3")
