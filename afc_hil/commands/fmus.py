@@ -1,6 +1,10 @@
-"""``afc-hil fmus build [--out DIR]``: build every plant FMU (FMI 2.0 and 3.0).
+"""``afc-hil fmus``: build the plant FMUs, or list an FMU's variables.
 
-Prints one line per FMU: ``built`` or ``up to date`` (skipped), and where it is.
+``afc-hil fmus build [--out DIR] [--plant NAME ...]`` builds every plant FMU (FMI 2.0 and
+3.0) and prints one line per FMU: ``built`` or ``up to date`` (skipped), and where it is.
+
+``afc-hil fmus inspect FMU`` prints the model's variables (name, causality, variability,
+type, unit, start) as a table, the names a ``[plant.map]`` needs (docs/user_models.md).
 """
 
 from __future__ import annotations
@@ -13,8 +17,8 @@ from afc_hil.cli import COMMANDS, UserError
 
 @COMMANDS.register("fmus")
 def add_fmus(sub: argparse._SubParsersAction) -> None:
-    """Register ``afc-hil fmus build``."""
-    p = sub.add_parser("fmus", help="build the plant FMUs")
+    """Register ``afc-hil fmus build`` and ``afc-hil fmus inspect``."""
+    p = sub.add_parser("fmus", help="build the plant FMUs, or list an FMU's variables")
     actions = p.add_subparsers(dest="fmus_action", required=True)
     build = actions.add_parser("build", help="build every plant FMU for FMI 2.0 and 3.0 (skips what is up to date)")
     build.add_argument("--out", type=Path, default=None,
@@ -22,6 +26,10 @@ def add_fmus(sub: argparse._SubParsersAction) -> None:
     build.add_argument("--plant", action="append", default=None,
                        help="build only this plant (repeatable; default: every plant with sources)")
     build.set_defaults(func=run_build)
+    inspect = actions.add_parser("inspect", help="list an FMU's variables (name, causality, variability, type, "
+                                                 "unit, start) to write a [plant.map]")
+    inspect.add_argument("fmu", type=Path, help="a .fmu file (FMI 2.0 or 3.0)")
+    inspect.set_defaults(func=run_inspect)
 
 
 def run_build(args: argparse.Namespace) -> int:
@@ -34,6 +42,7 @@ def run_build(args: argparse.Namespace) -> int:
     unknown = sorted(set(names) - set(plant_names()))
     if unknown:
         raise UserError(f"no plant sources for {unknown} (plants: {', '.join(plant_names())})")
+    _output_folder(out)
     failed = []
     for name in names:
         for version in (2, 3):
@@ -42,8 +51,55 @@ def run_build(args: argparse.Namespace) -> int:
             except FmuBuildError as exc:
                 failed.append(f"{name} (FMI {version}):\n{exc}")
                 continue
+            except OSError as exc:  # the folder went away or refuses a file
+                raise UserError(f"--out {out}: cannot write {name}'s FMU there ({exc.strerror or exc})") from None
             state = "built     " if result.built else "up to date"
             print(f"{state} {result.path}")
     if failed:
         raise UserError("building failed for " + "\n".join(failed))
+    return 0
+
+
+def _output_folder(out: Path) -> None:
+    """Make ``out`` (and its parents) or refuse it in one line: an existing file, a path
+    under a file, a place that cannot be written."""
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out {out}: exists and is not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UserError(f"--out {out}: cannot create the folder ({exc.strerror or exc})") from None
+    probe = out / ".afc-hil-write-probe"
+    try:
+        probe.touch()
+        probe.unlink()
+    except OSError as exc:
+        raise UserError(f"--out {out}: cannot write into it ({exc.strerror or exc})") from None
+
+
+def run_inspect(args: argparse.Namespace) -> int:
+    """Print ``args.fmu``'s variables as a table; a missing or broken file is a UserError."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from plant_emulators.fmu.description import read_description, variable_rows
+    from plant_emulators.fmu.errors import FmuFileError
+
+    try:
+        md = read_description(args.fmu)
+    except FmuFileError as exc:
+        raise UserError(str(exc)) from None
+    rows = variable_rows(md)
+    columns = ("name", "causality", "variability", "type", "unit", "start")
+    table = Table(title=f"{md.modelName} ({args.fmu.name}, FMI {md.fmiVersion} co-simulation, "
+                        f"model identifier {md.coSimulation.modelIdentifier})", title_justify="left")
+    for column in columns:
+        table.add_column(column, no_wrap=True)
+    for row in rows:
+        table.add_row(*(getattr(row, c) for c in columns))
+    console = Console()
+    if not console.is_terminal:  # a pipe or a file: as wide as the table, never cut
+        widths = [max([len(c)] + [len(getattr(r, c)) for r in rows]) for c in columns]
+        console = Console(width=sum(widths) + 3 * len(columns) + 1)
+    console.print(table)
     return 0
