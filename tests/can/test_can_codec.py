@@ -1,0 +1,190 @@
+"""PlantCodec: round trips, the fast path against cantools, and each kind of rejected frame."""
+
+import functools
+
+import can
+import cantools
+import pytest
+from can_strategies import PLANTS, signal_values
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from afc_hil.can.codec import PlantCodec, SignalSetError
+from afc_hil.can.crc import crc8_j1850
+from afc_hil.can.dbc import dbc_path
+from afc_hil.can.errors import FrameError, OutOfRangeError
+
+APP_SIGNALS = {"alive", "crc"}
+
+
+def cantools_frame(db, name, values):
+    """The frame cantools itself encodes for ``values`` (alive included), CRC filled in."""
+    msg = db.get_message_by_name(name)
+    data = msg.encode({**values, "crc": 0}, strict=True)
+    return msg.encode({**values, "crc": crc8_j1850(data[:-1])}, strict=True)
+
+
+@functools.cache
+def stateless_codec(plant):
+    """A codec used only for its layouts and database (no alive state involved)."""
+    return PlantCodec(dbc_path(plant))
+
+
+@pytest.mark.parametrize("plant", PLANTS)
+@settings(max_examples=60, deadline=None)
+@given(data=st.data())
+def test_fast_path_equals_cantools_encode_and_decode(plant, data):
+    codec = stateless_codec(plant)
+    for message in codec.database.messages:
+        values = data.draw(signal_values(message))
+        expected = cantools_frame(codec.database, message.name, values)
+        assert codec.layouts[message.name].pack(values) == expected
+        decoded = codec.database.decode_message(message.frame_id, expected, decode_choices=False)
+        assert codec.layouts[message.name].unpack(expected) == {k: v for k, v in decoded.items() if k != "crc"}
+
+
+@pytest.mark.parametrize("plant", PLANTS)
+@settings(max_examples=30, deadline=None)
+@given(data=st.data())
+def test_round_trip_between_the_nodes(plant, data):
+    """Each node encodes what it sends; the other decodes it to the same values, alive counting up."""
+    nodes = {"RIG": PlantCodec(dbc_path(plant), "RIG"), "CONTROLLER": PlantCodec(dbc_path(plant), "CONTROLLER")}
+    other = {"RIG": "CONTROLLER", "CONTROLLER": "RIG"}
+    for message in nodes["RIG"].database.messages:
+        sender = message.senders[0]
+        for alive in range(18):
+            values = data.draw(signal_values(message, skip=APP_SIGNALS))
+            msg = nodes[sender].encode(message.name, values)
+            name, got = nodes[other[sender]].decode(msg)
+            assert (name, got) == (message.name, {**values, "alive": alive % 16})
+            assert len(msg.data) == message.length and not msg.is_extended_id
+    assert nodes["RIG"].rejected_total == nodes["CONTROLLER"].rejected_total == 0
+
+
+@pytest.fixture
+def pendulum():
+    return PlantCodec(dbc_path("RotaryPendulum"), "RIG"), PlantCodec(dbc_path("RotaryPendulum"), "CONTROLLER")
+
+
+def sensors(rig, pend=100, base=-200):
+    return rig.encode("Sensors", {"pend_angle_counts": pend, "base_angle_counts": base})
+
+
+def expect_rejected(codec, msg, reason):
+    before = codec.rejected[reason]
+    with pytest.raises(FrameError) as info:
+        codec.decode(msg)
+    assert info.value.reason == reason
+    assert codec.rejected[reason] == before + 1
+    return info.value
+
+
+def test_bad_crc(pendulum):
+    rig, ctl = pendulum
+    msg = sensors(rig)
+    msg.data[-1] ^= 0x01
+    err = expect_rejected(ctl, msg, "bad_crc")
+    assert "Sensors" in str(err) and "CRC" in str(err)
+
+
+def test_flipped_payload_bit_is_bad_crc(pendulum):
+    rig, ctl = pendulum
+    msg = sensors(rig)
+    msg.data[2] ^= 0x40
+    expect_rejected(ctl, msg, "bad_crc")
+
+
+def test_wrong_length(pendulum):
+    rig, ctl = pendulum
+    msg = sensors(rig)
+    short = can.Message(arbitration_id=0x100, is_extended_id=False, data=msg.data[:7])
+    err = expect_rejected(ctl, short, "bad_length")
+    assert "7 data bytes" in str(err) and "8" in str(err)
+    remote = can.Message(arbitration_id=0x100, is_extended_id=False, is_remote_frame=True, dlc=8)
+    expect_rejected(ctl, remote, "bad_length")
+
+
+def test_unknown_id_and_frames_not_for_this_node(pendulum):
+    rig, ctl = pendulum
+    expect_rejected(ctl, can.Message(arbitration_id=0x123, is_extended_id=False, data=b"\0"), "unknown_id")
+    expect_rejected(ctl, can.Message(arbitration_id=0x100, is_extended_id=True, data=sensors(rig).data), "unknown_id")
+    command = ctl.encode("Command", {"dac_code": 1, "tick": 0, "rearm": 0})
+    expect_rejected(ctl, command, "unknown_id")  # the controller does not receive its own Command
+    assert rig.decode(command)[0] == "Command"
+
+
+def test_repeated_and_stale_alive_and_resync(pendulum):
+    rig, ctl = pendulum
+    first = sensors(rig)
+    assert ctl.decode(first)[1]["alive"] == 0
+    expect_rejected(ctl, first, "repeated_alive")
+    skipped = [sensors(rig) for _ in range(3)][-1]  # alive 3: 1 and 2 lost
+    err = expect_rejected(ctl, skipped, "stale_alive")
+    assert "expected 1" in str(err)
+    assert ctl.decode(sensors(rig))[1]["alive"] == 4  # the jump became the reference
+    ctl.resync()
+    old = rig.layouts["Sensors"].pack({"pend_angle_counts": 0, "base_angle_counts": 0, "alive": 9})
+    assert ctl.decode(can.Message(arbitration_id=0x100, is_extended_id=False, data=old))[1]["alive"] == 9
+    assert ctl.rejected == {"repeated_alive": 1, "stale_alive": 1}
+    assert ctl.rejected_total == 2
+
+
+def test_alive_wraps_after_15():
+    rig, ctl = PlantCodec(dbc_path("BallBeam"), "RIG"), PlantCodec(dbc_path("BallBeam"), "CONTROLLER")
+    seen = [ctl.decode(rig.encode("Sensors", {"ball_diode": 5}))[1]["alive"] for _ in range(40)]
+    assert seen == [k % 16 for k in range(40)]
+
+
+@pytest.mark.parametrize(
+    ("plant", "frame", "values", "bad"),
+    [
+        ("BallBeam", "Sensors", {"ball_diode": 32}, "ball_diode = 32"),
+        ("TankProcess", "Sensors", {"volume_code": 4096}, "volume_code = 4096"),
+        ("TankProcess", "Command", {"dac_code": 65536, "tick": 0, "rearm": 0}, "dac_code = 65536"),
+        ("TankProcess", "Command", {"dac_code": -1, "tick": 0, "rearm": 0}, "dac_code = -1"),
+        ("CartPole", "Sensors", {"pole_angle_counts": 2**23}, "pole_angle_counts = 8388608"),
+        ("RotaryPendulum", "Status", {"mode": 3, "watchdog": 0, "fault": 0, "overruns": 0, "rejected_frames": 0}, "mode = 3"),
+        ("RotaryPendulum", "Command", {"dac_code": 1.5, "tick": 0, "rearm": 0}, "not an integer"),
+    ],
+)
+def test_out_of_range_on_encode_is_refused_and_counted(plant, frame, values, bad):
+    codec = PlantCodec(dbc_path(plant))
+    with pytest.raises(OutOfRangeError, match=bad) as info:
+        codec.encode(frame, values)
+    assert info.value.reason == "out_of_range" and codec.refused["out_of_range"] == 1
+    values = {**values, next(iter(values)): 0}
+    assert codec.decode(codec.encode(frame, values))[1]["alive"] == 0  # the refused call used no alive value
+
+
+def test_out_of_range_on_decode(pendulum):
+    """A frame with a valid CRC but a signal outside its DBC min/max (cantools would decode it)."""
+    db = cantools.database.load_file(dbc_path("BallBeam"))
+    ctl = PlantCodec(dbc_path("BallBeam"), "CONTROLLER")
+    data = db.get_message_by_name("Sensors").encode({"ball_diode": 40, "alive": 0, "crc": 0}, strict=False)
+    data = data[:-1] + bytes([crc8_j1850(data[:-1])])
+    assert db.decode_message(0x100, data)["ball_diode"] == 40
+    err = expect_rejected(ctl, can.Message(arbitration_id=0x100, is_extended_id=False, data=data), "out_of_range")
+    assert "ball_diode = 40 outside [0, 31]" in str(err)
+    status = PlantCodec(dbc_path("BallBeam")).layouts["Status"]
+    unused = bytearray(status.pack({"mode": 0, "watchdog": 0, "fault": 0, "overruns": 0, "rejected_frames": 0, "alive": 1}))
+    unused[6] |= 0x80  # a bit of the alive byte no signal covers
+    unused[-1] = crc8_j1850(unused[:-1])
+    expect_rejected(ctl, can.Message(arbitration_id=0x200, is_extended_id=False, data=unused), "out_of_range")
+
+
+def test_encode_names_missing_and_unknown_signals(pendulum):
+    rig, ctl = pendulum
+    with pytest.raises(SignalSetError, match="missing signals: base_angle_counts; unknown signals: pend"):
+        rig.encode("Sensors", {"pend_angle_counts": 1, "pend": 2})
+    with pytest.raises(FrameError, match="alive"):
+        rig.encode("Sensors", {"pend_angle_counts": 1, "base_angle_counts": 2, "alive": 3})
+    with pytest.raises(FrameError, match="no such frame sent by RIG"):
+        rig.encode("Command", {"dac_code": 1, "tick": 0, "rearm": 0})
+    with pytest.raises(ValueError, match="node 'PLC'"):
+        PlantCodec(dbc_path("RotaryPendulum"), "PLC")
+
+
+def test_numpy_integers_are_accepted():
+    np = pytest.importorskip("numpy")
+    rig, ctl = PlantCodec(dbc_path("CartPole"), "RIG"), PlantCodec(dbc_path("CartPole"), "CONTROLLER")
+    assert ctl.decode(rig.encode("Sensors", {"pole_angle_counts": np.int64(-4096)}))[1]["pole_angle_counts"] == -4096
