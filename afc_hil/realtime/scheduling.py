@@ -38,7 +38,7 @@ POLICY_NAMES: dict[int, str] = {
 }
 _RESET_ON_FORK = getattr(os, "SCHED_RESET_ON_FORK", 0)
 _MCL_CURRENT, _MCL_FUTURE, _MCL_ONFAULT = 1, 2, 4  # <sys/mman.h> on Linux
-FALLBACK_JITTER = "expect ~1 ms p99 jitter"
+FALLBACK_JITTER = "expect ~1 ms p99 jitter (milliseconds more when the machine is loaded)"
 
 
 @dataclass(frozen=True)
@@ -159,13 +159,14 @@ def _pin(cpu: int | None) -> str | None:
     """Pin to ``cpu`` (or the last allowed core); ``None`` on success or nothing to do."""
     if not hasattr(os, "sched_setaffinity"):
         return "CPU affinity not available on this platform: not pinned."
-    allowed = sorted(os.sched_getaffinity(0))
-    if cpu is None:
+    if cpu is None:  # the last core this thread may run on now
+        allowed = sorted(os.sched_getaffinity(0))
         if len(allowed) < 2:
             return None
         cpu = allowed[-1]
-    if cpu not in allowed:
-        return f"core {cpu} is not among the allowed cores {tuple(allowed)}: not pinned."
+    cores = os.cpu_count() or 1  # a thread pinned elsewhere may still move to any online core
+    if cpu >= cores:
+        return f"core {cpu} does not exist (this machine has {cores}): not pinned."
     try:
         os.sched_setaffinity(0, {cpu})
     except OSError as exc:

@@ -47,11 +47,11 @@ def test_two_cores_or_more_pin_to_the_last_allowed(pins):
     assert pins == [{allowed[-1]}]
 
 
-def test_a_core_not_allowed_is_not_pinned_and_said(monkeypatch, pins):
+def test_a_core_that_does_not_exist_is_not_pinned_and_said(monkeypatch, pins):
     monkeypatch.setattr(os, "sched_setscheduler", refuse)
-    missing = max(os.sched_getaffinity(0)) + 1
+    missing = os.cpu_count()
     report = realtime_setup(cpu=missing, lock_memory=False, freeze_gc=False)
-    assert pins == [] and f"core {missing} is not among the allowed cores" in report.fallback
+    assert pins == [] and f"core {missing} does not exist" in report.fallback
 
 
 def test_a_failing_pin_is_said(monkeypatch):
@@ -113,8 +113,9 @@ from afc_hil.realtime import helper_thread_setup, realtime_setup
 tick = realtime_setup(freeze_gc=False)
 out = {}
 def helper():
-    h = helper_thread_setup(tick)
-    out.update(policy=h.policy, priority=h.priority)
+    other = min(set(range(os.cpu_count())) - set(tick.cpu_affinity) or {0})
+    h = helper_thread_setup(tick, cpu=other)
+    out.update(policy=h.policy, priority=h.priority, cpus=list(h.cpu_affinity), other=other)
 t = threading.Thread(target=helper); t.start(); t.join()
 out.update(tick_policy=tick.policy, tick_priority=tick.priority,
            tick_now=os.sched_getparam(0).sched_priority)
@@ -127,5 +128,6 @@ def test_a_helper_thread_runs_one_priority_below_the_tick():
                                     check=True).stdout)
     assert got["policy"] == got["tick_policy"]
     assert got["tick_now"] == got["tick_priority"]  # the helper's setup did not touch the tick's thread
+    assert got["cpus"] == [got["other"]]  # moved off the tick's core it had inherited
     if got["tick_policy"] == "SCHED_FIFO":
         assert got["priority"] == got["tick_priority"] - 1
