@@ -6,6 +6,8 @@ with each disturbance allowed there, the report's controller variants, and the s
 implementation (the claims' robustness runs) and every sweep cell are made under
 ``REPLICATES`` seeds (the file's seed and two derived from it, :func:`~afc_hil.reproduction.sweep
 .replicate_seeds`): one seed per cell was not enough to call a design robust (docs/reproduction.md).
+The tables (which runs are repeated, how often, the sweeps) are data:
+``experiments/claims/plan.toml``.
 """
 
 from __future__ import annotations
@@ -15,18 +17,10 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from afc_hil.reproduction.claims import BOLTS, IMPL, WATER, Run
+from afc_hil.reproduction.claims import IMPL, Run
+from afc_hil.reproduction.data_files import PROJECT_CLAIMS_DIR, ClaimsData, check_keys, get_typed, read_claims_data
 from afc_hil.reproduction.findings import FINDINGS
 from afc_hil.reproduction.sweep import REPORT_VARIANTS, Job, JobResult, replicate_seeds
-
-#: Seeds per repeated cell: the experiment's own and two derived (models.md A.12 ran 3 per cell).
-REPLICATES = 3
-
-#: The runs made under every seed, by (plant, conditions, disturbance): the disturbed pendulum
-#: runs the robustness claims (P97-1, 4-7) read. Every sweep cell is repeated too.
-REPLICATED: frozenset[tuple[str, str, str]] = frozenset({("RotaryPendulum", IMPL, BOLTS),
-                                                         ("RotaryPendulum", IMPL, WATER)})
-
 
 @dataclass(frozen=True)
 class SweepSpec:
@@ -39,15 +33,54 @@ class SweepSpec:
     levels: tuple[float, ...]
 
 
-#: The sweeps: how strong must the bolts' rattle or the tip load be before a design fails
-#: (models.md A.11–A.12 found the LQR more robust than [P97] did). Levels start at the
-#: variables table's defaults (bolt_wobble_rms 4 mm, tip_mass 0.1 kg) [proposed]; the tip
-#: mass stops at 0.2 kg, where the swing-up catches late and every design loses it, and from
-#: 0.4 kg it never catches.
-SWEEPS: tuple[SweepSpec, ...] = (
-    SweepSpec("RotaryPendulum", BOLTS, "bolt_wobble_rms", "m", (0.004, 0.01, 0.02, 0.04)),
-    SweepSpec("RotaryPendulum", WATER, "tip_mass", "kg", (0.1, 0.12, 0.15, 0.2)),
-)
+_SWEEP_KEYS = ("plant", "disturbance", "parameter", "unit", "levels")
+_REPLICATED_KEYS = ("plant", "conditions", "disturbance")
+
+
+def sweeps_of(data: ClaimsData) -> tuple[SweepSpec, ...]:
+    """The ``[[sweeps]]`` of the claims files."""
+    sweeps = []
+    for entry in data.array("sweeps"):
+        table = check_keys(entry, entry.value, _SWEEP_KEYS, _SWEEP_KEYS)
+        levels = get_typed(entry, table, "levels", list)
+        if not levels or not all(isinstance(x, (int, float)) and not isinstance(x, bool) for x in levels):
+            raise entry.error(f"must be a non-empty array of numbers, got {levels!r}", ".levels")
+        sweeps.append(SweepSpec(*(get_typed(entry, table, k, str) for k in _SWEEP_KEYS[:4]),
+                                tuple(float(x) for x in levels)))
+    return tuple(sweeps)
+
+
+def replication_of(data: ClaimsData) -> tuple[int, frozenset[tuple[str, str, str]]]:
+    """``[replication]``: the seeds per repeated cell and the (plant, conditions, disturbance)
+    runs repeated (one seed and none when the files have no such table)."""
+    table = data.table("replication")
+    seeds_entry, runs_entry = table.get("seeds"), table.get("runs")
+    unknown = sorted(set(table) - {"seeds", "runs"})
+    if unknown:
+        raise table[unknown[0]].error("unknown key (known: seeds, runs)")
+    seeds = 1
+    if seeds_entry is not None:
+        seeds = seeds_entry.value
+        if not isinstance(seeds, int) or isinstance(seeds, bool) or seeds < 1:
+            raise seeds_entry.error(f"must be a whole number >= 1, got {seeds!r}")
+    runs: set[tuple[str, str, str]] = set()
+    for i, row in enumerate(runs_entry.value if runs_entry is not None else ()):
+        check_keys(runs_entry, row, _REPLICATED_KEYS, _REPLICATED_KEYS, f"[{i}]")
+        runs.add(tuple(get_typed(runs_entry, row, k, str, subkey=f"[{i}]") for k in _REPLICATED_KEYS))
+    return seeds, frozenset(runs)
+
+
+_PROJECT_DATA = read_claims_data([PROJECT_CLAIMS_DIR])
+
+#: Seeds per repeated cell, and the runs made under every seed, by (plant, conditions,
+#: disturbance): experiments/claims/plan.toml ``[replication]`` (3 seeds; the disturbed pendulum
+#: runs the robustness claims P97-1, 4-7 read). Every sweep cell is repeated too.
+REPLICATES, REPLICATED = replication_of(_PROJECT_DATA)
+
+#: The sweeps (experiments/claims/plan.toml ``[[sweeps]]``): how strong must the bolts' rattle or
+#: the tip load be before a design fails (models.md A.11–A.12 found the LQR more robust than
+#: [P97] did).
+SWEEPS: tuple[SweepSpec, ...] = sweeps_of(_PROJECT_DATA)
 
 
 def _seeded(job: Job, seed: int, n: int) -> list[Job]:

@@ -19,6 +19,8 @@ from pathlib import Path
 from types import MappingProxyType
 
 from afc_hil.loop.seeds import check_seed, derived_seed
+from afc_hil.reproduction.data_files import (PROJECT_CLAIMS_DIR, ClaimsData, Entry, check_keys, frozen,
+                                             get_typed, read_claims_data)
 
 
 @dataclass(frozen=True)
@@ -53,89 +55,76 @@ class Variant:
     conditions: str = "implementation"
 
 
-def _v(label: str, **changes) -> Variant:
-    frozen_changes = {k: (MappingProxyType(v) if isinstance(v, dict) else v) for k, v in changes.items()}
-    return Variant(label, **frozen_changes)
+_VARIANT_KEYS = ("label", "controller_params", "plant_params", "sensors", "actuator", "conditions")
 
 
-#: The static torque of a container whose centre of mass sits off the rod axis (A.12's first
-#: conjecture), emulated without changing the plant: a tip load m_t at tangential offset q0 turns
-#: the balancing equilibrium by δ ≈ m_t q0 / (ml)_total, which a controller sees exactly as an
-#: encoder whose upright reference is turned by δ. δ = 0.03 rad ≈ 0.1 kg at q0 = 1.35 cm
-#: ((ml)_total = m_p l_p + m_t L = 0.045 kg m) [proposed, conjecture].
-STATIC_TILT_RAD = 0.03
-_TILTED_ENCODER = MappingProxyType({"pend_angle": (MappingProxyType(
-    {"kind": "encoder", "counts_per_rev": 4096, "start_reading": math.pi + STATIC_TILT_RAD}),)})
-#: One sample of computation delay before the ±5 V amplifier (A.11's sensitivity run).
-_DELAYED_AMPLIFIER = (MappingProxyType({"kind": "delay", "samples": 1}),
-                      MappingProxyType({"kind": "saturation", "lo": -5.0, "hi": 5.0}))
+def _chain(entry: Entry, value, subkey: str) -> tuple:
+    """An instrument chain of a variant: an array of instrument tables, each read-only."""
+    if not isinstance(value, list) or not all(isinstance(t, dict) for t in value):
+        raise entry.error(f"must be an array of instrument tables, got {value!r}", subkey)
+    return tuple(MappingProxyType(frozen(t, top=False)) for t in value)
 
 
-#: A.12's least-squares fit of model (3) to a closed-loop PRBS run of the rig: the kind of prior
-#: the 1997 authors had ("a relatively poor approximation"); a2 is 21 % low (A.12) [proposed].
-IDENTIFIED_PRIOR = MappingProxyType({"a1": 0.96, "a2": 49.1, "a3": 4.48, "a4": 38.1, "b1": 6.61, "b2": 54.5})
+def variant_of(entry: Entry, table, subkey: str = "") -> Variant:
+    """One ``[variants.<controller>.<name>]`` table as a :class:`Variant`."""
+    check_keys(entry, table, _VARIANT_KEYS, ("label",), subkey)
+    sensors = get_typed(entry, table, "sensors", dict, default={}, subkey=subkey)
+    actuator = table.get("actuator")
+    return Variant(get_typed(entry, table, "label", str, subkey=subkey),
+                   controller_params=frozen(get_typed(entry, table, "controller_params", dict, default={}, subkey=subkey)),
+                   plant_params=frozen(get_typed(entry, table, "plant_params", dict, default={}, subkey=subkey)),
+                   sensors=MappingProxyType({name: _chain(entry, chain, f"{subkey}.sensors.{name}")
+                                             for name, chain in sensors.items()}),
+                   actuator=None if actuator is None else _chain(entry, actuator, f"{subkey}.actuator"),
+                   conditions=get_typed(entry, table, "conditions", str, default="implementation", subkey=subkey))
 
 
-def _identified_prior() -> Variant:
-    return Variant("the prior identified by least squares (A.12: a1 0.96, a2 49.1, a3 4.48, a4 38.1, b1 6.61, "
-                   "b2 54.5) instead of the rig's linearization", controller_params=MappingProxyType({"prior": IDENTIFIED_PRIOR}))
+def _variant_set(entry: Entry, sets: Mapping[str, Entry]) -> dict[str, Variant]:
+    """A controller's variants: those of the sets it ``include``s, then its own tables."""
+    if not isinstance(entry.value, dict):
+        raise entry.error(f"must be a table of variants, got {entry.value!r}")
+    out: dict[str, Variant] = {}
+    for set_name in get_typed(entry, entry.value, "include", list, default=[]):
+        if set_name not in sets:
+            raise entry.error(f"unknown variant set {set_name!r} (known: {', '.join(sorted(sets))})", ".include")
+        out.update(_variant_set(sets[set_name], {}))
+    for name, table in entry.value.items():
+        if name != "include":
+            out[name] = variant_of(entry, table, f".{name}")
+    return out
 
 
-def _pendulum_alternatives() -> dict[str, Variant]:
-    return {
-        "static_tilt": Variant(f"[conjecture, A.12] static torque of the container's centre of mass off the rod axis: "
-                               f"the upright reference turned by {STATIC_TILT_RAD} rad", sensors=_TILTED_ENCODER),
-        "delay_1": Variant("[A.11 sensitivity] one sample (10 ms) of computation delay before the amplifier",
-                           actuator=_DELAYED_AMPLIFIER),
-    }
+def variants_of(data: ClaimsData) -> Mapping[str, Mapping[str, Variant]]:
+    """The variants of the claims files (``[variants.<controller>.<name>]``), by controller id, then name."""
+    sets = data.table("variant_sets")
+    return MappingProxyType({cid: MappingProxyType(_variant_set(entry, sets))
+                             for cid, entry in data.table("variants").items()})
 
+
+def report_variants_of(data: ClaimsData, variants: Mapping[str, Mapping[str, Variant]]) -> Mapping[str, tuple[str, ...]]:
+    """``[report_variants]``: the variants the report runs for the claims table, by controller id."""
+    out = {}
+    for cid, entry in data.table("report_variants").items():
+        names = entry.value
+        if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+            raise entry.error(f"must be an array of variant names, got {names!r}")
+        unknown = [n for n in names if n not in variants.get(cid, {})]
+        if unknown:
+            raise entry.error(f"{cid} has no variant {unknown[0]!r}")
+        out[cid] = tuple(names)
+    return MappingProxyType(out)
+
+
+_PROJECT_DATA = read_claims_data([PROJECT_CLAIMS_DIR])
 
 #: Variants by controller id, then by name: the report's extra runs ([H13] printed) and the
-#: targeted experiments of its findings (docs/reproduction.md).
-VARIANTS: Mapping[str, Mapping[str, Variant]] = MappingProxyType({
-    "cartpole_dfls": MappingProxyType({
-        "printed": _v("[H13] as printed (reading = \"printed\")", controller_params={"reading": "printed"}),
-        "h_100": _v("the paper's h = 100 (the proof needs h <= 2 alpha rho^2 = 0.18; D.5 #16)",
-                    controller_params={"fix16_h": 100.0}),
-        "no_adaptation": _v("adaptation off (eta1 = eta2 = 0): what the observer alone gives (D.7)",
-                            controller_params={"eta1": 0.0, "eta2": 0.0}),
-    }),
-    "rip_lqr": MappingProxyType({
-        **_pendulum_alternatives(),
-        "fast_q": _v("[conjecture, A.12] a hand-tuned LQR faster than this LQ design: Q = diag(100, 10, 0.5, 0.1)",
-                     controller_params={"q_diag": (100.0, 10.0, 0.5, 0.1)}),
-        "faster_q": _v("[conjecture, A.12] a still faster LQR: Q = diag(1000, 30, 0.5, 0.1)",
-                       controller_params={"q_diag": (1000.0, 30.0, 0.5, 0.1)}),
-    }),
-    "rip_iafc_known": MappingProxyType({**_pendulum_alternatives(), "identified_prior": _identified_prior()}),
-    "rip_dafc_lqr": MappingProxyType(_pendulum_alternatives()),
-    "rip_iafc": MappingProxyType({
-        "identified_prior": _identified_prior(),
-        "simulation_gains": _v("the simulation column's gains in implementation too (W = 0.1, M_e = 0.5, "
-                               "eta_alpha = 5, eta_beta = 0.5; models.md A.8)",
-                               controller_params={"w_alpha": 0.1, "w_beta": 0.1, "m_e": 0.5, "eta_alpha": 5.0,
-                                                  "eta_beta": 0.5}),
-    }),
-    "rip_fl": MappingProxyType({
-        "poles_3": _v("models.md A.6's first proposal: poles (-3, -3)", controller_params={"poles": (-3.0, -3.0)}),
-        "poles_2": _v("slower still: poles (-2, -2)", controller_params={"poles": (-2.0, -2.0)}),
-        "catch_0.6": _v("a later catch: theta_sw = 0.6 rad (A.3's 0.3 is [proposed])",
-                        controller_params={"supervisor": {"theta_sw_rad": 0.6}}),
-        "catch_1.0": _v("a much later catch: theta_sw = 1.0 rad", controller_params={"supervisor": {"theta_sw_rad": 1.0}}),
-    }),
-    "ballbeam_dafc": MappingProxyType({
-        "eta_c_3e-3": _v("faster adaptation, eta_c = 3e-3 (C.7)", controller_params={"eta_c": 3e-3}),
-        "eta_c_1e-2": _v("much faster adaptation, eta_c = 1e-2", controller_params={"eta_c": 1e-2}),
-        "no_offset": _v("no levelling offset (level_offset = 0): spikes, sampling and quantization only",
-                        plant_params={"level_offset": 0.0}),
-    }),
-    "ballbeam_fuzzy": MappingProxyType({
-        "no_offset": _v("no levelling offset (level_offset = 0): spikes, sampling and quantization only",
-                        plant_params={"level_offset": 0.0}),
-    }),
-})
+#: targeted experiments of its findings (experiments/claims/variants.toml, docs/reproduction.md).
+VARIANTS: Mapping[str, Mapping[str, Variant]] = variants_of(_PROJECT_DATA)
 #: Variants the report runs for the claims table (the others serve the findings only).
-REPORT_VARIANTS: Mapping[str, tuple[str, ...]] = MappingProxyType({"cartpole_dfls": ("printed",)})
+REPORT_VARIANTS: Mapping[str, tuple[str, ...]] = report_variants_of(_PROJECT_DATA, VARIANTS)
+#: The static-tilt alternative's turn of the encoder's upright reference (rad): its
+#: ``start_reading`` minus π (variants.toml, A.12's first conjecture) [proposed].
+STATIC_TILT_RAD = VARIANTS["rip_lqr"]["static_tilt"].sensors["pend_angle"][0]["start_reading"] - math.pi
 
 
 @dataclass(frozen=True)
