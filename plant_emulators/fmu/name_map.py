@@ -151,12 +151,13 @@ def _initial_targets(md: ModelDescription, names: NameMap, spec: PlantSpec) -> d
     1. a mapped output ``o`` whose FMU has a parameter ``<FMU output>_0`` (the bench's convention);
     2. a bench parameter ``<key>_0``;
     3. an FMU variable with a start value of its own, by its FMU name or a mapped output's
-       bench name: a scalar Float64, not constant, ``initial`` exact or approx (a state such as
-       ``x1``, an output with a start).
+       bench name: a local or an output, scalar Float64, not constant, ``initial`` exact or
+       approx (a state such as ``x1``, an output with a start). Parameters are set through
+       ``params``, not here.
     """
     targets: dict[str, Variable] = {}
     with_start = {v.name: v for v in md.modelVariables
-                  if v.causality in ("local", "output", "parameter") and v.variability != "constant"
+                  if v.causality in ("local", "output") and v.variability != "constant"
                   and v.initial in ("exact", "approx") and is_scalar_float64(v) and v.start is not None}
     for v in with_start.values():
         targets[v.name] = _bench_variable(v.name, v)
