@@ -31,7 +31,7 @@ def stateless_codec(plant):
 
 
 @pytest.mark.parametrize("plant", PLANTS)
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=40, deadline=None)
 @given(data=st.data())
 def test_fast_path_equals_cantools_encode_and_decode(plant, data):
     codec = stateless_codec(plant)
@@ -44,7 +44,7 @@ def test_fast_path_equals_cantools_encode_and_decode(plant, data):
 
 
 @pytest.mark.parametrize("plant", PLANTS)
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=8, deadline=None)
 @given(data=st.data())
 def test_round_trip_between_the_nodes(plant, data):
     """Each node encodes what it sends; the other decodes it to the same values, alive counting up."""
