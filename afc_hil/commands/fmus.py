@@ -91,8 +91,9 @@ def run_inspect(args: argparse.Namespace) -> int:
         raise UserError(str(exc)) from None
     rows = variable_rows(md)
     columns = ("name", "causality", "variability", "type", "unit", "start")
-    table = Table(title=f"{md.modelName} ({args.fmu.name}, FMI {md.fmiVersion} co-simulation, "
-                        f"model identifier {md.coSimulation.modelIdentifier})", title_justify="left")
+    title = (f"{md.modelName} ({args.fmu.name}, FMI {md.fmiVersion} co-simulation, "
+             f"model identifier {md.coSimulation.modelIdentifier})")
+    table = Table(title=title, title_justify="left")
     for column in columns:
         table.add_column(column, no_wrap=True)
     for row in rows:
@@ -100,6 +101,6 @@ def run_inspect(args: argparse.Namespace) -> int:
     console = Console()
     if not console.is_terminal:  # a pipe or a file: as wide as the table, never cut
         widths = [max([len(c)] + [len(getattr(r, c)) for r in rows]) for c in columns]
-        console = Console(width=sum(widths) + 3 * len(columns) + 1)
+        console = Console(width=max(sum(widths) + 3 * len(columns) + 1, len(title)))
     console.print(table)
     return 0
