@@ -4,17 +4,16 @@ read back from an MCAP file, so metrics and figures are computed the same way fr
 
 from __future__ import annotations
 
-import operator
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
 
+from afc_hil.sessions.rows import Message, values_at  # noqa: F401 (values_at: re-exported for the master)
+
 #: The channels every session has (design.md); rig runs add /timing, /can/rx, /can/tx.
 CHANNELS = ("/plant/state", "/sensors", "/reference", "/control", "/controller/diagnostics")
-
-Message = Mapping[str, float | int | str]
 
 
 @dataclass
@@ -110,15 +109,3 @@ class Recorder:
                 out[f] = np.asarray(values, dtype=object if values and isinstance(values[0], str) else float)
             channels[name] = out
         return SessionData(channels, dict(self._metadata))
-
-
-def values_at(keys: Sequence) -> Callable[[object], tuple]:
-    """row or mapping -> its values at ``keys`` (positions or names), always a tuple (IndexError
-    or KeyError for a missing one): the master's sensor and diagnostics rows, the MCAP row
-    template's numbers."""
-    if len(keys) == 1:
-        key = keys[0]
-        return lambda row: (row[key],)
-    if not keys:
-        return lambda row: ()
-    return operator.itemgetter(*keys)

@@ -16,8 +16,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from math import fsum, isfinite
 
-from afc_hil.sessions.data import Message as TickMessage
-from afc_hil.sessions.data import values_at
+from afc_hil.sessions.rows import Message as TickMessage
+from afc_hil.sessions.rows import values_at
 
 __all__ = ["ChannelCodec", "RowTemplate", "json_schema"]
 

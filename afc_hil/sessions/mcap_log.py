@@ -2,12 +2,16 @@
 
 Writing never happens on the tick path, nor in the run's process. :class:`McapSessionWriter`
 keeps each tick as the master's value tuples and every few ticks sends a batch down a pipe to
-a writer process forked at ``start()`` (:mod:`.mcap_writer_process`); that process encodes the
-messages as JSON (:mod:`.mcap_encoding`, a template per channel) and adds them to the file
-with a lean record writer (:mod:`.mcap_file`, the bytes of the ``mcap`` library's writer),
-on the machine's other core. Chunks are sized to about ``chunk_seconds`` of experiment time,
-and the file is flushed to the operating system after every batch, so a session whose
-process is killed mid-run stays readable up to its last complete chunk.
+a writer process started at ``start()`` from the bench's fork server (:mod:`.writer_process`,
+:mod:`.processes`: the run's process, which has threads, is never forked); that process
+encodes the messages as JSON (:mod:`.encoding`, a template per channel) and adds them to the
+file with a lean record writer (:mod:`.mcap_file`, the bytes of the ``mcap`` library's
+writer), on the machine's other core. Chunks are sized to about ``chunk_seconds`` of
+experiment time, and the file is flushed to the operating system after every batch. The
+file is written under a temporary name in the session's folder (:mod:`.atomic`) and renamed
+to its name when the writer is done, also when the run's process was killed (the writer
+sees its pipe close, writes out the open chunk and renames): so a killed run's session stays
+readable up to its last complete chunk, and no writer process outlives the run.
 
 Layout of a session file (design.md, "MCAP session"):
 
@@ -39,8 +43,10 @@ from mcap.stream_reader import StreamReader
 from afc_hil import __version__
 
 from afc_hil.sessions.encoding import ChannelCodec, json_schema
-from afc_hil.sessions.mcap_file import COMPRESSION, McapFile
-from afc_hil.sessions.writer_process import SessionSink, WriterProcess
+from afc_hil.sessions.atomic import partial_path
+from afc_hil.sessions.mcap_file import COMPRESSION
+from afc_hil.sessions.processes import start_server
+from afc_hil.sessions.writer_process import SessionPlan, WriterProcess
 from afc_hil.sessions.data import Message as TickMessage
 from afc_hil.sessions.data import SessionData
 
@@ -75,7 +81,8 @@ class McapSessionWriter:
     Parameters
     ----------
     path : str or Path
-        The ``.mcap`` file to create (its folder must exist).
+        The ``.mcap`` file to create (its folder must exist). An existing file of that name is
+        replaced when the writer is done (until then it is left as it was).
     chunk_seconds : float
         Experiment time covered by one chunk (a flush to disk); 1 s by default, so a killed
         run loses at most about the last second it recorded.
@@ -84,9 +91,10 @@ class McapSessionWriter:
 
     Notes
     -----
-    ``start`` writes the header and the metadata, then forks the writer process
-    (:class:`WriterProcess`), which encodes the messages as JSON and adds them to the MCAP
-    writer on the other core. ``record_rows`` (the master's path) appends the tick's value
+    The constructor starts the fork server if it is not running (it then loads while the
+    run is being set up); ``start`` checks that the temporary file can be created and starts
+    the writer process (:class:`WriterProcess`), which writes the header and the metadata,
+    encodes the messages as JSON and adds them to the MCAP writer on the other core. ``record_rows`` (the master's path) appends the tick's value
     tuples to a batch, ``record`` a copy of its dicts; every ``batch_ticks`` ticks (at most
     half a chunk of experiment time) the batch goes down a pipe. So the tick path never
     encodes, never writes a file and never waits for the writer process.
@@ -103,28 +111,35 @@ class McapSessionWriter:
         self._process: WriterProcess | None = None
         self._batch: list[tuple[float, object]] = []
         self.batch_ticks = 1
+        start_server()
 
     # Observer protocol ---------------------------------------------------------------
 
     def start(self, metadata: Mapping[str, str], fields: Mapping[str, tuple[str, ...]]) -> None:
-        """Open the file, write the header and the metadata, start the writer process."""
+        """Start the writer process, which creates the file and writes the header and the metadata."""
         if self._process is not None:
             raise SessionFileError(f"{self.path}: McapSessionWriter.start called twice")
         bad = {k: type(v).__name__ for k, v in metadata.items() if not isinstance(v, str)}
         if bad:
             raise SessionFileError(f"{self.path}: metadata values must be strings, got {bad}")
         codecs = {name: ChannelCodec.of(tuple(f)) for name, f in fields.items()}
+        if self.path.is_dir():
+            raise SessionFileError(f"cannot create session file {self.path}: it is a folder")
+        temporary = partial_path(self.path)
         try:
-            file = open(self.path, "wb")
+            temporary.touch(exist_ok=False)  # the folder is writable: say so now, not at finish()
         except OSError as exc:
             raise SessionFileError(f"cannot create session file {self.path}: {exc.strerror}") from None
-        writer = McapFile(file, _chunk_bytes(codecs, metadata, self.chunk_seconds), COMPRESSION[self.compression])
-        writer.start(profile="", library=f"afc-hil {__version__}")
-        writer.add_metadata(METADATA_RECORD, dict(metadata))
-        file.flush()
+        plan = SessionPlan(self.path, temporary, _chunk_bytes(codecs, metadata, self.chunk_seconds), self.compression,
+                           f"afc-hil {__version__}", METADATA_RECORD, dict(metadata),
+                           {name: tuple(f) for name, f in fields.items()})
         self.batch_ticks = _batch_ticks(metadata, self.chunk_seconds)
         self._batch = []
-        self._process = WriterProcess.fork(SessionSink(file, writer, codecs))
+        try:
+            self._process = WriterProcess.start(plan)
+        except BaseException:
+            temporary.unlink(missing_ok=True)
+            raise
 
     def record(self, t: float, messages: Mapping[str, TickMessage]) -> None:
         """Queue a copy of one tick (the caller may reuse its message dicts)."""

@@ -1,36 +1,95 @@
-"""The session's writer process: a forked child that owns the file, fed batches down a pipe.
+"""The session's writer process: a child that owns the file, fed batches down a pipe.
 
 The run's process never encodes a message nor writes the file: it sends batches of ticks
-(value tuples from ``RowObserver.record_rows``, or message dicts) to a child forked when the
-session starts. The child (:func:`_serve`) encodes them as JSON (:mod:`.mcap_encoding`) and
-adds them to the file (:class:`.mcap_file.McapFile`) on the machine's other core, so
-neither the encoding nor a chunk flush (compression, a write of up to a megabyte) stalls the
-loop.
+(value tuples from ``RowObserver.record_rows``, or message dicts) to a child started when the
+session starts by the writer server (:mod:`.processes`: never a fork of the run's process,
+which has threads; this module run as ``python -m`` *is* that server, :func:`serve_forks`).
+The child (:func:`serve`) writes the header and the metadata, encodes the ticks as JSON (:mod:`.encoding`) and adds them to the file
+(:class:`.mcap_file.McapFile`) on the machine's other core, so neither the encoding nor a
+chunk flush (compression, a write of up to a megabyte) stalls the loop.
 
-Pipe protocol: frames of a 4-byte little-endian length and a pickled list of
-``(t, rows or messages)`` (:func:`frame`); a zero length asks for the summary and the
-footer. The child answers on a second pipe with ``b"ok"`` or the error that stopped it. If the
-data pipe closes without the zero frame (the run's process was killed), the child writes out
-the chunk in progress and exits, leaving a file without footer that ``read_session`` recovers.
+The file is written under a temporary name (:func:`.atomic.partial_path`) and renamed to the
+session's name when the child is done with it, so the session's name only ever holds a file
+that ends on a whole record.
+
+Pipe protocol (``multiprocessing`` connections: a length, then the bytes): the first message
+is the pickled :class:`SessionPlan`, each next one a pickled list of ``(t, rows or
+messages)``; an empty message asks for the summary and the footer. The child
+answers on a second pipe with ``b"ok"`` or the error that stopped it. If the data pipe
+closes without the empty message (the run's process was killed: only that process holds the
+pipe's writing end), the child writes out the chunk in progress, renames the file and exits,
+leaving a session without footer that ``read_session`` recovers. Ctrl-C is ignored by the
+child: the run's process decides (it calls ``finish``).
 """
 
 from __future__ import annotations
 
-import gc
+import atexit
+import ctypes
 import json
 import os
 import pickle
 import signal
+import socket
 import struct
-import threading
+import sys
+from dataclasses import dataclass
+from multiprocessing.connection import Connection
+from pathlib import Path
+from typing import Mapping
 
 from afc_hil.sessions.encoding import ChannelCodec, json_schema
-from afc_hil.sessions.mcap_file import McapFile
-from afc_hil.sessions.data import Message as TickMessage
+from afc_hil.sessions.mcap_file import COMPRESSION, McapFile
+from afc_hil.sessions.rows import Message as TickMessage
 
-__all__ = ["SessionSink", "WriterProcess", "frame"]
+__all__ = ["SessionPlan", "SessionSink", "WriterProcess", "serve", "serve_forks"]
 
-_FRAME = struct.Struct("<I")  # length of the serialized batch that follows; 0 = finish
+#: The name the writer process shows in ``ps`` / ``/proc/<pid>/comm``.
+PROCESS_NAME = b"afc-hil-writer"
+_PR_SET_NAME = 15
+_PID = struct.Struct("<q")  # the server's answer to a request: the writer's pid
+
+
+@dataclass(frozen=True)
+class SessionPlan:
+    """What the writer process needs to write a session.
+
+    Attributes
+    ----------
+    path : Path
+        The session's name (where the file is renamed to).
+    temporary : Path
+        Where it is written meanwhile (same folder).
+    chunk_bytes : int
+        Uncompressed bytes of a chunk.
+    compression : str
+        A key of :data:`.mcap_file.COMPRESSION`.
+    library : str
+        The header's library string.
+    metadata_name : str
+        The metadata record's name.
+    metadata : mapping of str to str
+    fields : mapping of str to tuple of str
+        Each channel's field names, in the order of a row tick's value tuples.
+    """
+
+    path: Path
+    temporary: Path
+    chunk_bytes: int
+    compression: str
+    library: str
+    metadata_name: str
+    metadata: Mapping[str, str]
+    fields: Mapping[str, tuple[str, ...]]
+
+    def open_sink(self) -> "SessionSink":
+        """Create the temporary file; write the header and the metadata."""
+        file = open(self.temporary, "wb")
+        writer = McapFile(file, self.chunk_bytes, COMPRESSION[self.compression])
+        writer.start(profile="", library=self.library)
+        writer.add_metadata(self.metadata_name, dict(self.metadata))
+        file.flush()
+        return SessionSink(file, writer, {name: ChannelCodec.of(tuple(f)) for name, f in self.fields.items()})
 
 
 class SessionSink:
@@ -78,8 +137,10 @@ class SessionSink:
 
     def abandon(self) -> None:
         """The run died without finish(): write out the open chunk, leave the footer off."""
-        self.writer.flush()
-        self.file.close()
+        try:
+            self.writer.flush()
+        finally:
+            self.file.close()
 
     def _register(self, name: str, first: TickMessage) -> int:
         if name not in self.codecs:
@@ -90,98 +151,154 @@ class SessionSink:
         return cid
 
 
-def frame(batch: list) -> bytes:
-    """A batch as a frame: its length, then the pickled batch. (Not marshal: it would write a
-    numpy scalar, which has the buffer interface, as bytes without a word.)"""
-    data = pickle.dumps(batch, protocol=pickle.HIGHEST_PROTOCOL)
-    return _FRAME.pack(len(data)) + data
-
-
 class WriterProcess:
-    """A forked child that owns the session file; the run's process only sends it batches.
+    """The child that owns a session file; the run's process only sends it batches.
 
-    Use :meth:`fork`; then :meth:`send` each batch and :meth:`finish` once.
+    Use :meth:`start`; then :meth:`send` each batch and :meth:`finish` once.
     """
 
-    def __init__(self, pid: int, to_child: int, from_child: int) -> None:
-        self.pid, self._to_child, self._from_child = pid, to_child, from_child
+    def __init__(self, pid: int, data: Connection, status: Connection) -> None:
+        self._pid, self._data, self._status = pid, data, status
         self._broken = False
-        self.exit_status: int | None = None
-        # Reaps the child whenever it exits (it blocks in waitpid, holding no lock), so the
-        # run never waits for the kernel to tear down the child's memory.
-        self._reaper = threading.Thread(target=self._reap, name="mcap-writer-reaper", daemon=True)
-        self._reaper.start()
+        # At the interpreter's exit the pipe is closed, so a writer whose run never called
+        # finish() ends its file and exits.
+        atexit.register(self._close_data)
 
     @classmethod
-    def fork(cls, sink: SessionSink) -> "WriterProcess":
-        """Fork the child that serves ``sink``; the parent closes its copy of the file."""
+    def start(cls, plan: SessionPlan) -> "WriterProcess":
+        """Start the child that writes ``plan``'s session (forked by the writer server)."""
+        from afc_hil.sessions.processes import writer_server
+
         data_r, data_w = os.pipe()
         status_r, status_w = os.pipe()
-        pid = os.fork()
-        if pid == 0:  # the child: never returns into the caller's code
-            code = 1
-            try:
-                os.close(data_w)
-                os.close(status_r)
-                code = _serve(sink, data_r, status_w)
-            finally:
-                os._exit(code)
-        os.close(data_r)
-        os.close(status_w)
-        sink.file.close()  # the child owns the file now (the parent flushed it before the fork)
-        return cls(pid, data_w, status_r)
+        try:
+            pid = writer_server().fork_writer(data_r, status_w)
+        except BaseException:
+            os.close(data_w)
+            os.close(status_r)
+            raise
+        finally:  # only the child may hold the reading end: then a dead run is an EOF
+            os.close(data_r)
+            os.close(status_w)
+        process = cls(pid, Connection(data_w, readable=False), Connection(status_r, writable=False))
+        process.send(plan)
+        return process
 
-    def send(self, batch: list) -> None:
+    @property
+    def pid(self) -> int:
+        """The child's process id."""
+        return self._pid
+
+    def send(self, batch: list | SessionPlan) -> None:
         """Send one batch; if the child has died, keep going (finish() reports why)."""
         if self._broken:
             return
-        self._write(frame(batch))
-
-    def finish(self) -> str:
-        """Ask for the footer and wait for the child's answer (given once the file is closed);
-        ``""`` or what went wrong."""
-        self._write(_FRAME.pack(0))
-        os.close(self._to_child)
-        with open(self._from_child, "rb") as answer:
-            text = answer.read().decode("utf-8", "replace")
-        if text == "ok":
-            return ""
-        self._reaper.join()
-        return text or f"the writer process exited with status {self.exit_status}"
-
-    def _reap(self) -> None:
-        self.exit_status = os.waitpid(self.pid, 0)[1]
-
-    def _write(self, data: bytes) -> None:
-        view = memoryview(data)
         try:
-            while view and not self._broken:
-                view = view[os.write(self._to_child, view):]
-        except BrokenPipeError:
+            self._data.send_bytes(pickle.dumps(batch, protocol=pickle.HIGHEST_PROTOCOL))
+        except OSError:  # BrokenPipeError: the child is gone
             self._broken = True
 
+    def finish(self) -> str:
+        """Ask for the footer and wait for the child's answer (given once the file is renamed);
+        ``""`` or what went wrong."""
+        if not self._broken:
+            try:
+                self._data.send_bytes(b"")
+            except OSError:
+                self._broken = True
+        self._close_data()
+        atexit.unregister(self._close_data)
+        try:
+            text = self._status.recv_bytes().decode("utf-8", "replace")
+        except (EOFError, OSError):
+            text = ""
+        finally:
+            self._status.close()
+        if text == "ok":
+            return ""
+        return text or f"the writer process (pid {self._pid}) stopped without an answer"
 
-def _serve(sink: SessionSink, data_r: int, status_w: int) -> int:
-    """The child's loop: batches in until the zero frame (or the end of the pipe), then exit."""
-    gc.disable()  # a collection here could run finalizers of the parent's objects
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C stops the run; the run then calls finish()
-    answer, code = b"ok", 0
+    def _close_data(self) -> None:
+        if not self._data.closed:
+            self._data.close()
+
+
+def serve(data: Connection, status: Connection) -> int:
+    """The writer's loop: the plan, the header, then batches until the empty message (or the
+    end of the pipe), then the rename and the answer; the exit code."""
+    _name_process()
     try:
-        with open(data_r, "rb") as pipe:
-            while True:
-                head = pipe.read(_FRAME.size)
-                if len(head) < _FRAME.size:
-                    sink.abandon()
-                    break
-                (size,) = _FRAME.unpack(head)
-                if size == 0:
-                    sink.finish()
-                    break
-                sink.write(pickle.loads(pipe.read(size)))
+        plan = pickle.loads(data.recv_bytes())
+    except EOFError:  # the run died before it said what to write
+        return 0
+    answer = b"ok"
+    sink = None
+    try:
+        sink = plan.open_sink()
+        while True:
+            try:
+                message = data.recv_bytes()
+            except EOFError:  # the run's process is gone: keep what it sent
+                sink.abandon()
+                break
+            if not message:
+                sink.finish()
+                break
+            sink.write(pickle.loads(message))
     except BaseException as exc:  # reported to the parent by finish()
-        answer, code = repr(exc).encode("utf-8", "replace"), 1
-    try:
-        os.write(status_w, answer)
+        answer = repr(exc).encode("utf-8", "replace")
+        if sink is not None and not sink.file.closed:
+            try:
+                sink.abandon()
+            except Exception:
+                pass
     finally:
-        os.close(status_w)
-    return code
+        if os.path.exists(plan.temporary):
+            os.replace(plan.temporary, plan.path)
+    try:
+        status.send_bytes(answer)
+    except OSError:
+        pass  # nobody is waiting for the answer
+    return 0 if answer == b"ok" else 1
+
+
+def serve_forks(socket_fd: int) -> None:
+    """The writer server: for each request on the socket (a byte and two file descriptors),
+    fork a writer (:func:`serve`) on them and answer its pid; exit when the socket closes.
+
+    Single-threaded, so its forks are safe. Ctrl-C is ignored (the run decides); its writers
+    are reaped by the kernel (SIGCHLD ignored).
+    """
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGCHLD, signal.SIG_IGN)
+    server = socket.socket(fileno=socket_fd)
+    while True:
+        try:
+            request, fds, _, _ = socket.recv_fds(server, 16, 2)
+        except OSError:
+            break
+        if not request:  # the run's process closed the socket, or died
+            break
+        pid = os.fork()
+        if pid == 0:
+            code = 1
+            try:
+                server.close()
+                code = serve(Connection(fds[0], writable=False), Connection(fds[1], readable=False))
+            finally:
+                os._exit(code)
+        for fd in fds:
+            os.close(fd)
+        server.sendall(_PID.pack(pid))
+
+
+def _name_process() -> None:
+    """Show the writer as ``afc-hil-writer`` in ``ps`` (Linux; elsewhere nothing)."""
+    try:
+        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_NAME, ctypes.c_char_p(PROCESS_NAME), 0, 0, 0)
+    except (OSError, AttributeError):
+        pass
+
+
+if __name__ == "__main__":
+    serve_forks(int(sys.argv[1]))

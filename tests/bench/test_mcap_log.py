@@ -101,16 +101,25 @@ _KILLED_WRITER = textwrap.dedent("""
 """)
 
 
+def _written(folder) -> int:
+    return sum(p.stat().st_size for p in folder.iterdir())
+
+
 def test_a_session_killed_mid_run_stays_readable(tmp_path):
     path = tmp_path / "killed.mcap"
     proc = subprocess.Popen([sys.executable, "-c", _KILLED_WRITER, str(path)])
     try:
         deadline = time.monotonic() + 20
-        while (not path.exists() or path.stat().st_size < 6000) and time.monotonic() < deadline:
+        while _written(tmp_path) < 6000 and time.monotonic() < deadline:  # under its temporary name
             time.sleep(0.02)
+        assert not path.exists()
     finally:
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait()
+    deadline = time.monotonic() + 20
+    while not path.exists() and time.monotonic() < deadline:  # the writer sees its pipe close, renames
+        time.sleep(0.01)
+    assert [p.name for p in tmp_path.iterdir()] == ["killed.mcap"]
     back, status = read_session_status(path)
     assert not status.complete and status.ticks >= 10
     x = back.channel("/a")["x"]
@@ -251,17 +260,35 @@ def test_a_writer_process_failure_names_the_file(tmp_path):
         writer.finish()
 
 
-def test_the_writer_process_is_reaped_after_finish(tmp_path):
+def test_the_writer_process_is_gone_after_finish_and_was_not_forked_from_the_run(tmp_path):
     writer = McapSessionWriter(tmp_path / "r.mcap")
     writer.start({"period_s": "0.01"}, {"/a": ("x",)})
     process = writer._process
+    with open(f"/proc/{process.pid}/stat") as f:
+        parent = int(f.read().rsplit(")", 1)[1].split()[1])
+    assert parent != os.getpid()  # a child of the writer server, not a fork of this (threaded) process
+    with open(f"/proc/{parent}/status") as f:
+        assert "Threads:\t1\n" in f.read()  # the server that forks writers has one thread
+    assert not (tmp_path / "r.mcap").exists()  # written under a temporary name until it is done
     writer.record_rows(0.0, ((1.0,),))
     writer.finish()
-    process._reaper.join(timeout=10)
-    assert process.exit_status == 0
-    with pytest.raises(ChildProcessError):
-        os.waitpid(process.pid, os.WNOHANG)  # already reaped: no zombie left behind
+    deadline = time.monotonic() + 10
+    while not _gone(process.pid) and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert _gone(process.pid)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r.mcap"]  # renamed into place, no temporary left
     assert read_session(tmp_path / "r.mcap").channel("/a")["x"].tolist() == [1.0]
+
+
+def test_an_existing_session_is_replaced_only_when_the_new_one_is_done(tmp_path):
+    path = tmp_path / "s.mcap"
+    path.write_bytes(b"old")
+    writer = McapSessionWriter(path)
+    writer.start({"period_s": "0.01"}, {"/a": ("x",)})
+    writer.record_rows(0.0, ((2.0,),))
+    assert path.read_bytes() == b"old"
+    writer.finish()
+    assert read_session(path).channel("/a")["x"].tolist() == [2.0]
 
 
 _DYING_WRITER = textwrap.dedent("""
