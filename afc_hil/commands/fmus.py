@@ -93,7 +93,7 @@ def run_inspect(args: argparse.Namespace) -> int:
     columns = ("name", "causality", "variability", "type", "unit", "start")
     title = (f"{md.modelName} ({args.fmu.name}, FMI {md.fmiVersion} co-simulation, "
              f"model identifier {md.coSimulation.modelIdentifier})")
-    table = Table(title=title, title_justify="left")
+    table = Table()
     for column in columns:
         table.add_column(column, no_wrap=True)
     for row in rows:
@@ -102,5 +102,6 @@ def run_inspect(args: argparse.Namespace) -> int:
     if not console.is_terminal:  # a pipe or a file: as wide as the table, never cut
         widths = [max([len(c)] + [len(getattr(r, c)) for r in rows]) for c in columns]
         console = Console(width=max(sum(widths) + 3 * len(columns) + 1, len(title)))
+    console.print(title, soft_wrap=True)
     console.print(table)
     return 0
