@@ -6,7 +6,7 @@ with the actuator limits ``u_min``/``u_max`` and the settling band's rule from t
 (``settling_band_fraction`` of each step's size, or an absolute ``settling_band``).
 
 The *window* is where error and input metrics count: from ``t_w`` (0 s, or what a plant's
-registered extras say: for the rotary pendulum 1 s after the catch) to the end of the run.
+profile's metrics say: for the rotary pendulum 1 s after the catch) to the end of the run.
 Integrals are trapezoidal over the ticks. A metric that does not exist for a run (no step,
 never saturated, never settled) is NaN; ``metrics_json`` writes it as ``null``.
 
@@ -336,7 +336,7 @@ def compute_metrics(data: SessionData) -> dict[str, float]:
     Error metrics (``iae``, ``ise``, ``rms_error``, ``max_abs_error``) and input metrics
     (``control_energy``, ``max_abs_u``, ``mean_u``, ``input_total_variation``,
     ``saturated_fraction``, ``time_to_first_saturation``) count over the window
-    t ≥ t_w (t_w = 0 unless the plant's registered metrics move it); the step metrics are
+    t ≥ t_w (t_w = 0 unless the plant profile's metrics move it); the step metrics are
     computed per step segment of the reference in the window (:func:`segmented_step_metrics`:
     ``settling_time``, ``overshoot``, ``steady_state_error`` are the worst over the segments,
     ``*_step<i>`` each segment's), each segment into its own band (:class:`BandRule`:
