@@ -9,7 +9,8 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -58,6 +59,25 @@ def run_experiment(exp: Experiment, conditions: str = "implementation", disturba
     RunError
         If the run stops (plant or controller error), naming the tick and the time.
     """
+    with prepared_run(exp, conditions, disturbance, duration, seed, backend) as (loop, meta):
+        recorder = Recorder()
+        run_loop(loop, (recorder, *observers), meta, progress)
+        return recorder.data()
+
+
+@contextmanager
+def prepared_run(exp: Experiment, conditions: str = "implementation", disturbance: str = "nominal",
+                 duration: float | None = None, seed: int | None = None,
+                 backend: str | None = None) -> Iterator[tuple[Loop, dict[str, str]]]:
+    """The run's :class:`Loop` and its session metadata, wired but not started; the plant is
+    closed when the block ends. ``afc-hil run`` runs it in one process; the rig and controller
+    nodes each build the same loop from the same file and keep their side of it.
+
+    Raises
+    ------
+    ExperimentError
+        For a condition, disturbance or override that does not fit the experiment.
+    """
     cond = exp.condition(conditions)
     dist = exp.disturbance(disturbance, conditions)
     duration = exp.duration if duration is None else duration
@@ -73,10 +93,7 @@ def run_experiment(exp: Experiment, conditions: str = "implementation", disturba
     plant, fmu = _make_plant(exp, backend)
     try:
         loop = _loop(exp, cond, dist, plant, controller, duration, seed)
-        recorder = Recorder()
-        meta = metadata(exp, cond, disturbance, seed, duration, backend, fmu, loop)
-        run_loop(loop, (recorder, *observers), meta, progress)
-        return recorder.data()
+        yield loop, metadata(exp, cond, disturbance, seed, duration, backend, fmu, loop)
     finally:
         plant.close()
 
