@@ -7,16 +7,22 @@ Each sub-command lives in its own module under ``afc_hil/commands/`` and registe
         p = sub.add_parser("run", help="...")
         p.set_defaults(func=run)          # func(args) -> int exit code
 
-Errors that a user caused (a bad experiment file, a missing FMU) are ``UserError``: one clear
-line on stderr and exit code 2, never a traceback.
+The error boundary: errors that a user caused (a bad experiment file, a missing FMU, an
+output path that cannot be written) are ``UserError``: one clear line on stderr and exit
+code 2, never a traceback. Any other exception is a bug (in the bench, or in a user's
+controller): its full traceback, with its notes (the master adds the tick, the time and the
+side), then one line saying so, and exit code 1. Ctrl-C is exit code 130.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import pkgutil
 import sys
+import traceback
 from importlib import import_module
+from pathlib import Path
 
 from afc_hil import __version__
 from afc_hil.registry import Registry
@@ -26,6 +32,34 @@ COMMANDS: Registry = Registry("command")
 
 class UserError(Exception):
     """An error in what the user gave us; printed as one line, exit code 2."""
+
+
+def check_output_folder(path: Path, option: str = "--out") -> None:
+    """Refuse (``UserError``) an output folder that is a file, lies under a file, or cannot
+    be written; nothing is created."""
+    if path.exists() and not path.is_dir():
+        raise UserError(f"{option} {path}: exists and is not a folder")
+    existing = next(p for p in (path, *path.parents) if p.exists()) if not path.exists() else path
+    if not existing.is_dir():
+        raise UserError(f"{option} {path}: {existing} is a file, not a folder")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise UserError(f"{option} {path}: cannot write into {existing} (permission denied)")
+
+
+def check_output_file(path: Path, formats: dict[str, str] | None = None, option: str = "--out") -> None:
+    """Refuse (``UserError``) an output file that is a folder, whose folder is missing or not
+    writable, or (given ``formats``, suffix -> description) whose suffix is not one of them.
+    An existing file is allowed: it is replaced when the new one is complete."""
+    if path.is_dir():
+        raise UserError(f"{option} {path}: is a folder, not a file")
+    if formats is not None and path.suffix.lstrip(".").lower() not in formats:
+        known = ", ".join(f".{k}" for k in sorted(formats))
+        raise UserError(f"{option} {path}: unknown file format {path.suffix or '(no suffix)'!r} (known: {known})")
+    folder = path.parent
+    if not folder.is_dir():
+        raise UserError(f"{option} {path}: folder {folder} does not exist")
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise UserError(f"{option} {path}: cannot write into {folder} (permission denied)")
 
 
 def _load_commands() -> None:
@@ -57,6 +91,11 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("afc-hil: interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:  # a bug, not the user's mistake: show where it happened
+        traceback.print_exception(exc, file=sys.stderr)
+        print(f"afc-hil: internal error ({type(exc).__name__}): a bug in the bench or in the controller; "
+              f"the traceback above says where", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":

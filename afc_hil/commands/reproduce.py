@@ -1,5 +1,9 @@
 """``afc-hil reproduce --out DIR``: every design in both conditions, the claims, the sweeps;
-writes ``DIR/report.html`` and ``DIR/report.md`` (docs/review.md)."""
+writes ``DIR/report.html`` and ``DIR/report.md`` (docs/review.md).
+
+Ctrl-C stops it at once: the workers are terminated, and every file is whole or absent (each
+is written under a temporary name and renamed); exit code 130.
+"""
 
 from __future__ import annotations
 
@@ -9,7 +13,7 @@ from pathlib import Path
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from afc_hil.cli import COMMANDS, UserError
+from afc_hil.cli import COMMANDS, UserError, check_output_folder
 
 
 @COMMANDS.register("reproduce")
@@ -27,6 +31,7 @@ def reproduce_command(args: argparse.Namespace) -> int:
 
     if args.workers is not None and args.workers < 1:
         raise UserError(f"--workers must be >= 1, got {args.workers}")
+    check_output_folder(args.out)
     console = Console()
     with Progress(TextColumn("reproducing"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                   console=console) as bar:

@@ -1,7 +1,9 @@
 """``afc-hil review SESSION.mcap``: the figure and the metrics of a recorded session.
 
 Reads any session the bench wrote, a truncated one included (a killed run), and says how
-much of it was recovered.
+much of it was recovered. The figure's format is ``--out``'s suffix (any format matplotlib
+writes: .png, .svg, .pdf ...); an existing file of that name is replaced once the new figure
+is complete (it is written under a temporary name and renamed).
 """
 
 from __future__ import annotations
@@ -11,32 +13,46 @@ from pathlib import Path
 
 from rich.console import Console
 
-from afc_hil.cli import COMMANDS, UserError
+from afc_hil.cli import COMMANDS, UserError, check_output_file
 
 
 @COMMANDS.register("review")
 def add_review(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("review", help="figure and metrics of a recorded session (truncated ones too)")
     p.add_argument("session", type=Path, help="an MCAP session written by the bench")
-    p.add_argument("--out", type=Path, default=None, help="figure file (default: SESSION with .png)")
+    p.add_argument("--out", type=Path, default=None, help="figure file, its format from its suffix: .png, .svg, .pdf ... (default: SESSION with .png)")
     p.set_defaults(func=review)
+
+
+def figure_formats() -> dict[str, str]:
+    """The file formats matplotlib writes (suffix without the dot -> description)."""
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    return FigureCanvasBase.get_supported_filetypes()
 
 
 def review(args: argparse.Namespace) -> int:
     from afc_hil.review.figures import session_figure, session_heading
+    from afc_hil.sessions.atomic import atomic_path
     from afc_hil.sessions.mcap_log import SessionFileError, read_session_status
     from afc_hil.review.metrics import MetricsError, compute_metrics
     from afc_hil.review.outputs import metrics_table
 
+    out = args.out or args.session.with_suffix(".png")
+    check_output_file(out, figure_formats(), "--out" if args.out is not None else "figure")
     console = Console()
     try:
         data, status = read_session_status(args.session)
         if status.ticks == 0:
             raise UserError(f"{args.session}: no complete tick could be recovered ({status.describe()})")
         metrics = compute_metrics(data)
-        figure = session_figure(data, args.out or args.session.with_suffix(".png"))
+        with atomic_path(out) as temporary:
+            session_figure(data, temporary)
+        figure = out
     except (SessionFileError, MetricsError) as exc:
         raise UserError(str(exc)) from exc
+    except OSError as exc:  # the folder went away, the disk is full
+        raise UserError(f"cannot write {out}: {exc.strerror or exc}") from exc
     md = data.metadata
     title = session_heading(md)
     console.print(f"{args.session}: {status.describe()}")

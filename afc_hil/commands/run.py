@@ -1,8 +1,20 @@
 """``afc-hil run EXPERIMENT.toml``: one co-simulated experiment, logged and reviewed.
 
 Writes ``DIR/session.mcap`` (the MCAP session), ``DIR/metrics.json`` and ``DIR/figure.png``
-(default ``DIR = runs/<name>-<conditions>-<disturbance>``), prints the metrics as a table and
-the paths. Bad experiment files, plant and FMU errors are one-line ``UserError``s.
+(``DIR``: ``--out``, else ``<[logging] out_dir>/<conditions>-<disturbance>``, else
+``runs/<name>-<conditions>-<disturbance>``), prints the metrics as a table and the paths.
+Bad experiment files, plant and FMU errors, and an output folder that cannot be written are
+one-line ``UserError``s.
+
+What a user finds in ``DIR`` is always one run's (docs/review.md, "Output folders"):
+
+* the folder is created only when the run starts (after the experiment file, the controller,
+  the plant and its FMU were accepted): a refused run creates nothing;
+* when the run starts, the outputs of an earlier run in ``DIR`` (``session.mcap``,
+  ``metrics.json``, ``figure.png`` and temporaries of an interrupted run) are removed, so
+  an interrupted run never leaves old metrics beside its new session;
+* every file is written under a temporary name and renamed into place (the session when its
+  writer is done, also when the run is killed; the metrics and the figure when both are).
 """
 
 from __future__ import annotations
@@ -15,9 +27,11 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from afc_hil.experiment.loading import BACKENDS
-from afc_hil.cli import COMMANDS, UserError
+from afc_hil.cli import COMMANDS, UserError, check_output_folder
 
 CONDITIONS = ("ideal", "implementation")
+#: The files a run writes into its folder (an earlier run's are removed when a run starts).
+RUN_OUTPUTS = ("session.mcap", "metrics.json", "figure.png")
 
 
 @COMMANDS.register("run")
@@ -26,7 +40,8 @@ def add_run(sub: argparse._SubParsersAction) -> None:
     p.add_argument("experiment", type=Path, help="experiment file (TOML)")
     p.add_argument("--conditions", choices=CONDITIONS, default="implementation")
     p.add_argument("--disturbance", default="nominal", help="a disturbance the experiment file defines")
-    p.add_argument("--out", type=Path, default=None, help="output folder (default runs/<name>-<conditions>-<disturbance>)")
+    p.add_argument("--out", type=Path, default=None, help="output folder (default: <[logging] out_dir>/<conditions>-<disturbance>, "
+                   "else runs/<name>-<conditions>-<disturbance>)")
     p.add_argument("--seed", type=int, default=None, help="seed of every random stream (default: the file's)")
     p.add_argument("--duration", type=float, default=None, help="experiment time in s (default: the file's)")
     p.add_argument("--backend", choices=BACKENDS, default=None, help="plant back end (default: the file's)")
@@ -60,26 +75,85 @@ def progress_bar(console: Console, label: str):
         yield lambda fraction: bar.update(task, completed=fraction)
 
 
+class FreshFolder:
+    """Observer that, when the run starts, creates the run's folder and removes an earlier
+    run's outputs from it (``names`` and temporaries); it records nothing.
+
+    Put it before the session writer: the master starts observers in order.
+    """
+
+    def __init__(self, folder: Path, names: tuple[str, ...] = RUN_OUTPUTS) -> None:
+        self.folder, self.names = folder, names
+
+    def start(self, metadata, fields) -> None:
+        from afc_hil.sessions.atomic import remove_partials
+        from afc_hil.sessions.mcap_log import SessionFileError
+
+        try:
+            self.folder.mkdir(parents=True, exist_ok=True)
+            for name in self.names:
+                (self.folder / name).unlink(missing_ok=True)
+            remove_partials(self.folder)
+        except OSError as exc:
+            raise SessionFileError(f"cannot prepare output folder {self.folder}: {exc.strerror or exc}") from None
+
+    def record_rows(self, t: float, rows: tuple) -> None:
+        """Nothing to record."""
+
+    def record(self, t: float, messages) -> None:
+        """Nothing to record."""
+
+    def finish(self) -> None:
+        """Nothing to close."""
+
+
+def output_folder(args: argparse.Namespace, exp) -> Path:
+    """``--out``, else ``<[logging] out_dir>/<conditions>-<disturbance>``, else
+    ``runs/<name>-<conditions>-<disturbance>``."""
+    if args.out is not None:
+        return args.out
+    out_dir = exp.logging.get("out_dir")
+    if out_dir:
+        return Path(out_dir) / f"{args.conditions}-{args.disturbance}"
+    return Path("runs") / f"{exp.name}-{args.conditions}-{args.disturbance}"
+
+
+def _write_outputs(data, out: Path) -> tuple[dict, Path, Path]:
+    """``metrics.json`` and ``figure.png`` written in a staging folder, then renamed into ``out``."""
+    from afc_hil.review.outputs import write_outputs
+    from afc_hil.sessions.atomic import staging_folder
+
+    try:
+        with staging_folder(out) as stage:
+            metrics, metrics_path, figure_path = write_outputs(data, stage)
+    except OSError as exc:  # the folder went away, the disk is full
+        raise UserError(f"cannot write the outputs in {out}: {exc.strerror or exc}") from exc
+    return metrics, out / metrics_path.name, out / figure_path.name
+
+
 def run(args: argparse.Namespace) -> int:
     from afc_hil.experiment.loading import load_experiment
     from afc_hil.sessions.mcap_log import McapSessionWriter
+    from afc_hil.sessions.processes import start_server
     from afc_hil.experiment.runner import run_experiment
-    from afc_hil.review.outputs import metrics_table, write_outputs
+    from afc_hil.review.outputs import metrics_table
 
     if args.duration is not None and not args.duration > 0:
         raise UserError(f"--duration must be > 0 s, got {args.duration}")
+    start_server()  # the session writer server loads while the experiment does
     console = Console()
     try:
         exp = load_experiment(args.experiment)
-        exp.disturbance(args.disturbance, args.conditions)  # both known, and allowed together: before any folder
-        out = args.out or Path("runs") / f"{exp.name}-{args.conditions}-{args.disturbance}"
-        out.mkdir(parents=True, exist_ok=True)
+        exp.disturbance(args.disturbance, args.conditions)  # both known, and allowed together
+        out = output_folder(args, exp)
+        check_output_folder(out, "--out" if args.out is not None else "[logging] out_dir")
         session = out / "session.mcap"
+        observers = (FreshFolder(out), McapSessionWriter(session))
         with progress_bar(console, f"{exp.name} ({args.conditions}, {args.disturbance})") as progress:
             data = run_experiment(exp, conditions=args.conditions, disturbance=args.disturbance,
-                                  observers=(McapSessionWriter(session),), duration=args.duration,
+                                  observers=observers, duration=args.duration,
                                   seed=args.seed, backend=args.backend, progress=progress)
-        metrics, metrics_path, figure_path = write_outputs(data, out)
+        metrics, metrics_path, figure_path = _write_outputs(data, out)
     except bench_errors() as exc:
         raise UserError(str(exc)) from exc
     console.print(metrics_table(metrics, data.metadata, f"{exp.name}: {args.conditions}, {args.disturbance}"))

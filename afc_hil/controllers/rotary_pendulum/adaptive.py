@@ -12,6 +12,7 @@ import math
 from collections.abc import Sequence
 
 from afc_hil.fuzzy import TriangularPartition, normalized_basis
+from ..base import ConfigError
 
 Matrix = list[list[float]]
 
@@ -99,7 +100,7 @@ def require(prefix: str, name: str, value: float, positive: bool) -> None:
     ``positive``) for a value that is not, or is a bool."""
     ok = not isinstance(value, bool) and math.isfinite(value) and (value > 0 if positive else value >= 0)
     if not ok:
-        raise ValueError(f"{prefix} {name} must be a finite number {'>' if positive else '>='} 0, got {value!r}")
+        raise ConfigError(f"{prefix} {name} must be a finite number {'>' if positive else '>='} 0, got {value!r}")
 
 
 def require_four(prefix: str, name: str, values: tuple[float, ...]) -> None:
@@ -107,4 +108,4 @@ def require_four(prefix: str, name: str, values: tuple[float, ...]) -> None:
     four finite numbers >= 0 (not bools)."""
     ok = len(values) == 4 and all(not isinstance(h, bool) and math.isfinite(h) and h >= 0 for h in values)
     if not ok:
-        raise ValueError(f"{prefix} {name} must be 4 finite numbers >= 0, got {values!r}")
+        raise ConfigError(f"{prefix} {name} must be 4 finite numbers >= 0, got {values!r}")

@@ -26,7 +26,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from ..base import register_controller
+from ..base import ConfigError, register_controller
 from .fl import FlPoles, fl_law
 from .prior import PendulumPrior
 from .supervisor import PendulumController, State, SupervisorParams
@@ -55,11 +55,11 @@ class AflParams:
     def __post_init__(self) -> None:
         poles = FlPoles.from_params(self.poles, "afl")
         if not (math.isfinite(self.gamma) and self.gamma >= 0):
-            raise ValueError(f"afl gamma must be a finite number >= 0, got {self.gamma!r}")
+            raise ConfigError(f"afl gamma must be a finite number >= 0, got {self.gamma!r}")
         if not (0 < self.gamma1 < poles.alpha1):
-            raise ValueError(f"afl gamma1 must be in (0, alpha1 = {poles.alpha1}) for SPR, got {self.gamma1!r}")
+            raise ConfigError(f"afl gamma1 must be in (0, alpha1 = {poles.alpha1}) for SPR, got {self.gamma1!r}")
         if not (0 < self.beta0_fraction < 1 < self.beta1_fraction):
-            raise ValueError("afl needs 0 < beta0_fraction < 1 < beta1_fraction, got "
+            raise ConfigError("afl needs 0 < beta0_fraction < 1 < beta1_fraction, got "
                              f"{self.beta0_fraction!r}, {self.beta1_fraction!r}")
 
 

@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
-from ..base import register_controller
+from ..base import ConfigError, register_controller
 from ..scalar import sgn
 from .adaptive import (
     PendulumBasis,
@@ -77,7 +77,7 @@ class DafcParams:
         for name in ("d_u", "sigma", "f_alpha_offset"):
             require("dafc", name, getattr(self, name), positive=False)
         if not 0 < self.beta0_fraction < 1:
-            raise ValueError(f"dafc beta0_fraction must be in (0, 1), got {self.beta0_fraction!r}")
+            raise ConfigError(f"dafc beta0_fraction must be in (0, 1), got {self.beta0_fraction!r}")
 
 
 @dataclass(frozen=True)

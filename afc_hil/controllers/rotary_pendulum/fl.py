@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from ..base import register_controller
+from ..base import ConfigError, register_controller
 from .prior import PendulumPrior
 from .supervisor import PendulumController, State, SupervisorParams
 
@@ -32,14 +32,14 @@ class FlPoles:
         for name in ("p1", "p2"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value < 0):
-                raise ValueError(f"feedback-linearization pole {name} must be a finite number < 0, got {value!r}")
+                raise ConfigError(f"feedback-linearization pole {name} must be a finite number < 0, got {value!r}")
 
     @classmethod
     def from_params(cls, poles: tuple[float, ...], where: str) -> "FlPoles":
         """The poles of a ``poles`` parameter of controller ``where`` (``"fl"``, ``"afl"``, ...),
         which must hold two numbers."""
         if len(poles) != 2:
-            raise ValueError(f"{where} poles must be two numbers, got {poles!r}")
+            raise ConfigError(f"{where} poles must be two numbers, got {poles!r}")
         return cls(*poles)
 
     @property

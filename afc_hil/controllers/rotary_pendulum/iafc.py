@@ -35,7 +35,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
-from ..base import register_controller
+from ..base import ConfigError, register_controller
 from ..scalar import sgn
 from .adaptive import (
     PendulumBasis,
@@ -92,7 +92,7 @@ class IafcParams:
         for name in ("w_alpha", "w_beta", "eta_alpha", "eta_beta", "f_alpha_offset", "beta_other_fraction"):
             require("iafc", name, getattr(self, name), positive=False)
         if not (0 < self.beta0_fraction < 1 < self.beta1_fraction):
-            raise ValueError("iafc needs 0 < beta0_fraction < 1 < beta1_fraction, got "
+            raise ConfigError("iafc needs 0 < beta0_fraction < 1 < beta1_fraction, got "
                              f"{self.beta0_fraction!r}, {self.beta1_fraction!r}")
         require_four("iafc", "alpha_half_width", self.alpha_half_width)
 

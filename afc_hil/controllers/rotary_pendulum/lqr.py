@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import solve_continuous_are
 
-from ..base import register_controller
+from ..base import ConfigError, register_controller
 from .prior import PendulumPrior
 from .supervisor import PendulumController, State, SupervisorParams
 
@@ -32,9 +32,9 @@ def lqr_design(prior: PendulumPrior, q_diag: tuple[float, ...], r: float) -> tup
         If Q is not 4 non-negative numbers or R is not > 0.
     """
     if len(q_diag) != 4 or not all(math.isfinite(q) and q >= 0 for q in q_diag):
-        raise ValueError(f"lqr q_diag must be 4 finite numbers >= 0, got {q_diag!r}")
+        raise ConfigError(f"lqr q_diag must be 4 finite numbers >= 0, got {q_diag!r}")
     if not (math.isfinite(r) and r > 0):
-        raise ValueError(f"lqr r must be a finite number > 0, got {r!r}")
+        raise ConfigError(f"lqr r must be a finite number > 0, got {r!r}")
     A, B = prior.linear_model()
     P = solve_continuous_are(A, B, np.diag(q_diag), np.array([[r]]))
     K = (B.T @ P / r).ravel()

@@ -18,6 +18,7 @@ import math
 from dataclasses import dataclass, fields
 
 import numpy as np
+from ..base import ConfigError
 
 
 @dataclass(frozen=True)
@@ -51,13 +52,13 @@ class PendulumPrior:
         for f in fields(self):
             value = getattr(self, f.name)
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-                raise ValueError(f"prior constant {f.name} must be a finite number, got {value!r}")
+                raise ConfigError(f"prior constant {f.name} must be a finite number, got {value!r}")
         for name in ("a2", "a4", "b1", "b2"):
             if getattr(self, name) <= 0:
-                raise ValueError(f"prior constant {name} must be > 0, got {getattr(self, name)!r}")
+                raise ConfigError(f"prior constant {name} must be > 0, got {getattr(self, name)!r}")
         for name in ("a1", "a3"):
             if getattr(self, name) < 0:
-                raise ValueError(f"prior constant {name} must be >= 0, got {getattr(self, name)!r}")
+                raise ConfigError(f"prior constant {name} must be >= 0, got {getattr(self, name)!r}")
 
     @classmethod
     def from_physical(cls, m_p: float, l_p: float, J: float, C: float, K: float, tau: float,
@@ -68,7 +69,7 @@ class PendulumPrior:
         b2 = K_m/tau.
         """
         if not (J > 0 and tau > 0):
-            raise ValueError(f"J and tau must be > 0, got J={J!r}, tau={tau!r}")
+            raise ConfigError(f"J and tau must be > 0, got J={J!r}, tau={tau!r}")
         return cls(a1=C / J, a2=m_p * g * l_p / J, a3=K / (J * tau), a4=K * K_m / (J * tau),
                    b1=1.0 / tau, b2=K_m / tau)
 

@@ -15,7 +15,7 @@ from abc import abstractmethod
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 
-from ..base import Controller, Reference
+from ..base import ConfigError, Controller, Reference
 from .measurement import PendulumStateEstimator
 from .prior import PendulumPrior
 from .swing_up import SwingUpParams, swing_up_voltage
@@ -43,7 +43,7 @@ class SupervisorParams:
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.theta_sw_rad) and 0.0 < self.theta_sw_rad < math.pi / 2):
-            raise ValueError(f"supervisor.theta_sw_rad must be in (0, pi/2) rad, got {self.theta_sw_rad!r}")
+            raise ConfigError(f"supervisor.theta_sw_rad must be in (0, pi/2) rad, got {self.theta_sw_rad!r}")
 
 
 class PendulumController(Controller):

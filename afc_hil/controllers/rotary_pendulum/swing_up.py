@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from afc_hil.registry import Registry
 
 from .prior import PendulumPrior
+from ..base import ConfigError
 
 SwingUpLaw = Callable[["SwingUpParams", PendulumPrior, tuple[float, float, float, float]], float]
 
@@ -60,13 +61,13 @@ class SwingUpParams:
 
     def __post_init__(self) -> None:
         if self.law not in SWING_UP_LAWS:
-            raise ValueError(f"swing_up.law {self.law!r} is unknown (known: {', '.join(SWING_UP_LAWS)})")
+            raise ConfigError(f"swing_up.law {self.law!r} is unknown (known: {', '.join(SWING_UP_LAWS)})")
         for name in ("k_s", "gamma_rad", "k_energy", "u_max_v"):
             value = getattr(self, name)
             if not (math.isfinite(value) and value > 0):
-                raise ValueError(f"swing_up.{name} must be a finite number > 0, got {value!r}")
+                raise ConfigError(f"swing_up.{name} must be a finite number > 0, got {value!r}")
         if not math.isfinite(self.energy_ref):
-            raise ValueError(f"swing_up.energy_ref must be finite, got {self.energy_ref!r}")
+            raise ConfigError(f"swing_up.energy_ref must be finite, got {self.energy_ref!r}")
 
 
 def swing_up_voltage(params: SwingUpParams, prior: PendulumPrior, x: tuple[float, float, float, float]) -> float:
