@@ -381,12 +381,13 @@ def _toggle(names: tuple[str, ...], name: str, on: bool) -> tuple[str, ...]:
 
 
 def _logging(table: Mapping[str, Any]) -> dict[str, Any]:
-    check_keys(table, "[logging]", ("out_dir", "chunk_size"))
-    out = {"out_dir": get_str(table, "out_dir", "[logging]")}
-    chunk = get_int(table, "chunk_size", "[logging]")
-    if chunk is not None:
-        out["chunk_size"] = chunk
-    return out
+    """``[logging]``: ``out_dir``, the folder ``afc-hil run`` writes its run folders into when
+    no ``--out`` is given (``<out_dir>/<conditions>-<disturbance>``; None: ``runs/<name>-...``)."""
+    check_keys(table, "[logging]", ("out_dir",))
+    out_dir = get_str(table, "out_dir", "[logging]")
+    if out_dir is not None and not out_dir.strip():
+        raise SchemaError("[logging] out_dir must not be empty")
+    return {"out_dir": out_dir}
 
 
 def _panels(data: Mapping[str, Any], pc: PlantConditions) -> tuple[Panel, ...]:
