@@ -7,6 +7,10 @@ and writes ``report.md`` and ``report.html`` (the same content, :mod:`afc_hil.re
 with the figures under ``figures/`` and every run's metrics in ``metrics.json``. The sections
 are :mod:`afc_hil.reproduction.sections` and :mod:`afc_hil.reproduction.why`; docs/review.md
 describes the report.
+
+Every file is written under a temporary name and renamed into place
+(:mod:`afc_hil.sessions.atomic`): a report interrupted by Ctrl-C leaves the files of the
+previous report, or the new ones, never a half-written one, and no temporary file.
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 from afc_hil import __version__
+from afc_hil.sessions.atomic import atomic_write_text, remove_partials, staging_folder
 
 from afc_hil.reproduction.claims import evaluate_all
 from afc_hil.review.metrics import metrics_for_json
@@ -33,7 +38,7 @@ EXPERIMENTS_DIR = Path(__file__).resolve().parents[2] / "experiments"
 
 
 def _metrics_file(results: Sequence[JobResult], out_dir: Path) -> None:
-    (out_dir / "metrics.json").write_text(json.dumps(
+    atomic_write_text(out_dir / "metrics.json", json.dumps(
         [{"run": str(run_key(r)), "overrides": dict(r.job.disturbance_params), "seed": r.job.seed,
           "replicate": r.job.replicate, "error": r.error, "metrics": metrics_for_json(r.metrics)}
          for r in results], indent=1))
@@ -59,7 +64,9 @@ def write_report(results: Sequence[JobResult], out_dir: Path, elapsed_s: float) 
     plant_sections(doc, results, out_dir)
     errors_section(doc, results)
     _metrics_file(results, out_dir)
-    return doc.write(out_dir)
+    with staging_folder(out_dir) as stage:
+        md, page = doc.write(stage)
+    return out_dir / md.name, out_dir / page.name
 
 
 def reproduce(out_dir: Path, progress: Callable[[int, int], None] | None = None,
@@ -76,8 +83,12 @@ def reproduce(out_dir: Path, progress: Callable[[int, int], None] | None = None,
     out_dir.mkdir(parents=True, exist_ok=True)
     start = time.monotonic()
     jobs = plan(files, out_dir)
-    results = run_jobs(jobs + without_duplicates(finding_jobs(files), jobs), progress, workers)
-    return write_report(results, out_dir, time.monotonic() - start)
+    try:
+        results = run_jobs(jobs + without_duplicates(finding_jobs(files), jobs), progress, workers)
+        return write_report(results, out_dir, time.monotonic() - start)
+    finally:  # what a killed worker could not remove itself (each file is otherwise whole or absent)
+        for folder in (out_dir, out_dir / "figures"):
+            remove_partials(folder)
 
 
 __all__ = ["EXPERIMENTS_DIR", "FINDINGS", "SWEEPS", "failed_checks", "plan", "reproduce", "rig_volts_per_base_rate",

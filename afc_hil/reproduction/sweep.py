@@ -5,6 +5,12 @@ parameters, disturbance-strength overrides, the seed); :func:`replicate_seeds` g
 seeds (the file's and two derived from it); :func:`run_jobs` runs jobs over a process pool
 (the machine's cores) and returns each one's metrics, or the error that stopped it, so one
 failing run never hides the others.
+
+The workers come from a fork server (:func:`afc_hil.sessions.processes.pool_context`: the
+parent, which runs rich's refresh thread, is never forked) and ignore Ctrl-C: the parent
+decides. On Ctrl-C (or any exception in the parent) :func:`run_jobs` terminates the workers
+(SIGTERM; a worker exits at once, removing the figure it was writing, since figures are
+written under a temporary name and renamed) and re-raises; no worker outlives it.
 """
 
 from __future__ import annotations
@@ -12,8 +18,10 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import signal
+import threading
 from collections.abc import Callable, Iterable, Mapping
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
@@ -21,6 +29,8 @@ from types import MappingProxyType
 from afc_hil.loop.seeds import check_seed, derived_seed
 from afc_hil.reproduction.data_files import (PROJECT_CLAIMS_DIR, ClaimsData, Entry, check_keys, frozen,
                                              get_typed, read_claims_data)
+from afc_hil.sessions.atomic import atomic_path
+from afc_hil.sessions.processes import pool_context
 
 
 @dataclass(frozen=True)
@@ -244,7 +254,8 @@ def run_job(job: Job) -> JobResult:
         metrics = compute_metrics(data)
         if job.figure is not None:
             job.figure.parent.mkdir(parents=True, exist_ok=True)
-            session_figure(data, job.figure)
+            with atomic_path(job.figure) as temporary:
+                session_figure(data, temporary)
         units = MetricUnits.of(data.metadata)
         return JobResult(job, exp.controller_id, exp.plant, exp.paper_figure, metrics,
                          units={name: units.unit(name) for name in metrics})
@@ -256,14 +267,52 @@ def run_jobs(jobs: list[Job], progress: Callable[[int, int], None] | None = None
              workers: int | None = None) -> list[JobResult]:
     """Run ``jobs`` over ``workers`` processes (default: the CPU count); results in job order.
 
-    ``progress(done, total)`` is called after each finished job.
+    ``progress(done, total)`` is called after each finished job. On KeyboardInterrupt (or any
+    other exception here) the workers are terminated before it propagates.
     """
-    workers = workers or os.cpu_count() or 1
+    if not jobs:
+        return []
+    workers = min(workers or os.cpu_count() or 1, len(jobs))
     results: dict[int, JobResult] = {}
-    with ProcessPoolExecutor(max_workers=workers) as pool:
-        futures = {pool.submit(run_job, job): i for i, job in enumerate(jobs)}
-        for future in as_completed(futures):
-            results[futures[future]] = future.result()
+    pool = pool_context().Pool(workers, initializer=_worker_signals)
+    try:
+        for i, result in pool.imap_unordered(_run_indexed, enumerate(jobs)):
+            results[i] = result
             if progress is not None:
                 progress(len(results), len(jobs))
+        pool.close()
+    except BaseException:
+        with _second_ctrl_c_ignored():  # a second press must not cut the terminate short
+            pool.terminate()
+            pool.join()
+        raise
+    pool.join()
     return [results[i] for i in range(len(jobs))]
+
+
+@contextmanager
+def _second_ctrl_c_ignored():
+    """Ignore SIGINT inside the block (main thread only; elsewhere nothing changes)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _run_indexed(indexed: tuple[int, Job]) -> tuple[int, JobResult]:
+    return indexed[0], run_job(indexed[1])
+
+
+def _worker_signals() -> None:
+    """A worker ignores Ctrl-C (the parent decides) and exits on SIGTERM through SystemExit,
+    so its ``finally`` blocks remove a half-written file."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _exit_on_sigterm)
+
+
+def _exit_on_sigterm(signum: int, frame) -> None:
+    raise SystemExit(128 + signum)
