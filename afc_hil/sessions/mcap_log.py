@@ -130,7 +130,9 @@ class McapSessionWriter:
             temporary.touch(exist_ok=False)  # the folder is writable: say so now, not at finish()
         except OSError as exc:
             raise SessionFileError(f"cannot create session file {self.path}: {exc.strerror}") from None
-        plan = SessionPlan(self.path, temporary, _chunk_bytes(codecs, metadata, self.chunk_seconds), self.compression,
+        # absolute paths: the writer runs in the writer server's working folder, not the caller's
+        plan = SessionPlan(self.path.absolute(), temporary.absolute(), _chunk_bytes(codecs, metadata, self.chunk_seconds),
+                           self.compression,
                            f"afc-hil {__version__}", METADATA_RECORD, dict(metadata),
                            {name: tuple(f) for name, f in fields.items()})
         self.batch_ticks = _batch_ticks(metadata, self.chunk_seconds)

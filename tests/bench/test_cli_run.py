@@ -50,9 +50,14 @@ def test_default_folder_and_bad_choices(tmp_path, monkeypatch, capsys):
     code = main(["run", str(EXPERIMENTS / "p97_tank_fl.toml"), "--conditions", "ideal", "--disturbance", "pump",
                  "--duration", "20", "--backend", "python"])
     assert code == 0
-    out = tmp_path / "runs" / "p97_tank_fl-ideal-pump"
-    assert {p.name for p in out.iterdir()} >= {"session.mcap", "metrics.json", "figure.png"}
+    out = tmp_path / "runs" / "p97_tank_fl" / "ideal-pump"  # the file's [logging] out_dir = "runs/p97_tank_fl"
+    assert {p.name for p in out.iterdir()} == {"session.mcap", "metrics.json", "figure.png"}
     assert read_session_status(out / "session.mcap")[1].ticks == 80  # 20 s at 0.25 s
+    text = (EXPERIMENTS / "p97_tank_fl.toml").read_text()
+    assert '[logging]\nout_dir = "runs/p97_tank_fl"\n' in text
+    (tmp_path / "no_logging.toml").write_text(text.replace('[logging]\nout_dir = "runs/p97_tank_fl"\n', ""))
+    assert main(["run", str(tmp_path / "no_logging.toml"), "--duration", "1", "--backend", "python"]) == 0
+    assert (tmp_path / "runs" / "p97_tank_fl-implementation-nominal" / "session.mcap").is_file()
     capsys.readouterr()
     assert main(["run", str(EXPERIMENTS / "p97_rip_lqr.toml"), "--conditions", "ideal", "--disturbance", "bolts",
                  "--duration", "1", "--out", str(tmp_path / "x")]) == 2
