@@ -9,6 +9,7 @@ from . import converters, encoder, noise, nonlinear, photodiode, timing  # noqa:
 from .base import (
     INSTRUMENTS,
     Chain,
+    DigitalInstrument,
     Instrument,
     InstrumentError,
     NormalStream,
@@ -22,6 +23,7 @@ from .base import (
 __all__ = [
     "INSTRUMENTS",
     "Chain",
+    "DigitalInstrument",
     "Instrument",
     "InstrumentError",
     "NormalStream",

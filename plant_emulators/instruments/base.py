@@ -9,6 +9,11 @@ controller and the physics (the actuator path). It is a small class with two met
 * ``__call__(value, t) -> value``: one sample at experiment time ``t`` (s), called once per
   controller tick, in tick order.
 
+A digital instrument (:class:`DigitalInstrument`: encoder, photodiode array, ADC, DAC) is also
+cut where the bus goes: ``read(value, t) -> int`` (the raw code, with all the state and noise)
+and ``convert(raw) -> float`` (configuration and :meth:`Instrument.calibration` only), with
+``__call__`` = ``convert(read(...))``; :mod:`.split` cuts a chain there.
+
 A new instrument is added in one place::
 
     @register_instrument("encoder")
@@ -73,12 +78,43 @@ class Instrument:
     def __call__(self, value: float, t: float) -> float:
         raise NotImplementedError
 
+    def calibration(self) -> tuple[float, ...]:
+        """What :meth:`convert` needs that the rig learns at power-on (plain floats; none here)."""
+        return ()
+
+    def calibrate(self, values: Sequence[float]) -> None:
+        """Take the rig's :meth:`calibration` on the controller's copy of this instrument."""
+        self._require(not tuple(values), f"takes no calibration, got {tuple(values)!r}")
+
     def _fail(self, what: str) -> typing.NoReturn:
         raise InstrumentError(f"instrument {self.kind!r}: {what}")
 
     def _require(self, ok: bool, what: str) -> None:
         if not ok:
             self._fail(what)
+
+
+class DigitalInstrument(Instrument):
+    """An instrument whose output is a code: encoder counts, a diode index, an ADC or DAC code.
+
+    It is cut in two where a lab's interface card would hand its output over:
+
+    * ``read(value, t) -> int``: the raw code at this sample (all the state, noise and
+      randomness live here: the rig's side of the bus);
+    * ``convert(raw) -> float``: the code's physical value, from the configuration and the
+      :meth:`calibration` alone (the controller's side);
+
+    and ``instrument(value, t)`` is ``convert(read(value, t))``, the same numbers bit for bit.
+    """
+
+    def read(self, value: float, t: float) -> int:
+        raise NotImplementedError
+
+    def convert(self, raw: int) -> float:
+        raise NotImplementedError
+
+    def __call__(self, value: float, t: float) -> float:
+        return self.convert(self.read(value, t))
 
 
 def instrument_rng(seed: int, path: str) -> np.random.Generator:

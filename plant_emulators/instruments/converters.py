@@ -1,11 +1,17 @@
-"""Analogue-to-digital and digital-to-analogue converters: quantization, range and noise."""
+"""Analogue-to-digital and digital-to-analogue converters: quantization, range and noise.
+
+Both are digital instruments (:class:`~.base.DigitalInstrument`): ``read`` gives the code c,
+``convert`` its value lo + c·q. The ADC reads on the rig and converts on the controller; the
+DAC, first in an actuator chain, reads (the command's code) on the controller and converts
+(the volts) on the rig.
+"""
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
 
-from .base import Instrument, NormalStream, register_instrument
+from .base import DigitalInstrument, NormalStream, register_instrument
 
 
 def quantize(value: float, lo: float, hi: float, bits: int) -> float:
@@ -13,16 +19,37 @@ def quantize(value: float, lo: float, hi: float, bits: int) -> float:
 
     Values outside [lo, hi] read as the end codes (the converter saturates).
     """
+    return code_value(quantize_code(value, lo, hi, bits), lo, hi, bits)
+
+
+def quantize_code(value: float, lo: float, hi: float, bits: int) -> int:
+    """The code c = clip(floor((x − lo)/q + 1/2), 0, 2**bits − 1), q = (hi − lo)/(2**bits − 1)."""
     q = (hi - lo) / ((1 << bits) - 1)
-    code = min(max(math.floor((value - lo) / q + 0.5), 0), (1 << bits) - 1)
-    return lo + code * q
+    return min(max(math.floor((value - lo) / q + 0.5), 0), (1 << bits) - 1)
+
+
+def _code(converter: "_Converter", value: float, t: float) -> int:
+    """:func:`quantize_code` on the converter's range; InstrumentError for a NaN or infinite input."""
+    try:
+        return quantize_code(value, converter.lo, converter.hi, converter.bits)
+    except (ValueError, OverflowError):
+        converter._fail(f"input is {value!r} at t = {t} s")
+
+
+def code_value(code: int, lo: float, hi: float, bits: int) -> float:
+    """The level of code c: lo + c·q, q = (hi − lo)/(2**bits − 1)."""
+    return lo + code * ((hi - lo) / ((1 << bits) - 1))
 
 
 @dataclass
-class _Converter(Instrument):
+class _Converter(DigitalInstrument):
     bits: int = 12
     lo: float = 0.0
     hi: float = 10.0
+
+    def convert(self, raw: int) -> float:
+        """Code -> lo + c·q (signal units)."""
+        return code_value(raw, self.lo, self.hi, self.bits)
 
     def check(self) -> None:
         self._require(1 <= self.bits <= 32, f"bits must be in 1..32, got {self.bits}")
@@ -58,10 +85,11 @@ class Adc(_Converter):
     def reset(self, rng) -> None:
         self._normal = NormalStream(rng)
 
-    def __call__(self, value: float, t: float) -> float:
+    def read(self, value: float, t: float) -> int:
+        """The code of x + σn (the rig's side)."""
         if self.noise_sigma:
             value = value + self.noise_sigma * self._normal()
-        return quantize(value, self.lo, self.hi, self.bits)
+        return _code(self, value, t)
 
 
 @register_instrument("dac")
@@ -73,5 +101,6 @@ class Dac(_Converter):
     lo: float = -10.0
     hi: float = 10.0
 
-    def __call__(self, value: float, t: float) -> float:
-        return quantize(value, self.lo, self.hi, self.bits)
+    def read(self, value: float, t: float) -> int:
+        """The command's code (the controller's side when the DAC opens the actuator chain)."""
+        return _code(self, value, t)

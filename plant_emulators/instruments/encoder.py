@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .base import Instrument, register_instrument
+from .base import DigitalInstrument, register_instrument
 
 #: The ``initial_phase`` value that draws φ ~ U[0, 1) from the instrument's stream at reset.
 RANDOM_PHASE = "random"
@@ -13,7 +13,7 @@ RANDOM_PHASE = "random"
 
 @register_instrument("encoder")
 @dataclass
-class OpticalEncoder(Instrument):
+class OpticalEncoder(DigitalInstrument):
     """An incremental encoder read by a quadrature counter that starts at zero at power-on.
 
     The reading is
@@ -66,9 +66,26 @@ class OpticalEncoder(Instrument):
         """φ of the current run (the fixed value, or the one drawn at the last reset)."""
         return self._phase
 
-    def __call__(self, value: float, t: float) -> float:
+    def read(self, value: float, t: float) -> int:
+        """The counter: floor((θ − θ(0))/Δ + φ), an int (the rig's side)."""
         if self._origin is None:
             self._origin = value
             self._zero = value if self.start_reading is None else self.start_reading
-        count = math.floor((value - self._origin) / self._step + self._phase)
-        return self._zero + count * self._step
+        try:
+            return math.floor((value - self._origin) / self._step + self._phase)
+        except (ValueError, OverflowError):
+            self._fail(f"angle is {value!r} at t = {t} s")
+
+    def convert(self, raw: int) -> float:
+        """y0 + Δ·count (the controller's side; y0 from :meth:`calibration`)."""
+        return self._zero + raw * self._step
+
+    def calibration(self) -> tuple[float, ...]:
+        """(y0,): the reading the lab assigns to power-on, known to the rig after its first sample."""
+        return (float(self._zero),)
+
+    def calibrate(self, values) -> None:
+        """Take y0 from the rig's :meth:`calibration` (the controller's copy)."""
+        values = tuple(values)
+        self._require(len(values) == 1, f"calibration is (start reading,), got {values!r}")
+        self._zero = values[0]

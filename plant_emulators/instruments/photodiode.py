@@ -6,12 +6,12 @@ import math
 from dataclasses import dataclass
 
 from ..models.ball_beam import DIODE_PITCH_M
-from .base import Instrument, UniformStream, register_instrument
+from .base import DigitalInstrument, UniformStream, register_instrument
 
 
 @register_instrument("photodiode_array")
 @dataclass
-class PhotodiodeArray(Instrument):
+class PhotodiodeArray(DigitalInstrument):
     """Index of the diode the ball shadows, with occasional spikes (Fig. 14(b) of [P97]).
 
     The reading is ``i = clip(floor(r / s + 1/2), 0, n − 1)`` (models.md C.2, sensor model:
@@ -54,7 +54,8 @@ class PhotodiodeArray(Instrument):
         self._spike = 0
         self._spike_until = -math.inf
 
-    def __call__(self, value: float, t: float) -> float:
+    def read(self, value: float, t: float) -> int:
+        """The diode index, an int (the rig's side)."""
         if not math.isfinite(value):
             self._fail(f"ball position is {value!r} at t = {t} s")
         top = self.n_diodes - 1
@@ -62,7 +63,11 @@ class PhotodiodeArray(Instrument):
         if self.spike_rate_hz > 0:
             self._update_spike(t)
             index = min(max(index + self._spike, 0), top)
-        return float(index)
+        return index
+
+    def convert(self, raw: int) -> float:
+        """The index is the value (diode units), as a float."""
+        return float(raw)
 
     def _update_spike(self, t: float) -> None:
         if self._spike and t >= self._spike_until:
