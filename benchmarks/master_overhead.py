@@ -1,7 +1,19 @@
 """Time the co-simulation master: 10 s of the pendulum's implementation (1000 ticks), FMU back
-end, recorded to memory. Prints JSON: the loop's time, the plant's share, the controller's
-(``update`` and ``diagnostics``), and the master's own per-tick overhead (the rest, including
-the instruments, the reference and the recorder; each timed call adds ~0.3 us of its own).
+end, recorded to memory. Prints JSON.
+
+``best`` is the fastest untimed run (``loop_s``, the reset before tick 0 included). ``stages``
+is one run with every stage timed (each timed call adds ~0.3 us of its own), per tick in us:
+
+* ``plant_step``, ``plant_outputs``: the back end;
+* ``controller_update``, ``controller_diagnostics``: the control law;
+* ``rig_measure_own``: the rig's side around ``plant.outputs()`` (events, the sensor chains up to
+  their raw readings); ``rig_apply``: the actuator chain; ``rig_step_own``: around ``plant.step``;
+* ``controller_side_own``: the controller's side around the law (conversions, reference,
+  diagnostics row, command);
+* ``rows_and_record``: the rows merged from both sides and handed to the recorder;
+* ``driver``: the rest of the tick loop (the direct call joining the two sides);
+* ``master_us_per_tick`` (the rest besides plant and controller, as before the split): the sum
+  of the bench's own stages.
 
     .venv/bin/python benchmarks/master_overhead.py [--backend fmu2] [--repeat 5]
 """
@@ -14,19 +26,22 @@ import time
 from pathlib import Path
 
 from afc_hil.experiment.loading import load_experiment
-from afc_hil.loop.master import run_loop
 from afc_hil.experiment.runner import _loop, _make_plant, make_controller  # the runner's own wiring
+from afc_hil.loop import master
+from afc_hil.loop.controller_side import ControllerSide
+from afc_hil.loop.master import run_loop
+from afc_hil.loop.rig import RigSide
 from afc_hil.sessions.data import Recorder
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 class Timed:
-    """Wraps an object's method and adds up the time spent in it."""
+    """Wraps ``owner.name`` (an instance's or a class's attribute) and adds up the time spent in it."""
 
-    def __init__(self, obj, name: str) -> None:
-        self.total = 0.0
-        inner = getattr(obj, name)
+    def __init__(self, owner, name: str) -> None:
+        self.total, self.owner, self.name = 0.0, owner, name
+        self.inner = inner = getattr(owner, name)
 
         def timed(*args, **kwargs):
             t0 = time.perf_counter()
@@ -35,25 +50,78 @@ class Timed:
             finally:
                 self.total += time.perf_counter() - t0
 
-        setattr(obj, name, timed)
+        setattr(owner, name, timed)
+
+    def restore(self) -> None:
+        setattr(self.owner, self.name, self.inner)
 
 
-def measure(backend: str, file: str, conditions: str) -> dict:
+def _build(backend: str, file: str, conditions: str):
     exp = load_experiment(ROOT / "experiments" / file)
     cond, dist = exp.condition(conditions), exp.disturbance("nominal", conditions)
     plant, _ = _make_plant(exp, backend)
-    controller = make_controller(exp, conditions)
-    loop = _loop(exp, cond, dist, plant, controller, exp.duration, exp.seed)
-    step, outputs, ctrl = Timed(plant, "step"), Timed(plant, "outputs"), Timed(controller, "update")
-    diag = Timed(controller, "diagnostics")
+    return plant, _loop(exp, cond, dist, plant, make_controller(exp, conditions), exp.duration, exp.seed)
+
+
+def untimed(backend: str, file: str, conditions: str) -> float:
+    plant, loop = _build(backend, file, conditions)
     t0 = time.perf_counter()
     run_loop(loop, [Recorder()], {})
     total = time.perf_counter() - t0
     plant.close()
-    master = total - step.total - outputs.total - ctrl.total - diag.total
-    return {"loop_s": total, "plant_s": step.total + outputs.total, "controller_s": ctrl.total,
-            "controller_diagnostics_s": diag.total, "master_s": master, "ticks": loop.n_ticks,
-            "master_us_per_tick": 1e6 * master / loop.n_ticks}
+    return total
+
+
+def stages(backend: str, file: str, conditions: str) -> dict:
+    plant, loop = _build(backend, file, conditions)
+    n = loop.n_ticks
+    timers = {
+        "plant_step": Timed(plant, "step"), "plant_outputs": Timed(plant, "outputs"),
+        "controller_update": Timed(loop.controller, "update"),
+        "controller_diagnostics": Timed(loop.controller, "diagnostics"),
+        "reset": Timed(master, "_reset"),
+        "rig_measure": Timed(RigSide, "measure"), "rig_apply": Timed(RigSide, "apply"),
+        "rig_step": Timed(RigSide, "step"), "controller_side": Timed(ControllerSide, "control"),
+    }
+    recorder = Recorder()
+    record = Timed(recorder, "record_rows")
+    merges: list[Timed] = []
+    real_merger = master.row_merger
+
+    def timed_merger(*args):  # the tick's row merge, timed like the rest
+        holder = type("Merge", (), {})()
+        holder.merge = real_merger(*args)
+        merges.append(Timed(holder, "merge"))
+        return holder.merge
+
+    master.row_merger = timed_merger
+    try:
+        t0 = time.perf_counter()
+        run_loop(loop, [recorder], {})
+        total = time.perf_counter() - t0
+    finally:
+        master.row_merger = real_merger
+        for timer in timers.values():
+            timer.restore()
+    plant.close()
+    s = {name: timer.total for name, timer in timers.items()}
+    s["rows_and_record"] = merges[0].total + record.total
+    own = {
+        "rig_measure_own": s["rig_measure"] - s["plant_outputs"],
+        "rig_apply": s["rig_apply"],
+        "rig_step_own": s["rig_step"] - s["plant_step"],
+        "controller_side_own": s["controller_side"] - s["controller_update"] - s["controller_diagnostics"],
+        "rows_and_record": s["rows_and_record"],
+    }
+    ticks = total - s["reset"]
+    driver = ticks - s["rig_measure"] - s["rig_apply"] - s["rig_step"] - s["controller_side"] - s["rows_and_record"]
+    per_tick = {k: 1e6 * v / n for k, v in {
+        "plant_step": s["plant_step"], "plant_outputs": s["plant_outputs"],
+        "controller_update": s["controller_update"], "controller_diagnostics": s["controller_diagnostics"],
+        **own, "driver": driver}.items()}
+    master_us = sum(per_tick[k] for k in (*own, "driver"))
+    return {"loop_s_timed": total, "reset_s": s["reset"], "ticks": n, "us_per_tick": per_tick,
+            "master_us_per_tick": master_us}
 
 
 def main() -> None:
@@ -63,11 +131,12 @@ def main() -> None:
     p.add_argument("--conditions", default="implementation")
     p.add_argument("--repeat", type=int, default=5)
     args = p.parse_args()
-    runs = [measure(args.backend, args.file, args.conditions) for _ in range(args.repeat)]
-    best = min(runs, key=lambda r: r["loop_s"])
+    runs = [untimed(args.backend, args.file, args.conditions) for _ in range(args.repeat)]
+    timed = min((stages(args.backend, args.file, args.conditions) for _ in range(args.repeat)),
+                key=lambda r: r["loop_s_timed"])
     print(json.dumps({"benchmark": "master_overhead", "backend": args.backend, "file": args.file,
-                      "conditions": args.conditions, "best": best,
-                      "loop_s_all": [r["loop_s"] for r in runs]}, indent=2))
+                      "conditions": args.conditions, "best": {"loop_s": min(runs)}, "loop_s_all": runs,
+                      "stages": timed}, indent=2))
 
 
 if __name__ == "__main__":

@@ -2,122 +2,54 @@
 the plant stepped by exactly that period between ticks, instruments in the sensor and
 actuator paths, observers that only watch, scenario events the only thing that changes values.
 
-One tick k (t = k·dt, the tick index is the clock, never a running float sum):
+The tick is cut where a lab's bus would be, into two objects that exchange plain values only
+(:mod:`afc_hil.loop.messages`), so either can run in another process:
 
-1. apply the scenario events due at k;
-2. read the plant's true outputs y;
-3. each sensor: its output through its instrument chain;
-4. the reference (value, rate, accel) at t;
-5. u = controller.update(k, t, sensors, reference);
-6. u_applied = the actuator chain applied to u;
-7. record one message per channel to every observer;
-8. plant.step(u_applied, dt).
+* :class:`~afc_hil.loop.rig.RigSide`: scenario events, the plant, the sensors' instruments up
+  to their raw readings (the output of each chain's last digital stage: encoder counts,
+  photodiode index, ADC code; a float for a chain with none), the actuator's instruments;
+* :class:`~afc_hil.loop.controller_side.ControllerSide`: each reading converted by its
+  instrument's own conversion, the reference, the controller, the raw command (u, or the DAC
+  code when the actuator chain opens with a DAC).
+
+One tick k (t = k·dt, the tick index is the clock, never a running float sum)::
+
+    rig         1. apply the scenario events due at k
+                2. y = plant.outputs()
+                3. readings = each sensor's chain up to its raw reading     -> Measurement(k, readings)
+                   (tick 0: with the calibration, e.g. the encoder's y0)
+    controller  4. values = each reading converted (then any float stage after the converter)
+                5. the reference (value, rate, accel) at t
+                6. u = controller.update(k, t, values, reference); diagnostics
+                7. command = u, or the DAC's code of u                       -> Command(k, command)
+    rig         8. u_applied = the actuator chain applied to the command
+    (observers) 9. one row per channel to every observer (:mod:`afc_hil.loop.rows`)
+    rig        10. plant.step(u_applied, dt)
+
+Co-simulation (:func:`run_loop`) joins the two sides by a direct call, in this order; the
+rig issue's lockstep joins them by a bus with the same values, real time by a bus and a clock.
+
+Errors (:mod:`afc_hil.loop.errors`): an expected type (PlantError, InstrumentError, ...)
+stops the run with a one-line :class:`RunError` naming the tick, the time and the side; any
+other exception is a bug and propagates as itself, with the tick, the time and the side in a
+note. Every observer's ``finish()`` is called in every case.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
 
-from afc_hil.controllers.base import Controller, Reference
-from plant_emulators.instruments import Chain, instrument_rng
-from plant_emulators.plant import Plant
-
-from afc_hil.loop.references import ReferenceFn
-from afc_hil.loop.scenario import Scenario
-from afc_hil.sessions.data import Observer, values_at
-
-
-class RunError(RuntimeError):
-    """A run stopped: the message names the tick, the time and the cause."""
-
-
-@dataclass(frozen=True)
-class SensorPath:
-    """Sensor ``name``: plant output number ``output_index`` through ``chain``."""
-
-    name: str
-    output_index: int
-    chain: Chain
-
-
-@dataclass
-class Loop:
-    """Everything one run wires together (built by :mod:`afc_hil.experiment.runner` or a test).
-
-    Attributes
-    ----------
-    plant, controller : Plant, Controller
-    sensors : sequence of SensorPath
-    actuator : Chain
-    reference : ReferenceFn
-        t -> (value, rate, accel).
-    reference_output_index : int
-        Which plant output the reference tracks.
-    to_reference_units : callable
-        True output -> the reference's units (wrap, diode units).
-    period_s : float
-    n_ticks : int
-    seed : int
-        Seeds every instrument (by its path, see ``instrument_rng``).
-    plant_params, x0 : Mapping
-        What ``plant.reset`` gets at the start of the run.
-    scenario : Scenario
-    """
-
-    plant: Plant
-    controller: Controller
-    sensors: Sequence[SensorPath]
-    actuator: Chain
-    reference: ReferenceFn
-    reference_output_index: int
-    period_s: float
-    n_ticks: int
-    seed: int
-    to_reference_units: Callable[[float], float] = float
-    plant_params: Mapping[str, float | int] = field(default_factory=dict)
-    x0: Mapping[str, float] = field(default_factory=dict)
-    scenario: Scenario = field(default_factory=lambda: Scenario((), 1.0))
-
-
-def reset_loop(loop: Loop) -> None:
-    """Start plant, controller, instruments and scenario afresh, every stream from ``loop.seed``."""
-    loop.plant.reset(loop.plant_params, loop.x0)
-    loop.controller.reset()
-    for s in loop.sensors:
-        s.chain.reset([instrument_rng(loop.seed, p) for p in chain_paths(f"sensor/{s.name}", s.chain)])
-    loop.actuator.reset([instrument_rng(loop.seed, p) for p in chain_paths("actuator", loop.actuator)])
-    loop.scenario.reset()
-
-
-def chain_paths(prefix: str, chain: Chain) -> list[str]:
-    """Each instrument's stream path: ``<prefix>/<kind>#<how many of that kind came before>``.
-
-    So a sensor's ADC keeps its noise stream when a float or another sensor is added.
-    """
-    seen: dict[str, int] = {}
-    paths = []
-    for instrument in chain.instruments:
-        n = seen.get(instrument.kind, 0)
-        seen[instrument.kind] = n + 1
-        paths.append(f"{prefix}/{instrument.kind}#{n}")
-    return paths
-
-
-def channel_fields(loop: Loop) -> dict[str, tuple[str, ...]]:
-    """The constant field names of each channel (``t`` not included), for the JSON schemas."""
-    return {
-        "/plant/state": tuple(loop.plant.spec.output_names),
-        "/sensors": tuple(s.name for s in loop.sensors),
-        "/reference": ("value", "rate", "accel", "y", "error"),
-        "/control": ("u", "u_applied", "mode"),
-        "/controller/diagnostics": tuple(loop.controller.diagnostics()),
-    }
+from afc_hil.loop.controller_side import ControllerSide
+from afc_hil.loop.errors import CONTROLLER, OBSERVER, RIG, RunError, stopped
+from afc_hil.loop.rig import RigSide
+from afc_hil.loop.rows import row_merger
+from afc_hil.loop.wiring import Loop, SensorPath, chain_paths, channel_fields
+from afc_hil.sessions.data import Observer
 
 
 def run_loop(loop: Loop, observers: Sequence[Observer], metadata: Mapping[str, str],
              progress: Callable[[float], None] | None = None) -> None:
-    """Run ``loop.n_ticks`` ticks, recording to ``observers``.
+    """Run ``loop.n_ticks`` ticks, the two sides joined by a direct call, recording to ``observers``.
 
     An observer with a ``record_rows`` method (:class:`~afc_hil.sessions.data.RowObserver`)
     gets each tick as one tuple of value tuples, in the order of :func:`channel_fields`; any
@@ -126,22 +58,42 @@ def run_loop(loop: Loop, observers: Sequence[Observer], metadata: Mapping[str, s
     Raises
     ------
     RunError
-        If the plant, the controller, an instrument or an observer fails; the message names
-        the tick and the time. Every observer's ``finish()`` is called in any case.
+        If the plant, an instrument, the controller's settings or an observer's file refuse
+        (an expected error type); the message names the tick, the time and the side.
+    Exception
+        Any other exception (a bug), as itself, with the tick, the time and the side in a note.
+        Every observer's ``finish()`` is called in any case.
     """
-    try:
-        reset_loop(loop)
-    except Exception as exc:
-        raise RunError(f"run could not start (reset before tick 0): {type(exc).__name__}: {exc}") from exc
+    rig, ctrl = RigSide.of(loop), ControllerSide.of(loop)
+    _reset(rig, ctrl)
     fields = channel_fields(loop)
     started: list[Observer] = []
     try:
         for obs in observers:
             obs.start(metadata, fields)
             started.append(obs)
-        _ticks(loop, tuple(_row_recorder(obs, fields) for obs in observers), fields, progress)
+        _ticks(rig, ctrl, row_merger(loop.reference_output_index, loop.to_reference_units),
+               tuple(_row_recorder(obs, fields) for obs in observers), loop.n_ticks, loop.period_s, progress)
     finally:
         _finish(started)
+
+
+def _reset(rig: RigSide, ctrl: ControllerSide) -> None:
+    side = RIG
+    try:
+        rig.reset()
+        side = CONTROLLER
+        ctrl.reset()
+    except Exception as exc:
+        _raise(exc, None, 0.0, side)
+
+
+def _raise(exc: Exception, k: int | None, t: float, side: str):
+    """Raise ``exc`` as :func:`~afc_hil.loop.errors.stopped` says (called in its except block)."""
+    error = stopped(exc, k, t, side)
+    if error is exc:
+        raise exc
+    raise error from exc
 
 
 def _row_recorder(obs: Observer, fields: Mapping[str, tuple[str, ...]]) -> Callable[[float, tuple], None]:
@@ -169,56 +121,37 @@ def _finish(observers: Sequence[Observer]) -> None:
         raise RunError(f"an observer failed to finish: {errors[0]}") from errors[0]
 
 
-def _ticks(loop: Loop, record: tuple[Callable[[float, tuple], None], ...],
-           fields: Mapping[str, tuple[str, ...]], progress: Callable[[float], None] | None) -> None:
-    # The hot path: locals only, no numpy, one small dict per tick (the sensors the controller
-    # reads); every channel is recorded as a tuple of values in channel_fields order.
-    plant, ctrl, scenario = loop.plant, loop.controller, loop.scenario
-    dt, n = loop.period_s, loop.n_ticks
-    sensors = tuple((s.name, s.output_index, _callable(s.chain)) for s in loop.sensors)
-    sensor_values = values_at(fields["/sensors"])
-    diag_names = fields["/controller/diagnostics"]
-    diag_values, n_diag = values_at(diag_names), len(diag_names)
-    ref_fn, ref_idx, to_units = loop.reference, loop.reference_output_index, loop.to_reference_units
-    actuator = _callable(loop.actuator)
-    next_event = scenario.next_tick
+def _ticks(rig: RigSide, ctrl: ControllerSide, merge, record: tuple[Callable[[float, tuple], None], ...],
+           n: int, dt: float, progress: Callable[[float], None] | None) -> None:
+    # The hot path: the sides' bound methods as locals, no numpy; ``side`` says whose code runs
+    # (a store per stage, for the error's note).
+    measure, calibration, apply, step = rig.measure, rig.calibration, rig.apply, rig.step
+    calibrate, control = ctrl.calibrate, ctrl.control
     every = max(n // 100, 1)
-    k, t = 0, 0.0
+    k, side = 0, RIG
     try:
         for k in range(n):
+            side = RIG
+            readings = measure(k)
+            side = CONTROLLER
+            if not k:
+                calibrate(calibration())
+            command, part = control(k, readings)
+            side = RIG
+            u_applied = apply(k, command)
+            side = OBSERVER
+            rows = merge(rig.outputs, u_applied, part)
             t = k * dt
-            if k == next_event:
-                scenario.apply(k, plant)
-                next_event = scenario.next_tick
-            y = plant.outputs()
-            measured = {name: chain(y[i], t) for name, i, chain in sensors}
-            r_value, r_rate, r_accel = ref_fn(t)
-            u = ctrl.update(k, t, measured, Reference(r_value, r_rate, r_accel))
-            u_applied = actuator(u, t)
-            diag = ctrl.diagnostics()
-            try:
-                if len(diag) != n_diag:
-                    raise KeyError
-                diag_row = diag_values(diag)
-            except KeyError:
-                raise RunError(f"controller {ctrl.id!r} changed its diagnostics keys to {sorted(diag)}") from None
-            y_ref = to_units(y[ref_idx])
-            rows = (y if type(y) is tuple else tuple(y), sensor_values(measured),
-                    (r_value, r_rate, r_accel, y_ref, r_value - y_ref), (u, u_applied, ctrl.mode), diag_row)
             for rec in record:
                 rec(t, rows)
-            plant.step(u_applied, dt)
+            side = RIG
+            step()
             if progress is not None and k % every == 0:
                 progress(k / n)
     except Exception as exc:
-        raise RunError(f"run stopped at tick {k} (t = {t:.6g} s): {type(exc).__name__}: {exc}") from exc
+        _raise(exc, k, k * dt, side)
     if progress is not None:
         progress(1.0)
 
 
-def _callable(chain: Chain) -> Callable[[float, float], float]:
-    """The chain itself, or its one instrument (the same numbers, one call fewer per tick)."""
-    return chain.instruments[0] if len(chain) == 1 else chain
-
-
-__all__ = ["Loop", "RunError", "SensorPath", "chain_paths", "channel_fields", "reset_loop", "run_loop"]
+__all__ = ["Loop", "RunError", "SensorPath", "chain_paths", "channel_fields", "run_loop"]

@@ -142,17 +142,18 @@ def test_two_sample_actuator_delay_in_the_loop():
     assert list(data["u_applied"][:2]) == [0.0, 0.0]
 
 
-def test_controller_error_names_the_tick_and_observers_finish():
+def test_a_bug_in_the_controller_propagates_with_its_tick_and_observers_finish():
     rec = Watcher()
-    with pytest.raises(RunError, match=r"tick 7 \(t = 0\.07 s\).*divided by zero"):
+    with pytest.raises(ZeroDivisionError, match="divided by zero") as raised:
         run_loop(_loop(fail_at=7), [rec], {})
+    assert raised.value.__notes__ == ["afc-hil: raised at tick 7 (t = 0.07 s) on the controller side"]
     assert rec.finished == 1
     assert len(rec.data().channel("/control")["u"]) == 7
 
 
 def test_plant_error_from_an_event_stops_the_run_at_its_tick():
     rec = Watcher()
-    with pytest.raises(RunError, match=r"tick 3 .*PlantError.*tau") as raised:
+    with pytest.raises(RunError, match=r"tick 3 \(t = 0\.03 s\) on the rig side: PlantError.*tau") as raised:
         run_loop(_loop(events=[ScenarioEvent(0.03, {"tau": 1.0})]), [rec], {})
     assert rec.finished == 1
     assert isinstance(raised.value.__cause__, PlantError)  # the plant's own error, chained

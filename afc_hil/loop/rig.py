@@ -1,0 +1,118 @@
+"""The rig's side of the tick: scenario events, the plant, the sensors' instruments up to their
+raw readings, the actuator's instruments from the raw command to the applied input.
+
+One tick k (t = k·dt) on the rig::
+
+    readings = rig.measure(k)       # events due at k, y = plant.outputs(), raw readings
+    (tick 0: rig.calibration() goes with the measurement)
+    u_applied = rig.apply(k, command)   # the raw command -> actuator chain -> u_applied
+    rig.step()                      # plant.step(u_applied, dt)
+
+``rig.outputs`` (y of the last ``measure``) and ``u_applied`` are the rig's record of the tick
+(:mod:`afc_hil.loop.rows`). Everything in and out is a plain value (:mod:`afc_hil.loop.messages`),
+so the rig can run in its own process.
+
+The watchdog (issue 8) lives here, around :meth:`RigSide.apply`: with no valid command for
+three ticks it calls ``apply(k, safe_command)`` with the controller side's
+:attr:`~afc_hil.loop.controller_side.ControllerSide.safe_command` (handed over as a plain value)
+until it is re-armed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+from plant_emulators.instruments import Chain, instrument_rng
+from plant_emulators.instruments.split import ActuatorSplit, SensorSplit
+from plant_emulators.plant import Plant
+
+from afc_hil.loop.messages import Calibration, Measurement
+from afc_hil.loop.scenario import Scenario
+from afc_hil.loop.wiring import ACTUATOR_PREFIX, Loop, SensorPath, chain_paths, sensor_prefix
+
+
+class RigSide:
+    """The plant and the instruments on the rig's end of the bus.
+
+    Parameters
+    ----------
+    plant : Plant
+    sensors : sequence of SensorPath
+        In the order of the measurement's readings.
+    actuator : Chain
+    period_s : float
+        dt; the plant is stepped by exactly dt per tick, t = k·dt.
+    seed : int
+        The experiment seed (each instrument's stream by its path).
+    scenario : Scenario
+    plant_params, x0 : Mapping
+        What ``plant.reset`` gets.
+    """
+
+    def __init__(self, plant: Plant, sensors: Sequence[SensorPath], actuator: Chain, period_s: float, seed: int,
+                 scenario: Scenario, plant_params: Mapping[str, float | int] = {}, x0: Mapping[str, float] = {}) -> None:
+        self.plant = plant
+        self.scenario = scenario
+        self.period_s = period_s
+        self.seed = seed
+        self.plant_params, self.x0 = dict(plant_params), dict(x0)
+        self._sensors = tuple((s, SensorSplit.of(s.chain)) for s in sensors)
+        self._actuator = (actuator, ActuatorSplit.of(actuator))
+        self._reads = tuple((s.output_index, split.reading()) for s, split in self._sensors)
+        self._apply = self._actuator[1].application()
+        self._next_event = -1
+        #: y at the last :meth:`measure` (the rig's ``/plant/state`` row).
+        self.outputs: tuple[float, ...] = ()
+        #: The input applied at the last :meth:`apply`.
+        self.u_applied = 0.0
+
+    @classmethod
+    def of(cls, loop: Loop) -> "RigSide":
+        """The rig's side of ``loop``."""
+        return cls(loop.plant, loop.sensors, loop.actuator, loop.period_s, loop.seed, loop.scenario,
+                   loop.plant_params, loop.x0)
+
+    def reset(self) -> None:
+        """Start afresh: plant reset, the rig's instruments on their own streams, scenario rewound."""
+        self.plant.reset(self.plant_params, self.x0)
+        for sensor, split in self._sensors:  # the rig's stages open the chain
+            mine = split.rig_instruments()
+            _reset(mine, chain_paths(sensor_prefix(sensor.name), sensor.chain)[:len(mine)], self.seed)
+        chain, split = self._actuator  # and close the actuator chain
+        mine = split.rig_instruments()
+        _reset(mine, chain_paths(ACTUATOR_PREFIX, chain)[len(chain) - len(mine):], self.seed)
+        self.scenario.reset()
+        self._next_event = self.scenario.next_tick
+        self.outputs, self.u_applied = (), 0.0
+
+    def measure(self, k: int) -> tuple[int | float, ...]:
+        """Tick ``k``'s raw readings (sensor order), after the events due at ``k``."""
+        if k == self._next_event:
+            self.scenario.apply(k, self.plant)
+            self._next_event = self.scenario.next_tick
+        y = self.outputs = self.plant.outputs()
+        t = k * self.period_s
+        return tuple([read(y[i], t) for i, read in self._reads])
+
+    def calibration(self) -> Calibration:
+        """Per sensor, its converter's power-on constants (valid after ``measure(0)``)."""
+        return tuple(split.reader.calibration() if split.reader is not None else () for _, split in self._sensors)
+
+    def measurement(self, k: int) -> Measurement:
+        """:meth:`measure` as the bus message (tick 0 with the calibration)."""
+        readings = self.measure(k)
+        return Measurement(k, readings, self.calibration() if k == 0 else None)
+
+    def apply(self, k: int, command: int | float) -> float:
+        """The raw command (float u, or the DAC code) through the actuator chain: u_applied."""
+        u_applied = self.u_applied = self._apply(command, k * self.period_s)
+        return u_applied
+
+    def step(self) -> None:
+        """plant.step(u_applied, dt): to the next tick."""
+        self.plant.step(self.u_applied, self.period_s)
+
+
+def _reset(instruments, paths: Sequence[str], seed: int) -> None:
+    for instrument, path in zip(instruments, paths, strict=True):
+        instrument.reset(instrument_rng(seed, path))
