@@ -1,0 +1,93 @@
+"""``afc-hil hil EXPERIMENT.toml``: the experiment on the emulated rig, over a bus, in real time.
+
+Starts the rig node and the controller node as child processes (:mod:`afc_hil.rig.hil`), merges
+their sessions into ``DIR/session.mcap`` (the usual channels plus ``/timing``, ``/can/rx``,
+``/can/tx``), then writes ``metrics.json`` and the figure as ``afc-hil run`` does. Exit codes:
+0 done, 2 a user's mistake, 3 the controller node stopped, 4 the rig node stopped, 130 Ctrl-C.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from rich.console import Console
+
+from afc_hil.cli import COMMANDS, UserError
+from afc_hil.commands.rig import add_spec_arguments
+from afc_hil.commands.run import RUN_OUTPUTS, FreshFolder, _write_outputs, bench_errors, check_output_folder
+
+
+@COMMANDS.register("hil")
+def add_hil(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("hil", help="hardware in the loop: rig and controller as processes over CAN (or Modbus)")
+    add_spec_arguments(p)
+    p.add_argument("--lockstep", action="store_true", help="no wall clock: the rig steps when the command has come")
+    p.add_argument("--out", type=Path, default=None, help="output folder (default runs/<name>-hil-<conditions>-<disturbance>)")
+    p.add_argument("--max-overruns", type=int, default=5, help="consecutive overruns after the grace period that halt")
+    p.add_argument("--watchdog-ticks", type=int, default=3)
+    p.set_defaults(func=hil_command)
+
+
+def hil_command(args: argparse.Namespace) -> int:
+    from afc_hil.experiment.loading import load_experiment
+    from afc_hil.experiment.runner import prepared_run
+    from afc_hil.rig.controller_node import ControllerConfig
+    from afc_hil.rig.hil import EXIT_INTERRUPTED, HilPaths, NodeFailed, run_nodes
+    from afc_hil.rig.link import LinkError
+    from afc_hil.rig.merge import merge_sessions
+    from afc_hil.rig.rig_node import RigConfig
+    from afc_hil.rig.setup import check_fits_bus
+    from afc_hil.commands.rig import _link, _spec
+    from afc_hil.sessions.mcap_log import read_session
+
+    console = Console()
+    spec, link = _spec(args), _link(args)
+    try:
+        exp = load_experiment(args.experiment)
+        out = args.out or Path("runs") / f"{exp.name}-hil-{args.conditions}-{args.disturbance}"
+        check_output_folder(out, "--out")
+        with prepared_run(exp, args.conditions, args.disturbance, args.duration, args.seed, args.backend) as (loop, meta):
+            check_fits_bus(loop, spec)
+            loop.controller.reset()
+            FreshFolder(out, RUN_OUTPUTS).start({}, {})
+            paths = HilPaths(out)
+            rig = RigConfig(lockstep=args.lockstep, watchdog_ticks=args.watchdog_ticks,
+                            max_consecutive_overruns=args.max_overruns)
+            console.print(f"{exp.name}: {args.conditions}, {args.disturbance} on the {args.transport} link"
+                          f"{', lockstep' if args.lockstep else ', real time'} ({loop.n_ticks} ticks of {loop.period_s:g} s)")
+            failure = None
+            try:
+                summaries = run_nodes(spec, link, rig, ControllerConfig(), paths)
+            except NodeFailed as exc:
+                failure, summaries = exc, {}
+            except KeyboardInterrupt:
+                console.print("afc-hil: interrupted; merging what both nodes recorded")
+                failure = NodeFailed("hil", EXIT_INTERRUPTED, "interrupted")
+                summaries = {}
+            hil_meta = {**meta, "mode": "hil", "transport": args.transport, "lockstep": str(args.lockstep),
+                        "node_summaries": json.dumps(summaries, sort_keys=True)}
+            session = out / "session.mcap"
+            if paths.session("rig").exists() and paths.session("controller").exists():
+                ticks = merge_sessions(paths.session("rig"), paths.session("controller"), session, loop, hil_meta)
+                console.print(f"merged {ticks} ticks into {session}")
+            if failure is not None:
+                raise SystemExit(_fail(console, failure))
+            data = read_session(session)
+            metrics, metrics_path, figure_path = _write_outputs(data, out)
+    except (*bench_errors(), LinkError) as exc:
+        raise UserError(str(exc)) from exc
+    from afc_hil.review.outputs import metrics_table
+
+    console.print(metrics_table(metrics, data.metadata, f"{exp.name} (hil): {args.conditions}, {args.disturbance}"))
+    for side, summary in summaries.items():
+        console.print(f"{side}: {json.dumps(summary)}")
+    for path in (session, metrics_path, figure_path):
+        console.print(f"wrote {path}")
+    return 0
+
+
+def _fail(console: Console, failure) -> int:
+    console.print(f"afc-hil: error: {failure}")
+    return failure.code

@@ -1,0 +1,156 @@
+"""``afc-hil rig`` and ``afc-hil controller``: one node of a hardware-in-the-loop run each.
+
+``afc-hil hil`` starts both; they can also be started by hand, e.g. the rig on one machine with
+a real USB-CAN adapter's ``socketcan`` interface and the controller on another (docs/rig.md).
+"""
+
+from __future__ import annotations
+
+import argparse
+import ctypes
+import json
+import os
+import signal
+import sys
+import time
+from pathlib import Path
+
+from afc_hil.cli import COMMANDS, UserError
+from afc_hil.commands.run import CONDITIONS
+
+TRANSPORTS = ("slcan", "socketcan", "virtual", "remote", "modbus")
+_PR_SET_PDEATHSIG = 1
+
+
+def add_spec_arguments(p: argparse.ArgumentParser) -> None:
+    """The arguments every node and ``hil`` share: the experiment, conditions, overrides, transport."""
+    p.add_argument("experiment", type=Path, help="experiment file (TOML)")
+    p.add_argument("--conditions", choices=CONDITIONS, default="implementation")
+    p.add_argument("--disturbance", default="nominal")
+    p.add_argument("--duration", type=float, default=None, help="experiment time in s (default: the file's)")
+    p.add_argument("--seed", type=int, default=None)
+    p.add_argument("--backend", default=None, help="plant back end (default: the file's)")
+    p.add_argument("--transport", choices=TRANSPORTS, default="slcan")
+    p.add_argument("--channel", default=None, help="CAN channel: the slcan pty (controller), vcan0 (socketcan), ...")
+    p.add_argument("--port", type=int, default=0, help="Modbus TCP port on 127.0.0.1 (0: any free one)")
+    p.add_argument("--bus-timing", action="store_true", help="delay frames by their transmission time at 500 kbit/s")
+
+
+def _node_arguments(p: argparse.ArgumentParser) -> None:
+    add_spec_arguments(p)
+    p.add_argument("--session", type=Path, required=True, help="this node's MCAP session file")
+    p.add_argument("--ready-file", type=Path, default=None, help="write the link's address here when it is up")
+    p.add_argument("--summary-file", type=Path, default=None, help="write the node's summary (JSON) here at the end")
+    p.add_argument("--parent-pid", type=int, default=None, help="die with this process (set by afc-hil hil)")
+
+
+@COMMANDS.register("rig")
+def add_rig(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("rig", help="the emulated rig as a node: plant, instruments, watchdog, paced in real time")
+    _node_arguments(p)
+    p.add_argument("--lockstep", action="store_true", help="no wall clock: step when the tick's command has come")
+    p.add_argument("--t0-from-stdin", action="store_true", help="read the start time (monotonic ns) from stdin")
+    p.add_argument("--start-delay", type=float, default=3.0, help="without --t0-from-stdin: start this many s after start-up")
+    p.add_argument("--watchdog-ticks", type=int, default=3)
+    p.add_argument("--max-overruns", type=int, default=5, help="consecutive overruns after the grace period that halt")
+    p.set_defaults(func=rig_command)
+
+
+@COMMANDS.register("controller")
+def add_controller(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("controller", help="the controller as a node: waits for each sensor frame, sends the command")
+    _node_arguments(p)
+    p.add_argument("--realtime", action="store_true", help="SCHED_FIFO on its own core")
+    p.add_argument("--rearm", action="store_true", help="re-arm the rig's watchdog whenever it has tripped")
+    p.set_defaults(func=controller_command)
+
+
+def _spec(args):
+    from afc_hil.rig.setup import RunSpec
+
+    return RunSpec(args.experiment, args.conditions, args.disturbance, args.duration, args.seed, args.backend)
+
+
+def _link(args):
+    from afc_hil.rig.nodes import LinkSpec
+
+    return LinkSpec(args.transport, args.channel, args.port, args.bus_timing)
+
+
+def _die_with_parent(parent: int | None) -> None:
+    if parent is None:
+        return
+    libc = ctypes.CDLL(None, use_errno=True)
+    libc.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+    if os.getppid() != parent:  # the parent died before the prctl
+        sys.exit(1)
+
+
+def _hooks(args, t0):
+    from afc_hil.rig.nodes import NodeHooks, write_json
+
+    def ready(address: dict) -> None:
+        if args.ready_file is not None:
+            write_json(args.ready_file, address)
+        else:
+            print(f"link ready: {json.dumps(address)}", flush=True)
+
+    def started(node) -> None:
+        signal.signal(signal.SIGTERM, lambda *_: node.stop())
+        signal.signal(signal.SIGINT, lambda *_: node.stop())
+
+    return NodeHooks(ready=ready, t0=t0, started=started)
+
+
+def _node_errors():
+    from afc_hil.commands.run import bench_errors
+    from afc_hil.rig.link import LinkError
+
+    return (*bench_errors(), LinkError)
+
+
+def _finish(args, summary: dict) -> int:
+    from afc_hil.rig.nodes import write_json
+
+    if args.summary_file is not None:
+        write_json(args.summary_file, summary)
+    print(json.dumps(summary), flush=True)
+    return 0
+
+
+def rig_command(args: argparse.Namespace) -> int:
+    from afc_hil.rig.nodes import run_rig
+    from afc_hil.rig.rig_node import RigConfig
+
+    _die_with_parent(args.parent_pid)
+
+    def t0() -> int | None:
+        if args.t0_from_stdin:
+            line = sys.stdin.readline()
+            if not line.strip():
+                raise UserError("rig: no start time on stdin (the hil parent went away)")
+            return int(line)
+        return time.monotonic_ns() + int(args.start_delay * 1e9)
+
+    config = RigConfig(lockstep=args.lockstep, watchdog_ticks=args.watchdog_ticks,
+                       max_consecutive_overruns=args.max_overruns, cpu=None)
+    try:
+        summary = run_rig(_spec(args), _link(args), config, args.session, _hooks(args, t0))
+    except _node_errors() as exc:
+        raise UserError(f"rig: {exc}") from exc
+    return _finish(args, summary)
+
+
+def controller_command(args: argparse.Namespace) -> int:
+    from afc_hil.rig.controller_node import ControllerConfig
+    from afc_hil.rig.nodes import run_controller
+
+    _die_with_parent(args.parent_pid)
+    if args.transport == "slcan" and not args.channel:
+        raise UserError("controller: --channel is the rig's slcan pty (the rig prints it when its link is up)")
+    config = ControllerConfig(rearm=args.rearm, realtime=args.realtime, cpu=0)
+    try:
+        summary = run_controller(_spec(args), _link(args), config, args.session, _hooks(args, lambda: None))
+    except _node_errors() as exc:
+        raise UserError(f"controller: {exc}") from exc
+    return _finish(args, summary)

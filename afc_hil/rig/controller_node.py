@@ -1,0 +1,119 @@
+"""The controller node: the controller side of the tick in its own process.
+
+It waits for each Sensors frame, converts the raw readings with the instruments' own
+conversions, computes, and sends the Command frame answering it::
+
+    calibration = link.receive_calibration(...)     tick 0's power-on constants
+    loop:
+        k, readings = link.receive_measurement()   blocks for the next Sensors frame
+        command, record = side.control(k, readings)
+        link.send_command(k, command, rearm)
+
+It paces nothing itself: the rig's frames are its clock. Each tick's record (the controller's
+part of the rows, when the frame came and the command left, the frames) goes to a writer thread
+through a bounded queue, as on the rig.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+
+from afc_hil.loop.controller_side import ControllerSide
+from afc_hil.realtime import DropNewestQueue, helper_thread_setup, realtime_setup
+from afc_hil.rig.rig_node import other_core
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """How the controller node waits and re-arms.
+
+    Attributes
+    ----------
+    first_frame_timeout_s : float
+        How long to wait for the rig's calibration and first frame.
+    frame_timeout_s : float
+        A gap between two Sensors frames longer than this ends the node (the rig stopped).
+    rearm : bool
+        Re-arm the rig's watchdog whenever its Status says tripped (off by default: a trip
+        keeps the rig safe until someone decides otherwise).
+    realtime : bool
+        SCHED_FIFO and a pinned core for the node (off in lockstep).
+    cpu : int or None
+    """
+
+    first_frame_timeout_s: float = 30.0
+    frame_timeout_s: float = 2.0
+    rearm: bool = False
+    realtime: bool = True
+    cpu: int | None = 0
+    queue_size: int = 8192
+
+
+@dataclass
+class ControllerTickRecord:
+    """One tick as the controller saw it."""
+
+    k: int
+    record: tuple
+    command: int | float
+    received_ns: int
+    sent_ns: int
+    frames: list = field(default_factory=list)
+
+
+class ControllerNode:
+    """Runs ``side`` against ``link`` until the rig stops or ``n_ticks`` are done."""
+
+    def __init__(self, side: ControllerSide, link, n_ticks: int, n_sensors: int, config: ControllerConfig, sink) -> None:
+        self.side, self.link, self.n_ticks, self.n_sensors, self.config = side, link, n_ticks, n_sensors, config
+        self.records = DropNewestQueue(config.queue_size)
+        self.sink = sink
+        self.realtime_report = None
+        self._stop = threading.Event()
+        self.ticks = 0
+
+    def stop(self) -> None:
+        self._stop.set()
+
+    def run(self) -> int:
+        """Answer the rig's frames; returns the number of ticks answered."""
+        side, link = self.side, self.link
+        side.reset()
+        if self.config.realtime:
+            self.realtime_report = realtime_setup(cpu=self.config.cpu)
+            sys.setswitchinterval(0.0002)
+        writer = threading.Thread(target=self._drain, name="controller-writer", daemon=True)
+        writer.start()
+        try:
+            side.calibrate(link.receive_calibration(self.n_sensors, self.config.first_frame_timeout_s))
+            timeout = self.config.first_frame_timeout_s
+            while not self._stop.is_set() and self.ticks < self.n_ticks:
+                got = link.receive_measurement(timeout)
+                if got is None:
+                    break
+                received = time.monotonic_ns()
+                timeout = self.config.frame_timeout_s
+                k, readings = got
+                command, record = side.control(k, readings)
+                rearm = self.config.rearm and link.status.get("watchdog", 0) == 1
+                link.send_command(k, command, rearm)
+                self.records.put(ControllerTickRecord(k, record, command, received, time.monotonic_ns(), link.take_frames()))
+                self.ticks = k + 1
+        finally:
+            self._stop.set()
+            writer.join()
+        return self.ticks
+
+    def _drain(self) -> None:
+        if self.realtime_report is not None:
+            helper_thread_setup(self.realtime_report, cpu=other_core(self.realtime_report))
+        while True:
+            stopping = self._stop.is_set()
+            for record in self.records.drain():
+                self.sink(record)
+            if stopping:
+                return
+            time.sleep(0.01)

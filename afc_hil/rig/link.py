@@ -1,0 +1,84 @@
+"""What a link between the rig node and the controller node must do, whatever carries it.
+
+A link moves the plain values of :mod:`afc_hil.loop.messages` (the raw readings one way, the
+raw command the other) and the rig's status. :class:`RigLink` is the rig's end, used on the
+real-time thread: every method returns at once (no blocking I/O). :class:`ControllerLink` is
+the controller's end: it blocks for the next measurement. CAN (:mod:`afc_hil.rig.can_link`)
+and Modbus TCP (:mod:`afc_hil.rig.modbus_link`) implement both; a transport is registered in
+:data:`LINKS` by name.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Protocol
+
+from afc_hil.registry import Registry
+
+#: Rig modes, as in the DBC's Status frame.
+MODE_RUN, MODE_SAFE, MODE_HALTED = 0, 1, 2
+
+
+@dataclass(frozen=True)
+class RigStatus:
+    """What the rig reports each tick: mode (run/safe/halted), watchdog tripped, a fault code,
+    the tick overruns and the rejected frames (or writes) so far."""
+
+    mode: int
+    watchdog_tripped: bool
+    fault: int
+    overruns: int
+    rejected: int
+
+
+@dataclass(frozen=True)
+class ReceivedCommand:
+    """A command that passed every check: the tick it answers (mod the link's counter range),
+    the raw command (a DAC code), the re-arm flag, and when it arrived (monotonic ns)."""
+
+    tick: int
+    value: int
+    rearm: bool
+    received_ns: int
+
+
+class LinkError(RuntimeError):
+    """The link cannot be opened or has failed (one line, naming the link and the cause)."""
+
+
+class RigLink(Protocol):
+    """The rig's end of a link. Never blocks."""
+
+    def send_measurement(self, k: int, readings: tuple[int, ...]) -> None: ...
+
+    def send_calibration(self, calibration: tuple[tuple[float, ...], ...]) -> None: ...
+
+    def poll_commands(self) -> list[ReceivedCommand]: ...
+
+    def send_status(self, status: RigStatus) -> None: ...
+
+    @property
+    def rejected(self) -> int: ...
+
+    def close(self) -> None: ...
+
+
+class ControllerLink(Protocol):
+    """The controller's end of a link."""
+
+    def receive_calibration(self, n_sensors: int, timeout_s: float) -> tuple[tuple[float, ...], ...]: ...
+
+    def receive_measurement(self, timeout_s: float) -> tuple[int, tuple[int, ...]] | None: ...
+
+    def send_command(self, k: int, value: int, rearm: bool) -> None: ...
+
+    @property
+    def rejected(self) -> int: ...
+
+    def close(self) -> None: ...
+
+
+#: Link factories by transport name: ``LINKS.get(name)`` -> an object with ``rig(...)`` and
+#: ``controller(...)`` constructors (see the CAN and Modbus modules).
+LINKS: Registry[Callable] = Registry("rig transport")

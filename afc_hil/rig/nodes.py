@@ -1,0 +1,127 @@
+"""Run one node (rig or controller) of a run: build its side from the experiment, open its link,
+run, write its session. The ``afc-hil rig`` and ``afc-hil controller`` commands call these, and
+so does :mod:`afc_hil.rig.hil` for the in-process ``virtual`` transport (two threads).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from afc_hil.can.transports import BusConfig
+from afc_hil.loop.controller_side import ControllerSide
+from afc_hil.loop.rig import RigSide
+from afc_hil.rig import can_link  # noqa: F401  (registers the CAN links)
+from afc_hil.rig.controller_node import ControllerConfig, ControllerNode
+from afc_hil.rig.link import LINKS
+from afc_hil.rig.node_sessions import ControllerSession, RigSession
+from afc_hil.rig.rig_node import RigConfig, RigNode
+from afc_hil.rig.setup import RunSpec, node_loop
+
+
+@dataclass(frozen=True)
+class LinkSpec:
+    """Which link and where: ``transport`` (slcan, socketcan, virtual, remote, modbus), the CAN
+    channel (slcan: the pty path for the controller, an optional symlink for the rig), the Modbus
+    port (0: any free one), CAN bus timing."""
+
+    transport: str = "slcan"
+    channel: str | None = None
+    port: int = 0
+    bus_timing: bool = False
+
+    def rig(self, loop, plant: str):
+        return self._open("rig", loop, plant)
+
+    def controller(self, loop, plant: str):
+        return self._open("controller", loop, plant)
+
+    def _open(self, role: str, loop, plant: str):
+        links = LINKS.get(self.transport)
+        if self.transport == "modbus":
+            from afc_hil.rig import modbus_link  # noqa: F401
+
+            dac = loop.actuator.instruments[0]
+            return getattr(links, role)(host="127.0.0.1", port=self.port, dac_bits=dac.bits,
+                                        n_sensors=len(loop.sensors))
+        return getattr(links, role)(plant, BusConfig(channel=self.channel, bus_timing=self.bus_timing))
+
+
+def link_address(link) -> dict:
+    """What the other node needs to join ``link``: the slcan pty path or the Modbus port."""
+    bus = getattr(link, "bus", None)
+    if hasattr(bus, "slave_path"):
+        return {"channel": bus.slave_path}
+    if hasattr(link, "port"):
+        return {"port": link.port}
+    return {}
+
+
+@dataclass
+class NodeHooks:
+    """Where a node reports that its link is up (``ready(address)``) and learns when to start
+    (``t0()`` -> monotonic ns or None); the node object is handed to ``started``."""
+
+    ready: Callable[[dict], None] = lambda address: None
+    t0: Callable[[], int | None] = lambda: None
+    started: Callable[[object], None] = lambda node: None
+    extra_metadata: dict = field(default_factory=dict)
+
+
+def run_rig(spec: RunSpec, link_spec: LinkSpec, config: RigConfig, session: Path, hooks: NodeHooks) -> dict:
+    """The rig node from start to its session's end; returns a summary for the log."""
+    with node_loop(spec) as (loop, meta):
+        rig = RigSide.of(loop)
+        safe = ControllerSide.of(loop).safe_command
+        link = link_spec.rig(loop, meta["plant"])
+        try:
+            hooks.ready(link_address(link))
+            t0 = hooks.t0()
+            if hasattr(link, "wait_peer"):
+                link.wait_peer(30.0)
+            meta = {**meta, **hooks.extra_metadata, "node": "rig", "lockstep": str(config.lockstep),
+                    "transport": link_spec.transport}
+            sink = RigSession(session, meta, loop)
+            node = RigNode(rig, link, loop.n_ticks, safe, config, sink, t0_ns=t0)
+            hooks.started(node)
+            try:
+                ticks = node.run()
+            finally:
+                sink.finish()
+            return {"ticks": ticks, "halted_at": node.halted_at, "watchdog_trips": node.watchdog.trips,
+                    "overruns": node.pacer.overruns, "missed": node.pacer.missed, "queue_drops": node.queue_drops,
+                    "rejected_frames": link.rejected, "late_commands": node.late_commands,
+                    "realtime": node.realtime_report.summary() if node.realtime_report else "lockstep: no pacing"}
+        finally:
+            link.close()
+
+
+def run_controller(spec: RunSpec, link_spec: LinkSpec, config: ControllerConfig, session: Path,
+                   hooks: NodeHooks) -> dict:
+    """The controller node from start to its session's end; returns a summary for the log."""
+    with node_loop(spec) as (loop, meta):
+        side = ControllerSide.of(loop)
+        link = link_spec.controller(loop, meta["plant"])
+        try:
+            hooks.ready({})
+            meta = {**meta, **hooks.extra_metadata, "node": "controller", "transport": link_spec.transport}
+            loop.controller.reset()
+            sink = ControllerSession(session, meta, loop, tuple(loop.controller.diagnostics()))
+            node = ControllerNode(side, link, loop.n_ticks, len(loop.sensors), config, sink)
+            hooks.started(node)
+            try:
+                ticks = node.run()
+            finally:
+                sink.finish()
+            return {"ticks": ticks, "rejected_frames": link.rejected}
+        finally:
+            link.close()
+
+
+def write_json(path: Path, value: dict) -> None:
+    """Write ``value`` as JSON under a temporary name, then rename (a reader never sees half)."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(value))
+    tmp.replace(path)

@@ -1,0 +1,204 @@
+"""The rig node: the rig side of the tick in its own process, paced by the wall clock or in lockstep.
+
+One tick k::
+
+    wait for the deadline t0 + k·T            (real time; lockstep: no clock)
+    readings = rig.measure(k)                 events, y, raw readings
+    tick 0: send the calibration frames
+    send the Sensors frame
+    wait for the Command answering it         until t0 + k·T + window (real time);
+                                              until it comes (lockstep)
+    raw = watchdog.decide(command)            safe after 3 ticks without one
+    u_applied = rig.apply(k, raw); rig.step() the plant over [kT, (k+1)T]
+    send the Status frame; hand the tick's record to the writer thread
+
+The real-time thread never writes a file: each tick's record goes into a bounded
+:class:`~afc_hil.realtime.DropNewestQueue` (a full queue drops the record and counts it), and a
+writer thread, one real-time priority below the tick, drains it into the node's MCAP session.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+
+from afc_hil.loop.rig import RigSide
+from afc_hil.realtime import DropNewestQueue, Pacer, PacerConfig, collect_if_idle, helper_thread_setup, realtime_setup
+from afc_hil.rig.link import MODE_HALTED, MODE_RUN, MODE_SAFE, LinkError, ReceivedCommand, RigStatus
+from afc_hil.rig.watchdog import WATCHDOG_TICKS, Watchdog
+
+def other_core(report) -> int | None:
+    """A core that is not the tick's (None on a one-core machine)."""
+    tick = set(report.cpu_affinity)
+    others = [c for c in sorted(os.sched_getaffinity(0) | set(range(os.cpu_count() or 1))) if c not in tick]
+    return others[0] if others else None
+
+
+#: Fault codes in the Status frame.
+FAULT_NONE, FAULT_OVERRUNS = 0, 1
+
+
+@dataclass(frozen=True)
+class RigConfig:
+    """How the rig node paces and guards its tick.
+
+    Attributes
+    ----------
+    lockstep : bool
+        No wall clock: the rig steps only when the command for the current tick has arrived.
+    command_window : float
+        Fraction of the period the rig waits for tick k's command before it holds the last one
+        (real time): 0.5 [proposed]; the command is applied over the whole period, as the 1997
+        implementations' computation delay was negligible next to T.
+    lockstep_timeout_s : float
+        Lockstep: how long a missing command may take before the run stops with an error.
+    watchdog_ticks : int
+        Ticks without a valid command before the safe state (3, the rig issue).
+    grace_ticks, max_consecutive_overruns : int
+        Overruns at start are counted, not acted on; after the grace period, this many in a
+        row halt the rig (safe command, mode halted).
+    cpu : int or None
+        Core to pin the tick to (None: the last core).
+    """
+
+    lockstep: bool = False
+    command_window: float = 0.5
+    lockstep_timeout_s: float = 30.0
+    watchdog_ticks: int = WATCHDOG_TICKS
+    grace_ticks: int = 100
+    max_consecutive_overruns: int = 5
+    cpu: int | None = None
+    queue_size: int = 8192
+
+
+@dataclass
+class RigTickRecord:
+    """One tick as the rig saw it (a plain record for the writer thread)."""
+
+    k: int
+    y: tuple
+    command: int | float
+    u_applied: float
+    watchdog_tripped: bool
+    mode: int
+    command_arrived: bool
+    timing: tuple
+    latency_ns: int
+    frames: list = field(default_factory=list)
+
+
+class RigNode:
+    """Runs ``rig`` for ``n_ticks`` over ``link`` and hands every tick to ``sink(record)`` from a
+    writer thread. ``safe_command`` is the controller's safe output as a raw command."""
+
+    def __init__(self, rig: RigSide, link, n_ticks: int, safe_command: int | float, config: RigConfig,
+                 sink, t0_ns: int | None = None) -> None:
+        self.rig, self.link, self.n_ticks, self.config = rig, link, n_ticks, config
+        self.watchdog = Watchdog(safe_command, config.watchdog_ticks)
+        self.pacer = Pacer(PacerConfig(period_s=rig.period_s, grace_ticks=config.grace_ticks,
+                                       max_consecutive_overruns=config.max_consecutive_overruns))
+        self.records = DropNewestQueue(config.queue_size)
+        self.sink = sink
+        self.t0_ns = t0_ns
+        self.halted_at: int | None = None
+        self.realtime_report = None
+        self._stop = threading.Event()
+        self._late_commands = 0
+
+    def stop(self) -> None:
+        """Ask the loop to end after the current tick (a signal handler may call it)."""
+        self._stop.set()
+
+    def run(self) -> int:
+        """Run the ticks; returns the number run. Raises :class:`LinkError` in lockstep when the
+        controller does not answer."""
+        rig = self.rig
+        rig.reset()
+        writer = threading.Thread(target=self._drain, name="rig-writer", daemon=True)
+        if not self.config.lockstep:
+            self.realtime_report = realtime_setup(cpu=self.config.cpu)
+            sys.setswitchinterval(0.0002)  # the writer thread gives the GIL back within 0.2 ms
+        writer.start()
+        self.pacer.start(self.t0_ns)
+        k = 0
+        try:
+            for k in range(self.n_ticks):
+                if self._stop.is_set():
+                    break
+                self._tick(k)
+                if self.pacer.halt is not None and self.halted_at is None:
+                    self.halted_at = k
+            else:
+                k = self.n_ticks
+        finally:
+            self._stop.set()
+            writer.join()
+        return k
+
+    def _tick(self, k: int) -> None:
+        rig, link, pacer = self.rig, self.link, self.pacer
+        if not self.config.lockstep:
+            pacer.wait(k)
+        readings = rig.measure(k)
+        if k == 0:
+            link.send_calibration(rig.calibration())
+        link.send_measurement(k, readings)
+        sent_ns = time.monotonic_ns()
+        command = self._command_for(k)
+        if self.halted_at is not None:
+            raw, mode = self.watchdog.safe_command, MODE_HALTED
+        else:
+            raw = self.watchdog.decide(command.value if command else None, bool(command and command.rearm))
+            mode = MODE_SAFE if self.watchdog.tripped else MODE_RUN
+        u_applied = rig.apply(k, raw)
+        rig.step()
+        timing = pacer.finish(k) if not self.config.lockstep else (k, 0, 0, 0, 0, 0)
+        link.send_status(RigStatus(mode, self.watchdog.tripped, FAULT_OVERRUNS if self.halted_at is not None else FAULT_NONE,
+                                   pacer.overruns, link.rejected))
+        latency = command.received_ns - sent_ns if command else -1
+        self.records.put(RigTickRecord(k, rig.outputs, raw, u_applied, self.watchdog.tripped, mode, command is not None,
+                                       tuple(timing), latency, link.take_frames()))
+        if not self.config.lockstep:
+            collect_if_idle(pacer, budget_s=0.002)
+
+    def _command_for(self, k: int) -> ReceivedCommand | None:
+        """The valid command answering tick k's Sensors frame, waited for as the mode says."""
+        want = k % 16
+        if self.config.lockstep:
+            deadline = time.monotonic() + self.config.lockstep_timeout_s
+        else:
+            deadline_ns = self.pacer.deadline_ns(k) + int(self.config.command_window * self.rig.period_s * 1e9)
+            deadline = deadline_ns / 1e9
+        while True:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                if self.config.lockstep:
+                    raise LinkError(f"lockstep: no command for tick {k} within {self.config.lockstep_timeout_s:g} s "
+                                    "(the controller node stopped or is stuck)")
+                return None
+            for command in self.link.wait_command(min(left, 0.05)):
+                if command.tick == want:
+                    return command
+                self._late_commands += 1
+
+    def _drain(self) -> None:
+        if self.realtime_report is not None:
+            helper_thread_setup(self.realtime_report, cpu=other_core(self.realtime_report))
+        while True:
+            stopping = self._stop.is_set()
+            for record in self.records.drain():
+                self.sink(record)
+            if stopping:
+                return
+            time.sleep(0.01)
+
+    @property
+    def queue_drops(self) -> int:
+        return self.records.dropped
+
+    @property
+    def late_commands(self) -> int:
+        return self._late_commands
