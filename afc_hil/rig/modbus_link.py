@@ -50,12 +50,12 @@ returns one consistent image (a reading and its own tick). Accepted commands go 
 server handles the write.
 
 Polling. Modbus has no push: the controller reads input registers 0..7 (one request) every
-``poll_interval_s`` until the tick register changes. A shorter interval cuts the measurement's
-wait (at most one interval plus a round trip, about 0.7 ms on this machine's loopback) but
-costs the rig's process one request per interval on its server thread, which competes with the
-real-time thread for the GIL; 1 ms (the default) is 0.4 % of the tank's 0.25 s period, and at
-4 Hz about 250 requests go unanswered-by-news for each one that brings a new tick. 2 ms halves
-that load for at most 1 ms more latency.
+``poll_interval_s`` until the tick register changes, so a new measurement waits at most one
+interval plus a round trip (a read took about 0.27 ms median on this machine's loopback). Each
+read costs the rig's process work on its server thread, which competes with the real-time
+thread for the GIL: measured with the controller in its own process, about 9 % of a core at
+1 ms (the default) and 6 % at 2 ms, on a loaded two-core machine. 1 ms is 0.4 % of the tank's
+0.25 s period; 2 ms saves a third of that load for up to 1 ms more latency.
 """
 
 from __future__ import annotations
@@ -362,7 +362,9 @@ class ModbusControllerLink:
     def receive_calibration(self, n_sensors: int, timeout_s: float) -> tuple[tuple[float, ...], ...]:
         """The rig's calibration (bit-exact floats) once it is valid; LinkError after ``timeout_s``."""
         if n_sensors != self.map.n_sensors:
-            raise ValueError(f"modbus link: asked for {n_sensors} sensors' calibration, the link carries {self.map.n_sensors}")
+            raise ValueError(
+                f"modbus link: asked for {n_sensors} sensors' calibration, the link carries {self.map.n_sensors}"
+            )
         deadline = time.monotonic() + timeout_s
         while True:
             registers = self._read_inputs(self.map.calibration_valid, self.map.calibration_count)

@@ -183,8 +183,8 @@ def calibration_from_words(words: Sequence[int], n_sensors: int) -> tuple[tuple[
     for i, count in enumerate(counts):
         if count > MAX_FLOATS_PER_SENSOR:
             raise ValueError(f"modbus link: sensor {i}'s calibration count register says {count} floats")
-        base = i * slot
-        out.append(tuple(words_float(floats[base + j * WORDS_PER_FLOAT : base + (j + 1) * WORDS_PER_FLOAT]) for j in range(count)))
+        starts = range(i * slot, i * slot + count * WORDS_PER_FLOAT, WORDS_PER_FLOAT)
+        out.append(tuple(words_float(floats[a : a + WORDS_PER_FLOAT]) for a in starts))
     return tuple(out)
 
 
