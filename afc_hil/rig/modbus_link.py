@@ -49,6 +49,12 @@ returns one consistent image (a reading and its own tick). Accepted commands go 
 ``collections.deque`` (thread-safe append/popleft), stamped ``time.monotonic_ns()`` when the
 server handles the write.
 
+Beyond the protocols, both ends have what the rig and controller nodes use of the CAN link:
+``tick_modulus`` (65536: :attr:`ReceivedCommand.tick` is k mod 2**16), ``take_frames()``
+(:mod:`afc_hil.rig.modbus_frames`); the rig ``wait_command(timeout_s)`` (block for a command,
+lockstep) and ``wait_peer(timeout_s)`` (block until a client has connected); the controller
+``status`` (the rig's last status as a dict with the CAN Status signals' names).
+
 Polling. Modbus has no push: the controller reads input registers 0..7 (one request) every
 ``poll_interval_s`` until the tick register changes, so a new measurement waits at most one
 interval plus a round trip (a read took about 0.27 ms median on this machine's loopback). Each
@@ -69,10 +75,10 @@ from collections.abc import Iterable, Sequence
 from pymodbus.client import ModbusTcpClient
 from pymodbus.constants import ExcCodes
 from pymodbus.exceptions import ModbusException
-from pymodbus.pdu import ModbusPDU
 from pymodbus.simulator import DataType, SimData, SimDevice
 
 from afc_hil.rig.link import LINKS, LinkError, ReceivedCommand, RigStatus
+from afc_hil.rig.modbus_frames import Frame, FrameLog, WriteJournal, refusal_name
 from afc_hil.rig.modbus_registers import (
     BIT_FUNCTIONS,
     HOLDING_COUNT,
@@ -80,7 +86,6 @@ from afc_hil.rig.modbus_registers import (
     HR_REARM,
     HR_TICK,
     TICK_MODULUS,
-    WRITE_FUNCTIONS,
     InputMap,
     calibration_from_words,
     calibration_words,
@@ -142,13 +147,20 @@ class ModbusRigLink:
         When the server cannot listen (naming host:port and the cause).
     """
 
+    #: :attr:`ReceivedCommand.tick` is k modulo this.
+    tick_modulus = TICK_MODULUS
+
     def __init__(self, *, host: str = LOOPBACK, port: int = 0, dac_bits: int = 12, n_sensors: int = 1) -> None:
         self.map = InputMap(n_sensors)
         self.code_max = dac_max(dac_bits)
         self._image = InputImage(self.map.size)
         self._commands: deque[ReceivedCommand] = deque(maxlen=COMMAND_QUEUE)
-        self._rejected = 0
-        self._server = ModbusServerThread(self._device(), host, port, self._count_refusals)
+        self._command_arrived = threading.Event()
+        self._peers = 0
+        self._peer_joined = threading.Event()
+        self._frames = FrameLog()
+        self._journal = WriteJournal(self._frames)
+        self._server = ModbusServerThread(self._device(), host, port, self._journal, self._count_peers)
 
     @property
     def host(self) -> str:
@@ -163,7 +175,7 @@ class ModbusRigLink:
     @property
     def rejected(self) -> int:
         """Writes answered with an exception response so far."""
-        return self._rejected
+        return self._journal.rejected
 
     def _device(self) -> SimDevice:
         def bits() -> list[SimData]:
@@ -202,26 +214,32 @@ class ModbusRigLink:
                     received_ns=time.monotonic_ns(),
                 )
             )
+            self._command_arrived.set()
         return refusal
 
-    def _count_refusals(self, sending: bool, pdu: ModbusPDU) -> ModbusPDU:
-        """pymodbus' ``trace_pdu`` (server thread): count exception responses to writes,
-        whoever refused them (the hook above or pymodbus' own address and count checks)."""
-        if sending and pdu.isError() and (pdu.function_code & 0x7F) in WRITE_FUNCTIONS:
-            self._rejected += 1
-        return pdu
+    def _count_peers(self, connected: bool) -> None:
+        """pymodbus' ``trace_connect`` (server thread)."""
+        self._peers += 1 if connected else -1
+        if connected:
+            self._peer_joined.set()
+
+    def _publish(self, name: str, changes: tuple[tuple[int, Sequence[int]], ...]) -> None:
+        self._image.update(changes)
+        address, words = changes[0]
+        self._frames.add("tx", address, words, name)
 
     def send_measurement(self, k: int, readings: tuple[int, ...]) -> None:
         """Publish tick ``k``'s raw readings (ints 0..65535, sensor order) with k mod 2**16."""
         if len(readings) != self.map.n_sensors:
             raise ValueError(f"modbus link: {len(readings)} readings for {self.map.n_sensors} sensors")
         words = [check_u16(f"reading {i}", r) for i, r in enumerate(readings)]
-        self._image.update(((0, words), (self.map.tick, (k % TICK_MODULUS,)), (self.map.measurement_valid, (1,))))
+        tick = (k % TICK_MODULUS,)
+        self._publish("Measurement", ((0, [*words, *tick]), (self.map.measurement_valid, (1,))))
 
     def send_calibration(self, calibration: tuple[tuple[float, ...], ...]) -> None:
         """Publish the per-sensor calibration floats and set the calibration valid flag."""
         words = calibration_words(calibration, self.map.n_sensors)
-        self._image.update(((self.map.calibration_counts, words), (self.map.calibration_valid, (1,))))
+        self._publish("Calibration", ((self.map.calibration_counts, words), (self.map.calibration_valid, (1,))))
 
     def send_status(self, status: RigStatus) -> None:
         """Publish mode, watchdog, fault and the (saturating) overrun and rejected counters."""
@@ -232,7 +250,7 @@ class ModbusRigLink:
             saturate_u16(status.overruns),
             saturate_u16(status.rejected),
         )
-        self._image.update(((self.map.mode, words),))
+        self._publish("Status", ((self.map.mode, words),))
 
     def poll_commands(self) -> list[ReceivedCommand]:
         """The commands accepted since the last call, oldest first."""
@@ -240,6 +258,30 @@ class ModbusRigLink:
         while self._commands:
             out.append(self._commands.popleft())
         return out
+
+    def wait_command(self, timeout_s: float) -> list[ReceivedCommand]:
+        """Like :meth:`poll_commands`, but block up to ``timeout_s`` for one when none has come."""
+        if got := self.poll_commands():
+            return got
+        self._command_arrived.clear()
+        if got := self.poll_commands():  # one that came before the clear
+            return got
+        self._command_arrived.wait(timeout_s)
+        return self.poll_commands()
+
+    def wait_peer(self, timeout_s: float) -> None:
+        """Block until a client has connected (at once if one is); LinkError after ``timeout_s``."""
+        if not self._peer_joined.wait(timeout_s):
+            raise LinkError(f"modbus {self.host}:{self.port}: no controller connected within {timeout_s:g} s")
+
+    @property
+    def peers(self) -> int:
+        """Clients connected now."""
+        return self._peers
+
+    def take_frames(self) -> list[Frame]:
+        """What was published and written since the last call (:mod:`afc_hil.rig.modbus_frames`)."""
+        return self._frames.take()
 
     def close(self) -> None:
         """Stop the server (client connections are closed); idempotent."""
@@ -293,6 +335,9 @@ class ModbusControllerLink:
         When the rig's server does not accept the connection (naming host:port and the cause).
     """
 
+    #: Commands carry k modulo this.
+    tick_modulus = TICK_MODULUS
+
     def __init__(
         self,
         *,
@@ -311,6 +356,7 @@ class ModbusControllerLink:
         self.last_refusal: int | None = None
         self._last_k: int | None = None
         self._rejected = 0
+        self._frames = FrameLog()
         self._client = ModbusTcpClient(host, port=port, timeout=request_timeout_s, retries=0)
         if not self._client.connect():
             cause = connect_failure_cause(host, port, request_timeout_s)
@@ -320,6 +366,19 @@ class ModbusControllerLink:
     def rejected(self) -> int:
         """Commands the rig answered with an exception response."""
         return self._rejected
+
+    @property
+    def status(self) -> dict[str, int]:
+        """The rig's last status under the CAN Status signals' names (empty before the first)."""
+        s = self.last_status
+        if s is None:
+            return {}
+        return dict(mode=s.mode, watchdog=int(s.watchdog_tripped), fault=s.fault, overruns=s.overruns,
+                    rejected_frames=s.rejected)
+
+    def take_frames(self) -> list[Frame]:
+        """The commands written and the new measurements read since the last call."""
+        return self._frames.take()
 
     def _read_inputs(self, address: int, count: int) -> list[int]:
         try:
@@ -353,6 +412,7 @@ class ModbusControllerLink:
             tick = registers[m.tick]
             fresh = self._last_k is None or tick != self._last_k % TICK_MODULUS
             if registers[m.measurement_valid] and fresh:
+                self._frames.add("rx", 0, registers, "Measurement")
                 self._last_k = unwrap_tick(self._last_k, tick)
                 return self._last_k, tuple(registers[: m.n_sensors])
             if time.monotonic() >= deadline:
@@ -383,13 +443,15 @@ class ModbusControllerLink:
         check_u16("command code", value)
         if value > self.code_max:
             raise ValueError(f"modbus link: command code {value} exceeds the DAC's {self.code_max}")
+        words = [value, k % TICK_MODULUS, int(bool(rearm))]
         try:
-            response = self._client.write_registers(HR_CODE, [value, k % TICK_MODULUS, int(bool(rearm))])
+            response = self._client.write_registers(HR_CODE, words)
         except (ModbusException, OSError) as exc:
             raise LinkError(f"modbus {self.host}:{self.port}: writing the command failed: {exc}") from None
         if response.isError():
             self._rejected += 1
             self.last_refusal = response.exception_code
+        self._frames.add("tx", HR_CODE, words, refusal_name(response.exception_code) if response.isError() else "Command")
 
     def close(self) -> None:
         """Close the connection; idempotent."""

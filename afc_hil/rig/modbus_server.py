@@ -62,6 +62,9 @@ class ModbusServerThread:
         The TCP port; 0 picks a free one (see :attr:`address`).
     trace_pdu : callable
         pymodbus' ``trace_pdu(sending, pdu) -> pdu``, called on this thread for every PDU.
+    trace_connect : callable or None
+        pymodbus' ``trace_connect(connected)``, called on this thread when a client connects
+        (True) or goes (False).
 
     Attributes
     ----------
@@ -75,7 +78,12 @@ class ModbusServerThread:
     """
 
     def __init__(
-        self, device: SimDevice, host: str, port: int, trace_pdu: Callable[[bool, ModbusPDU], ModbusPDU]
+        self,
+        device: SimDevice,
+        host: str,
+        port: int,
+        trace_pdu: Callable[[bool, ModbusPDU], ModbusPDU],
+        trace_connect: Callable[[bool], None] | None = None,
     ) -> None:
         self.address: tuple[str, int] = (check_loopback(host), port)
         self._ready = threading.Event()
@@ -83,7 +91,7 @@ class ModbusServerThread:
         self._loop: asyncio.AbstractEventLoop | None = None
         self._stop: asyncio.Event | None = None
         self._thread = threading.Thread(
-            target=self._run, args=(device, trace_pdu), name=f"modbus-server-{host}:{port}", daemon=True
+            target=self._run, args=(device, trace_pdu, trace_connect), name=f"modbus-server-{host}:{port}", daemon=True
         )
         self._thread.start()
         if not self._ready.wait(START_TIMEOUT_S):
@@ -92,18 +100,18 @@ class ModbusServerThread:
             self._thread.join(STOP_TIMEOUT_S)
             raise LinkError(f"modbus {host}:{port}: cannot serve: {self._failure}")
 
-    def _run(self, device: SimDevice, trace_pdu: Callable[[bool, ModbusPDU], ModbusPDU]) -> None:
+    def _run(self, device: SimDevice, *traces: Callable | None) -> None:
         try:
-            asyncio.run(self._serve(device, trace_pdu))
+            asyncio.run(self._serve(device, *traces))
         except Exception as exc:  # noqa: BLE001 - reported to the constructor, never lost
             self._failure = self._failure or f"{type(exc).__name__}: {exc}"
         finally:
             self._ready.set()
 
-    async def _serve(self, device: SimDevice, trace_pdu: Callable[[bool, ModbusPDU], ModbusPDU]) -> None:
+    async def _serve(self, device: SimDevice, trace_pdu: Callable, trace_connect: Callable | None) -> None:
         host, port = self.address
         self._loop, self._stop = asyncio.get_running_loop(), asyncio.Event()
-        server = ModbusTcpServer(device, address=(host, port), trace_pdu=trace_pdu)
+        server = ModbusTcpServer(device, address=(host, port), trace_pdu=trace_pdu, trace_connect=trace_connect)
         try:
             await server.serve_forever(background=True)
         except RuntimeError:

@@ -251,3 +251,40 @@ def test_the_tank_map_is_the_documented_table():
 def test_modbus_is_registered_as_a_link():
     transport = LINKS.get("modbus")
     assert transport.rig is ModbusRigLink and transport.controller is ModbusControllerLink
+
+
+def test_what_the_nodes_use_beyond_the_protocols(rig):
+    """wait_peer, wait_command, take_frames, status and tick_modulus, as the rig and controller
+    nodes call them on any link."""
+    assert rig.tick_modulus == ModbusControllerLink.tick_modulus == 65536
+    with pytest.raises(LinkError, match="no controller connected"):
+        rig.wait_peer(0.01)
+    with ModbusControllerLink(port=rig.port, dac_bits=16) as ctl:
+        rig.wait_peer(PATIENCE_S)
+        assert rig.peers == 1 and ctl.status == {}
+        rig.send_status(RigStatus(mode=MODE_SAFE, watchdog_tripped=True, fault=0, overruns=2, rejected=0))
+        rig.send_measurement(70000, (321,))
+        assert rig.wait_command(0.01) == []
+        k, readings = ctl.receive_measurement(PATIENCE_S)
+        assert ctl.status == dict(mode=MODE_SAFE, watchdog=1, fault=0, overruns=2, rejected_frames=0)
+        answer = threading.Thread(target=ctl.send_command, args=(k, 17, True))
+        answer.start()
+        [command] = rig.wait_command(PATIENCE_S)
+        answer.join()
+        assert (command.tick, command.value, command.rearm) == (70000 % 65536, 17, True)
+        ctl.send_command(k, 5000, False)  # refused by the 12-bit rig
+
+        rig_frames = [(d, a, data, what) for _, d, a, data, what in rig.take_frames()]
+        ctl_frames = [(d, a, data, what) for _, d, a, data, what in ctl.take_frames()]
+    assert rig_frames == [
+        ("tx", 2, "00010001000000020000", "Status"),
+        ("tx", 0, "01411170", "Measurement"),
+        ("rx", 0, "001111700001", "Command"),
+        ("rx", 0, "138811700000", "rejected: illegal_value"),
+    ]
+    assert ctl_frames == [
+        ("rx", 0, "0141117000010001000000020000" + "0001", "Measurement"),
+        ("tx", 0, "001111700001", "Command"),
+        ("tx", 0, "138811700000", "rejected: illegal_value"),
+    ]
+    assert rig.take_frames() == []
