@@ -15,7 +15,8 @@ same configuration (nothing is shared with the rig by reference).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+import operator
+from collections.abc import Sequence
 
 from afc_hil.controllers.base import Controller, Reference
 from plant_emulators.instruments import Chain, instrument_rng
@@ -56,7 +57,7 @@ class ControllerSide:
         self.names = tuple(s.name for s in sensors)
         self._sensors = tuple((s, SensorSplit.of(s.chain)) for s in sensors)
         self._dac = ActuatorSplit.of(actuator).coder
-        self._values = _values_of(tuple(split for _, split in self._sensors))
+        self._converts, self._converts_at = _conversions(tuple(split for _, split in self._sensors))
         self._command = self._dac.read if self._dac is not None else None
         self._calibrated = False
         self._diag_names: tuple[str, ...] = ()
@@ -92,6 +93,7 @@ class ControllerSide:
         self._diag_names = tuple(self.controller.diagnostics())
         self._diag_values = values_at(self._diag_names)
         self._calibrated = False
+        self.control = self._armed()
 
     def calibrate(self, calibration: Calibration) -> None:
         """Take the rig's power-on constants (tick 0's measurement) into the conversions."""
@@ -105,25 +107,41 @@ class ControllerSide:
                 raise RunError(f"sensor {sensor.name!r} has no converter to calibrate, got {tuple(values)!r}")
         self._calibrated = True
 
+    # reset() replaces control on the instance by a closure over locals (the hot path: no
+    # attribute look-ups per tick); this one says what it does, and that reset comes first.
     def control(self, k: int, readings: Sequence[int | float]) -> tuple[int | float, ControllerRecord]:
         """Tick ``k``: readings -> values -> u (-> DAC code); returns (command, record)."""
-        if not k and not self._calibrated:
-            raise RuntimeError("ControllerSide.control(0, ...) before calibrate(): tick 0's calibration is missing")
-        t = k * self.period_s
-        values = self._values(readings, t)
-        ctrl = self.controller
-        ref = self.reference(t)
-        r_value, r_rate, r_accel = ref
-        u = ctrl.update(k, t, dict(zip(self.names, values)), Reference(r_value, r_rate, r_accel))
-        diag = ctrl.diagnostics()
-        try:
-            if len(diag) != len(self._diag_names):
-                raise KeyError
-            diag_row = self._diag_values(diag)
-        except KeyError:
-            raise RunError(f"controller {ctrl.id!r} changed its diagnostics keys to {sorted(diag)}") from None
-        command = u if self._command is None else self._command(u, t)
-        return command, (values, ref, u, ctrl.mode, diag_row)
+        raise RuntimeError("ControllerSide.reset() must come before the first tick")
+
+    def _armed(self):
+        side, ctrl, reference, dt, names = self, self.controller, self.reference, self.period_s, self.names
+        update, diagnostics = ctrl.update, ctrl.diagnostics
+        converts, converts_at = self._converts, self._converts_at
+        n_diag, diag_values, command_of, call = len(self._diag_names), self._diag_values, self._command, operator.call
+
+        def control(k: int, readings: Sequence[int | float]) -> tuple[int | float, ControllerRecord]:
+            if not k and not side._calibrated:
+                raise RuntimeError("ControllerSide.control(0, ...) before calibrate(): tick 0's calibration is missing")
+            t = k * dt
+            if converts_at is not None:
+                values = tuple(map(call, converts_at, readings, (t,) * len(names)))
+            elif converts is not None:
+                values = tuple(map(call, converts, readings))
+            else:
+                values = tuple(readings)
+            ref = reference(t)
+            r_value, r_rate, r_accel = ref
+            u = update(k, t, dict(zip(names, values)), Reference(r_value, r_rate, r_accel))
+            diag = diagnostics()
+            try:
+                if len(diag) != n_diag:
+                    raise KeyError
+                diag_row = diag_values(diag)
+            except KeyError:
+                raise RunError(f"controller {ctrl.id!r} changed its diagnostics keys to {sorted(diag)}") from None
+            return (u if command_of is None else command_of(u, t)), (values, ref, u, ctrl.mode, diag_row)
+
+        return control
 
     def receive(self, measurement: Measurement) -> tuple[Command, ControllerRecord]:
         """:meth:`control` for a bus message (calibrating first when it carries the calibration)."""
@@ -133,17 +151,16 @@ class ControllerSide:
         return Command(measurement.k, command), record
 
 
-def _values_of(splits: Sequence[SensorSplit]) -> Callable[[Sequence[int | float], float], tuple]:
-    """``(readings, t) -> values``: the readings themselves when no sensor converts, else each
-    reading through its conversion (the converter's own ``convert`` when nothing follows it)."""
+def _conversions(splits: Sequence[SensorSplit]) -> tuple[tuple | None, tuple | None]:
+    """``(converts, converts_at)``: both None when every reading is its value; else ``converts``,
+    each sensor's ``raw -> value`` (its converter's own ``convert``) when no float stage follows a
+    converter; else ``converts_at``, each sensor's ``(raw, t) -> value``."""
     conversions = [split.conversion() for split in splits]
     if all(c is None for c in conversions):
-        return lambda readings, t: readings if type(readings) is tuple else tuple(readings)
+        return None, None
     if all(not split.tail for split in splits):
-        converts = tuple(split.converter.convert if split.converter is not None else _as_is for split in splits)
-        return lambda readings, t: tuple([c(r) for c, r in zip(converts, readings)])
-    full = tuple(c if c is not None else _as_is_at for c in conversions)
-    return lambda readings, t: tuple([c(r, t) for c, r in zip(full, readings)])
+        return tuple(split.converter.convert if split.converter is not None else _as_is for split in splits), None
+    return None, tuple(c if c is not None else _as_is_at for c in conversions)
 
 
 def _as_is(raw):

@@ -60,11 +60,8 @@ class RigSide:
         self._actuator = (actuator, ActuatorSplit.of(actuator))
         self._reads = tuple((s.output_index, split.reading()) for s, split in self._sensors)
         self._apply = self._actuator[1].application()
-        self._next_event = -1
         #: y at the last :meth:`measure` (the rig's ``/plant/state`` row).
         self.outputs: tuple[float, ...] = ()
-        #: The input applied at the last :meth:`apply`.
-        self.u_applied = 0.0
 
     @classmethod
     def of(cls, loop: Loop) -> "RigSide":
@@ -73,7 +70,8 @@ class RigSide:
                    loop.plant_params, loop.x0)
 
     def reset(self) -> None:
-        """Start afresh: plant reset, the rig's instruments on their own streams, scenario rewound."""
+        """Start afresh: plant reset, the rig's instruments on their own streams, scenario rewound;
+        then arm the tick (:meth:`measure`, :meth:`apply` and :meth:`step` work from here on)."""
         self.plant.reset(self.plant_params, self.x0)
         for sensor, split in self._sensors:  # the rig's stages open the chain
             mine = split.rig_instruments()
@@ -82,17 +80,48 @@ class RigSide:
         mine = split.rig_instruments()
         _reset(mine, chain_paths(ACTUATOR_PREFIX, chain)[len(chain) - len(mine):], self.seed)
         self.scenario.reset()
-        self._next_event = self.scenario.next_tick
-        self.outputs, self.u_applied = (), 0.0
+        self.outputs = ()
+        self.measure, self.apply, self.step = self._armed()
 
+    # The tick's three calls. reset() replaces them on the instance by closures over locals
+    # (the hot path: no attribute look-ups per tick); these say what they do, and that reset
+    # comes first.
     def measure(self, k: int) -> tuple[int | float, ...]:
-        """Tick ``k``'s raw readings (sensor order), after the events due at ``k``."""
-        if k == self._next_event:
-            self.scenario.apply(k, self.plant)
-            self._next_event = self.scenario.next_tick
-        y = self.outputs = self.plant.outputs()
-        t = k * self.period_s
-        return tuple([read(y[i], t) for i, read in self._reads])
+        """Tick ``k``'s raw readings (sensor order), after the events due at ``k``; keeps y in
+        :attr:`outputs`."""
+        raise RuntimeError("RigSide.reset() must come before the first tick")
+
+    def apply(self, k: int, command: int | float) -> float:
+        """The raw command (float u, or the DAC code) through the actuator chain: returns u_applied."""
+        raise RuntimeError("RigSide.reset() must come before the first tick")
+
+    def step(self) -> None:
+        """plant.step(u_applied, dt) with the last :meth:`apply`'s u_applied: to the next tick."""
+        raise RuntimeError("RigSide.reset() must come before the first tick")
+
+    def _armed(self):
+        side, plant, scenario, dt = self, self.plant, self.scenario, self.period_s
+        reads, actuate, outputs, plant_step = self._reads, self._apply, plant.outputs, plant.step
+        next_event, u_applied = scenario.next_tick, 0.0
+
+        def measure(k: int) -> tuple[int | float, ...]:
+            nonlocal next_event
+            if k == next_event:
+                scenario.apply(k, plant)
+                next_event = scenario.next_tick
+            y = side.outputs = outputs()
+            t = k * dt
+            return tuple([read(y[i], t) for i, read in reads])
+
+        def apply(k: int, command: int | float) -> float:
+            nonlocal u_applied
+            u_applied = actuate(command, k * dt)
+            return u_applied
+
+        def step() -> None:
+            plant_step(u_applied, dt)
+
+        return measure, apply, step
 
     def calibration(self) -> Calibration:
         """Per sensor, its converter's power-on constants (valid after ``measure(0)``)."""
@@ -102,15 +131,6 @@ class RigSide:
         """:meth:`measure` as the bus message (tick 0 with the calibration)."""
         readings = self.measure(k)
         return Measurement(k, readings, self.calibration() if k == 0 else None)
-
-    def apply(self, k: int, command: int | float) -> float:
-        """The raw command (float u, or the DAC code) through the actuator chain: u_applied."""
-        u_applied = self.u_applied = self._apply(command, k * self.period_s)
-        return u_applied
-
-    def step(self) -> None:
-        """plant.step(u_applied, dt): to the next tick."""
-        self.plant.step(self.u_applied, self.period_s)
 
 
 def _reset(instruments, paths: Sequence[str], seed: int) -> None:

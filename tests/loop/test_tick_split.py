@@ -11,7 +11,7 @@ import pytest
 from afc_hil.loop.controller_side import ControllerSide
 from afc_hil.loop.master import run_loop
 from afc_hil.loop.rig import RigSide
-from plant_emulators.instruments.converters import quantize
+from plant_emulators.instruments.converters import Dac, quantize
 
 from tick_wiring import Rows, bits, chain, direct_rows, experiment_loop, pendulum_mixed, single_function_rows
 
@@ -55,14 +55,16 @@ def _sides(loop):
     ("p97_rip_lqr.toml", "ideal", (float, float, float, float)),  # exact: the plant's float value
 ])
 def test_raw_readings_are_ints_for_digital_stages_and_floats_for_exact_sensors(file, conditions, kinds):
-    rig, ctrl = _sides(experiment_loop(file, conditions, duration=1.0))
+    loop = experiment_loop(file, conditions, duration=1.0)
+    dac_first = bool(loop.actuator.instruments) and isinstance(loop.actuator.instruments[0], Dac)
+    rig, ctrl = _sides(loop)
     for k in range(5):
         readings = rig.measure(k)
         assert tuple(type(r) for r in readings) == kinds
         if k == 0:
             ctrl.calibrate(rig.calibration())
         command, _ = ctrl.control(k, readings)
-        assert type(command) is float
+        assert type(command) is (int if dac_first else float)
         rig.apply(k, command)
         rig.step()
 
@@ -124,7 +126,9 @@ def test_a_dac_first_in_the_actuator_chain_sends_its_code_and_the_rig_converts_i
 
 
 def test_without_a_dac_the_float_command_crosses():
-    rig, ctrl = _sides(experiment_loop("p97_rip_iafc_known.toml", "implementation", duration=1.0))
+    loop = experiment_loop("p97_rip_iafc_known.toml", "implementation", duration=1.0)
+    loop.actuator = chain({"kind": "saturation", "lo": -5.0, "hi": 5.0})
+    rig, ctrl = _sides(loop)
     readings = rig.measure(0)
     ctrl.calibrate(rig.calibration())
     command, (_, _, u, _, _) = ctrl.control(0, readings)
