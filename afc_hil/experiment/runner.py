@@ -57,7 +57,11 @@ def run_experiment(exp: Experiment, conditions: str = "implementation", disturba
     ExperimentError
         For a condition, disturbance or override that does not fit the experiment.
     RunError
-        If the run stops (plant or controller error), naming the tick and the time.
+        If the run stops on an expected error (a plant refusing a value, an instrument's input,
+        a session file), naming the tick, the time and the side (rig or controller).
+    Exception
+        A bug (in the bench or in a user's controller) propagates as itself, with the tick, the
+        time and the side in a note (``afc_hil.loop.errors``).
     """
     with prepared_run(exp, conditions, disturbance, duration, seed, backend) as (loop, meta):
         recorder = Recorder()
