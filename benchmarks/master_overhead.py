@@ -72,6 +72,38 @@ def untimed(backend: str, file: str, conditions: str) -> float:
     return total
 
 
+class Clock:
+    """Adds up the time spent in the functions it wraps, by name."""
+
+    def __init__(self) -> None:
+        self.total: dict[str, float] = {}
+
+    def wrap(self, name: str, fn):
+        self.total.setdefault(name, 0.0)
+        total = self.total
+
+        def timed(*args):
+            t0 = time.perf_counter()
+            try:
+                return fn(*args)
+            finally:
+                total[name] += time.perf_counter() - t0
+
+        return timed
+
+
+def _timing_armed(clock: Clock, armed, names: tuple[str, ...]):
+    """A side's ``_armed`` whose tick functions are timed under ``names``."""
+
+    def timed_armed(side):
+        made = armed(side)
+        made = made if isinstance(made, tuple) else (made,)
+        wrapped = tuple(clock.wrap(name, fn) for name, fn in zip(names, made))
+        return wrapped if len(wrapped) > 1 else wrapped[0]
+
+    return timed_armed
+
+
 def stages(backend: str, file: str, conditions: str) -> dict:
     plant, loop = _build(backend, file, conditions)
     n = loop.n_ticks
@@ -80,32 +112,27 @@ def stages(backend: str, file: str, conditions: str) -> dict:
         "controller_update": Timed(loop.controller, "update"),
         "controller_diagnostics": Timed(loop.controller, "diagnostics"),
         "reset": Timed(master, "_reset"),
-        "rig_measure": Timed(RigSide, "measure"), "rig_apply": Timed(RigSide, "apply"),
-        "rig_step": Timed(RigSide, "step"), "controller_side": Timed(ControllerSide, "control"),
     }
+    clock = Clock()
+    patched = [(RigSide, "_armed", RigSide._armed), (ControllerSide, "_armed", ControllerSide._armed),
+               (master, "row_merger", master.row_merger)]
+    RigSide._armed = _timing_armed(clock, RigSide._armed, ("rig_measure", "rig_apply", "rig_step"))
+    ControllerSide._armed = _timing_armed(clock, ControllerSide._armed, ("controller_side",))
+    master.row_merger = lambda *args: clock.wrap("rows", patched[2][2](*args))
     recorder = Recorder()
     record = Timed(recorder, "record_rows")
-    merges: list[Timed] = []
-    real_merger = master.row_merger
-
-    def timed_merger(*args):  # the tick's row merge, timed like the rest
-        holder = type("Merge", (), {})()
-        holder.merge = real_merger(*args)
-        merges.append(Timed(holder, "merge"))
-        return holder.merge
-
-    master.row_merger = timed_merger
     try:
         t0 = time.perf_counter()
         run_loop(loop, [recorder], {})
         total = time.perf_counter() - t0
     finally:
-        master.row_merger = real_merger
+        for owner, name, value in patched:
+            setattr(owner, name, value)
         for timer in timers.values():
             timer.restore()
     plant.close()
-    s = {name: timer.total for name, timer in timers.items()}
-    s["rows_and_record"] = merges[0].total + record.total
+    s = {name: timer.total for name, timer in timers.items()} | clock.total
+    s["rows_and_record"] = s["rows"] + record.total
     own = {
         "rig_measure_own": s["rig_measure"] - s["plant_outputs"],
         "rig_apply": s["rig_apply"],
