@@ -1,4 +1,6 @@
-"""Where each plant's DBC file lives, by the plant's FMU name (design.md "FMU names")."""
+"""The DBC files shipped in ``afc_hil/can/dbc/``, by plant (FMU) name: ``rotary_pendulum.dbc`` is
+``RotaryPendulum``'s (the folder is read, no list names the plants). A plant's profile names the
+DBC its nodes use (``PlantProfile.bus_frames``, by default this folder's file)."""
 
 from __future__ import annotations
 
@@ -9,13 +11,8 @@ from afc_hil.registry import Registry
 DBC_DIR = Path(__file__).with_name("dbc")
 
 PLANT_DBCS: Registry[Path] = Registry("plant DBC")
-for _plant, _stem in (
-    ("RotaryPendulum", "rotary_pendulum"),
-    ("TankProcess", "tank_process"),
-    ("BallBeam", "ball_beam"),
-    ("CartPole", "cart_pole"),
-):
-    PLANT_DBCS.register(_plant)(DBC_DIR / f"{_stem}.dbc")
+for _file in sorted(DBC_DIR.glob("*.dbc")):
+    PLANT_DBCS.register("".join(word.capitalize() for word in _file.stem.split("_")))(_file)
 
 
 def dbc_path(plant: str) -> Path:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 from pathlib import Path
 
 from rich.console import Console
@@ -89,5 +90,5 @@ def hil_command(args: argparse.Namespace) -> int:
 
 
 def _fail(console: Console, failure) -> int:
-    console.print(f"afc-hil: error: {failure}")
+    print(f"afc-hil: error: {failure}", file=sys.stderr)
     return failure.code

@@ -25,9 +25,9 @@ from dataclasses import dataclass
 import can
 
 from afc_hil.can.codec import PlantCodec
-from afc_hil.can.dbc import dbc_path
 from afc_hil.can.errors import FrameError
 from afc_hil.can.transports import BusConfig, open_bus
+from afc_hil.profiles import profile
 from afc_hil.rig.link import LINKS, LinkError, ReceivedCommand, RigStatus
 
 #: The signals every frame has besides its payload.
@@ -68,7 +68,7 @@ class _CanEnd:
     node = ""
 
     def __init__(self, plant: str, bus: can.BusABC) -> None:
-        self.codec = PlantCodec(dbc_path(plant), node=self.node)
+        self.codec = PlantCodec(profile(plant).bus_frames, node=self.node)
         self.bus = bus
         self.readings = reading_signals(self.codec)
         #: (monotonic ns, direction "tx"/"rx", id, data hex, decode result) of every frame.
@@ -109,6 +109,8 @@ class CanRigLink(_CanEnd):
     """The rig's end: sends ``Calibration``, ``Sensors`` and ``Status``, takes ``Command``. Never blocks."""
 
     node = "RIG"
+    #: A command's ``tick`` is the answered Sensors frame's alive counter: k mod 16.
+    tick_modulus = 16
 
     def __init__(self, plant: str, bus: can.BusABC) -> None:
         super().__init__(plant, bus)

@@ -48,7 +48,17 @@ class LinkError(RuntimeError):
 
 
 class RigLink(Protocol):
-    """The rig's end of a link. Never blocks."""
+    """The rig's end of a link. Never blocks, except ``wait_command`` (it waits at most its
+    timeout for the next command: the rig calls it inside the command window, or in lockstep)
+    and ``wait_peer`` (before the first tick). A command's ``tick`` is k mod ``tick_modulus``."""
+
+    tick_modulus: int
+
+    def wait_peer(self, timeout_s: float) -> None: ...
+
+    def wait_command(self, timeout_s: float) -> list[ReceivedCommand]: ...
+
+    def take_frames(self) -> list[tuple[int, str, int, str, str]]: ...
 
     def send_measurement(self, k: int, readings: tuple[int, ...]) -> None: ...
 
@@ -65,7 +75,11 @@ class RigLink(Protocol):
 
 
 class ControllerLink(Protocol):
-    """The controller's end of a link."""
+    """The controller's end of a link; ``status`` holds the rig's last Status signals."""
+
+    status: dict[str, int]
+
+    def take_frames(self) -> list[tuple[int, str, int, str, str]]: ...
 
     def receive_calibration(self, n_sensors: int, timeout_s: float) -> tuple[tuple[float, ...], ...]: ...
 

@@ -39,10 +39,10 @@ class LinkSpec:
         return self._open("controller", loop, plant)
 
     def _open(self, role: str, loop, plant: str):
+        if self.transport == "modbus":
+            from afc_hil.rig import modbus_link  # noqa: F401  (registers the Modbus link)
         links = LINKS.get(self.transport)
         if self.transport == "modbus":
-            from afc_hil.rig import modbus_link  # noqa: F401
-
             dac = loop.actuator.instruments[0]
             return getattr(links, role)(host="127.0.0.1", port=self.port, dac_bits=dac.bits,
                                         n_sensors=len(loop.sensors))

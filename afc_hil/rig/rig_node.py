@@ -166,7 +166,7 @@ class RigNode:
 
     def _command_for(self, k: int) -> ReceivedCommand | None:
         """The valid command answering tick k's Sensors frame, waited for as the mode says."""
-        want = k % 16
+        want = k % self.link.tick_modulus
         if self.config.lockstep:
             deadline = time.monotonic() + self.config.lockstep_timeout_s
         else:
