@@ -29,6 +29,7 @@ LAYERS = {
     "afc_hil.experiment": 4,
     "afc_hil.review": 5,
     "afc_hil.profiles": 6,
+    "afc_hil.sweeps": 6.5,
     "afc_hil.reproduction": 7,
     "afc_hil.rig": 7,
     "afc_hil.commands": 8,
@@ -139,3 +140,8 @@ def test_the_checker_catches_a_wrong_way_import(tmp_path: Path) -> None:
     assert not allowed("afc_hil.profiles", "afc_hil.experiment.conditions")
     assert allowed("afc_hil.profiles.tank_process", "afc_hil.review.metrics")
     assert not allowed("afc_hil.profiles.tank_process", "afc_hil.reproduction.sections")
+    # the sweeps sit between the profiles and the reproduction
+    assert allowed("afc_hil.sweeps.engine", "afc_hil.profiles.tank_process")
+    assert allowed("afc_hil.reproduction.sweep", "afc_hil.sweeps.pool")
+    assert not allowed("afc_hil.sweeps.engine", "afc_hil.reproduction.sweep")
+    assert not allowed("afc_hil.profiles.tank_process", "afc_hil.sweeps.engine")

@@ -1,0 +1,90 @@
+"""Where a sweep's points run: local worker processes, or a Dask cluster.
+
+An executor runs :func:`~afc_hil.sweeps.point_run.run_point` on every task and calls
+``on_result(result)`` in this process as each point finishes (in any order; the table is
+put in point order afterwards, so every executor gives the same table row for row).
+
+* ``processes`` (default): :func:`~afc_hil.sweeps.pool.run_in_pool`, one worker per core;
+* ``dask``: a ``distributed.LocalCluster`` of ``workers`` single-threaded worker processes
+  bound to 127.0.0.1, started for the sweep and closed after it; or, given ``scheduler``
+  (``tcp://HOST:PORT``), the workers of an existing cluster.
+
+On Ctrl-C both stop the work at once and re-raise: the pool terminates its workers; Dask
+cancels the points not finished, and a LocalCluster it started is closed.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+
+from afc_hil.registry import Registry
+from afc_hil.sweeps.point_run import PointResult, PointTask, run_point
+
+OnResult = Callable[[PointResult], None]
+
+
+@dataclass(frozen=True)
+class ExecutorOptions:
+    """``workers``: worker processes (None: one per core); ``scheduler``: an existing Dask
+    scheduler's address (only for the ``dask`` executor)."""
+
+    workers: int | None = None
+    scheduler: str | None = None
+
+
+Executor = Callable[[Sequence[PointTask], OnResult, ExecutorOptions], None]
+EXECUTORS: Registry[Executor] = Registry("executor")
+
+
+@EXECUTORS.register("processes")
+def run_on_processes(tasks: Sequence[PointTask], on_result: OnResult, options: ExecutorOptions) -> None:
+    """The points over a local process pool."""
+    from afc_hil.sweeps.pool import run_in_pool
+
+    run_in_pool(run_point, tasks, lambda i, result: on_result(result), options.workers)
+
+
+@EXECUTORS.register("dask")
+def run_on_dask(tasks: Sequence[PointTask], on_result: OnResult, options: ExecutorOptions) -> None:
+    """The points as Dask tasks, one per point, on a LocalCluster or ``options.scheduler``'s cluster."""
+    from distributed import as_completed
+
+    if not tasks:
+        return
+    with dask_client(options) as client:
+        futures = client.map(run_point, list(tasks), key=[f"sweep-point-{t.point.key}-{t.point.index}" for t in tasks],
+                             pure=False)
+        try:
+            for future in as_completed(futures):
+                on_result(future.result())
+        except BaseException:
+            client.cancel(futures, force=True)
+            raise
+
+
+@contextmanager
+def dask_client(options: ExecutorOptions):
+    """A ``distributed.Client``: of ``options.scheduler``, else of a LocalCluster started here
+    (127.0.0.1, no dashboard, ``options.workers`` single-threaded worker processes)."""
+    import logging
+    import os
+
+    from distributed import Client, LocalCluster
+
+    if options.scheduler is not None:
+        with Client(options.scheduler, timeout="10s") as client:
+            yield client
+        return
+    workers = options.workers or os.cpu_count() or 1
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                           dashboard_address=None, silence_logs=logging.ERROR)
+    try:
+        with Client(cluster) as client:
+            yield client
+    finally:
+        cluster.close(timeout=5)
+
+
+__all__ = ["EXECUTORS", "ExecutorOptions", "dask_client", "run_on_dask", "run_on_processes"]

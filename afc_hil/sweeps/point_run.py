@@ -1,0 +1,96 @@
+"""One sweep point in the process that runs it (a pool worker, a Dask worker, or this one).
+
+:func:`run_point` loads the experiment, sets the point's overrides, runs it with
+:func:`~afc_hil.experiment.runner.run_experiment`, computes its metrics
+(:func:`~afc_hil.review.metrics.compute_metrics`, exactly what ``afc-hil run`` writes into
+``metrics.json``) and the verdict of each rule, and writes the session when it is to be kept.
+Any error is returned in the result, never raised: one failing point never stops a sweep.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from afc_hil.sweeps.points import Point
+from afc_hil.sweeps.rules import Rule
+
+#: Which sessions a sweep keeps: none (metrics only), all, or those of points whose rule failed.
+SESSIONS = ("none", "all", "failed")
+
+
+@dataclass(frozen=True)
+class PointTask:
+    """What a worker needs for one point: the point, the rules, which sessions to keep and where."""
+
+    point: Point
+    rules: tuple[Rule, ...] = ()
+    sessions: str = "none"
+    sessions_dir: str = ""
+
+
+@dataclass(frozen=True)
+class PointResult:
+    """A point's outcome: its metrics (floats) and rule verdicts, or the error that stopped it.
+
+    ``session`` is the kept session's file name (in the sweep's ``sessions/`` folder), or "".
+    """
+
+    index: int
+    key: str
+    metrics: Mapping[str, float] = field(default_factory=dict)
+    verdicts: Mapping[str, bool | None] = field(default_factory=dict)
+    error: str = ""
+    session: str = ""
+
+
+def point_experiment(point: Point):
+    """The point's experiment: the file with the point's overrides set."""
+    from afc_hil.experiment.loading import load_experiment
+    from afc_hil.sweeps.paths import ParameterPath, apply_all
+
+    exp = load_experiment(point.experiment)
+    return apply_all(exp, ((ParameterPath(p, tuple(p.split("."))), v) for p, v in point.overrides))
+
+
+def run_point(task: PointTask) -> PointResult:
+    """Run one point here; its errors are in the result."""
+    from afc_hil.experiment.runner import run_experiment
+    from afc_hil.review.metrics import compute_metrics
+
+    point = task.point
+    try:
+        exp = point_experiment(point)
+        data = run_experiment(exp, conditions=point.conditions, disturbance=point.disturbance,
+                              duration=point.duration_s, seed=point.seed)
+        metrics = {name: _float(value) for name, value in compute_metrics(data).items()}
+    except Exception as exc:  # recorded in the table; the sweep goes on
+        return PointResult(point.index, point.key, verdicts={r.name: None for r in task.rules},
+                           error=f"{type(exc).__name__}: {exc}")
+    env = {**dict(point.columns), "seed": point.seed, **metrics}
+    verdicts = {r.name: r.verdict(env) for r in task.rules}
+    session = ""
+    if task.sessions == "all" or (task.sessions == "failed" and not all(verdicts.values())):
+        session = _keep_session(data, Path(task.sessions_dir) / point.session_name)
+    return PointResult(point.index, point.key, metrics, verdicts, session=session)
+
+
+def _keep_session(data, path: Path) -> str:
+    from afc_hil.sessions.mcap_log import write_session
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    write_session(data, path)  # written under a temporary name and renamed by its writer
+    return path.name
+
+
+def _float(value: object) -> float:
+    """A metric as a float (``balanced`` True → 1.0); a non-number as NaN."""
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return math.nan
+
+
+__all__ = ["PointResult", "PointTask", "SESSIONS", "point_experiment", "run_point"]
