@@ -1,0 +1,118 @@
+"""A sweep's points are the bench's runs: the same metrics as ``afc-hil run``; a failing point
+is recorded and the sweep goes on; Ctrl-C keeps the finished points and ``--resume`` runs
+only the others; sessions kept on request."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from afc_hil.cli import main
+from afc_hil.review.metrics import metrics_from_json
+from afc_hil.sessions.mcap_log import read_session
+from afc_hil.sweeps.engine import run_sweep
+from afc_hil.sweeps.executors import ExecutorOptions
+from afc_hil.sweeps.spec import load_sweep
+from afc_hil.sweeps.table import read_table
+
+from tests.sweeps.helpers import EXPERIMENTS, KEEPS_BALANCE, same, write_sweep
+
+BOUND_S = 10.0  # generous: Ctrl-C is meant to stop a sweep within 2 s (the measured figure is printed)
+
+
+def test_a_point_without_overrides_has_the_metrics_of_afc_hil_run(tmp_path):
+    path = write_sweep(tmp_path, 'conditions = "implementation"\ndisturbance = "bolts"\nduration_s = 3.0\n')
+    assert main(["run", str(EXPERIMENTS / "p97_rip_lqr.toml"), "--conditions", "implementation",
+                 "--disturbance", "bolts", "--duration", "3", "--out", str(tmp_path / "run")]) == 0
+    expected = metrics_from_json((tmp_path / "run" / "metrics.json").read_text())
+    row = run_sweep(load_sweep(path), tmp_path / "sweep", options=ExecutorOptions(workers=1)).table.to_pylist()
+    assert len(row) == 1 and row[0]["error"] == "" and row[0]["seed"] == 1
+    assert [k for k in expected if not same(float(expected[k]), row[0][k])] == []
+
+
+def test_a_failing_point_is_recorded_and_the_sweep_goes_on(tmp_path):
+    body = ('duration_s = 1.0\n[[axes]]\npath = "conditions.implementation.sensors.pend_angle.0.counts_per_rev"\n'
+            'name = "counts"\nvalues = [4096, 0, 1024]\n[rules]\nkeeps = "all_finite == 1"\n')
+    out = tmp_path / "out"
+    assert main(["sweep", str(write_sweep(tmp_path, body)), "--out", str(out), "--workers", "2"]) == 0
+    rows = read_table(out / "points.parquet").to_pylist()
+    assert [r["counts"] for r in rows] == [4096, 0, 1024]
+    assert rows[0]["error"] == "" and rows[2]["error"] == "" and rows[0]["rule_keeps"] is True
+    assert "counts_per_rev" in rows[1]["error"] and rows[1]["rule_keeps"] is None
+
+
+def test_sessions_failed_keeps_only_the_sessions_whose_rule_failed(tmp_path):
+    body = ('duration_s = 1.0\n[[axes]]\npath = "conditions.implementation.actuator.1.hi"\nvalues = [5.0, 0.5]\n'
+            f'[rules]\nwide = "hi >= 1 and all_finite == 1"\n')  # a rule reads the point's columns too
+    out = tmp_path / "out"
+    assert main(["sweep", str(write_sweep(tmp_path, body)), "--out", str(out), "--workers", "2", "--sessions", "failed"]) == 0
+    rows = read_table(out / "points.parquet").to_pylist()
+    kept = [r for r in rows if r["session"]]
+    assert [r["hi"] for r in kept] == [0.5] and kept[0]["rule_wide"] is False and rows[0]["rule_wide"] is True
+    assert sorted(p.name for p in (out / "sessions").iterdir()) == sorted(r["session"] for r in kept)
+    data = read_session(out / "sessions" / kept[0]["session"])
+    assert json.loads(data.metadata["seed"]) == kept[0]["seed"] and len(data.channel("/reference")["t"]) == 100
+
+
+def _journal(out: Path) -> list[str]:
+    path = out / "points.jsonl"
+    return path.read_text().splitlines() if path.exists() else []
+
+
+def _wait_until(condition, timeout_s: float) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while not condition():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.02)
+    return True
+
+
+def _group(pgid: int) -> list[int]:
+    found = []
+    for entry in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            with open(f"/proc/{entry}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[2]) == pgid and fields[0] != "Z":
+            found.append(int(entry))
+    return found
+
+
+def test_ctrl_c_keeps_the_finished_points_and_resume_runs_only_the_others(tmp_path):
+    body = (f'duration_s = 2.0\nseeds = 3\n[[axes]]\npath = "plant.params.tip_mass"\nvalues = [0.08, 0.1, 0.12, 0.14]\n'
+            f'[rules]\nkeeps_balance = "{KEEPS_BALANCE}"\n')
+    sweep, out = write_sweep(tmp_path, body), tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-m", "afc_hil.cli", "sweep", str(sweep), "--out", str(out), "--workers", "2"],
+                            cwd=tmp_path, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert _wait_until(lambda: len(_journal(out)) >= 2, 300)
+        sent = time.monotonic()
+        os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole group
+        _, err = proc.communicate(timeout=60)
+        stopped_s = time.monotonic() - sent
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    print(f"sweep stopped {stopped_s:.2f} s after Ctrl-C")
+    assert proc.returncode == 130 and "--resume" in err, err
+    assert stopped_s < BOUND_S
+    assert _wait_until(lambda: not _group(proc.pid), 10), _group(proc.pid)  # no worker left
+    before = _journal(out)
+    kept = read_table(out / "points.parquet").to_pylist()
+    assert 2 <= len(kept) == len(before) < 12
+    assert main(["sweep", str(sweep), "--out", str(out), "--workers", "2", "--resume"]) == 0
+    after = _journal(out)
+    assert after[:len(before)] == before and len(after) == 12  # the finished points were not run again
+    rows = read_table(out / "points.parquet").to_pylist()
+    assert [r["point"] for r in rows] == list(range(12))
+    by_point = {r["point"]: r for r in rows}
+    assert all(same(by_point[r["point"]][k], r[k]) for r in kept for k in r)
