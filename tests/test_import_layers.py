@@ -32,6 +32,7 @@ LAYERS = {
     "afc_hil.sweeps": 6.5,
     "afc_hil.reproduction": 7,
     "afc_hil.rig": 7,
+    "afc_hil.live": 7,
     "afc_hil.commands": 8,
     "afc_hil.cli": 8,
 }

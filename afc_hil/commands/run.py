@@ -45,7 +45,16 @@ def add_run(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=None, help="seed of every random stream (default: the file's)")
     p.add_argument("--duration", type=float, default=None, help="experiment time in s (default: the file's)")
     p.add_argument("--backend", choices=BACKENDS, default=None, help="plant back end (default: the file's)")
+    add_live_arguments(p)
+    p.add_argument("--pace", type=float, default=None, metavar="P",
+                   help="run at P experiment s per wall-clock s (default with --live: 1, real time; docs/live.md)")
     p.set_defaults(func=run)
+
+
+def add_live_arguments(p: argparse.ArgumentParser) -> None:
+    """``--live [PORT]``: serve the run's channels to Foxglove on 127.0.0.1 (docs/live.md)."""
+    p.add_argument("--live", type=int, nargs="?", const=8765, default=None, metavar="PORT",
+                   help="serve every channel live over the Foxglove WebSocket protocol on 127.0.0.1:PORT (default 8765)")
 
 
 def bench_errors() -> tuple[type[BaseException], ...]:
@@ -137,6 +146,7 @@ def run(args: argparse.Namespace) -> int:
     from afc_hil.sessions.processes import start_server
     from afc_hil.experiment.runner import run_experiment
     from afc_hil.review.outputs import metrics_table
+    from afc_hil.live.cosim import cosim_live, live_errors
 
     if args.duration is not None and not args.duration > 0:
         raise UserError(f"--duration must be > 0 s, got {args.duration}")
@@ -148,13 +158,16 @@ def run(args: argparse.Namespace) -> int:
         out = output_folder(args, exp)
         check_output_folder(out, "--out" if args.out is not None else "[logging] out_dir")
         session = out / "session.mcap"
-        observers = (FreshFolder(out), McapSessionWriter(session))
-        with progress_bar(console, f"{exp.name} ({args.conditions}, {args.disturbance})") as progress:
-            data = run_experiment(exp, conditions=args.conditions, disturbance=args.disturbance,
-                                  observers=observers, duration=args.duration,
-                                  seed=args.seed, backend=args.backend, progress=progress)
+        with cosim_live(args.live, args.pace, console.print) as live:
+            observers = (FreshFolder(out), *live.before, McapSessionWriter(session), *live.after)
+            with progress_bar(console, f"{exp.name} ({args.conditions}, {args.disturbance})") as progress:
+                data = run_experiment(exp, conditions=args.conditions, disturbance=args.disturbance,
+                                      observers=observers, duration=args.duration,
+                                      seed=args.seed, backend=args.backend, progress=progress)
+        if live.summary():
+            console.print(live.summary())
         metrics, metrics_path, figure_path = _write_outputs(data, out)
-    except bench_errors() as exc:
+    except (*bench_errors(), *live_errors()) as exc:
         raise UserError(str(exc)) from exc
     console.print(metrics_table(metrics, data.metadata, f"{exp.name}: {args.conditions}, {args.disturbance}"))
     for path in (session, metrics_path, figure_path):

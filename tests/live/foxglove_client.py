@@ -1,0 +1,83 @@
+"""A minimal Foxglove WebSocket client for the tests (the protocol is public): connect, take the
+``advertise`` messages, subscribe to every channel, collect the binary message-data frames.
+
+Frames from the server: text JSON (``serverInfo``, ``advertise``, ...) and binary, the first byte
+the opcode: 0x01 message data (u32 subscription id, u64 log time in ns, the message bytes),
+0x02 time (u64 ns). foxglove-sdk 0.30 speaks the protocol as ``foxglove.sdk.v1`` (the successor
+of ``foxglove.websocket.v1``): both are offered.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import struct
+import time
+from dataclasses import dataclass, field
+
+import websockets
+
+SUBPROTOCOLS = ["foxglove.sdk.v1", "foxglove.websocket.v1"]
+OP_MESSAGE_DATA, OP_TIME = 0x01, 0x02
+
+
+@dataclass
+class Received:
+    """What the client saw: channels by topic (the advertise entries) and messages by topic."""
+
+    channels: dict[str, dict] = field(default_factory=dict)
+    messages: dict[str, list[tuple[int, dict]]] = field(default_factory=dict)
+    times: list[int] = field(default_factory=list)
+    subprotocol: str | None = None
+
+
+async def _connect(port: int, deadline: float):
+    while True:
+        try:
+            return await websockets.connect(f"ws://127.0.0.1:{port}", subprotocols=SUBPROTOCOLS, max_size=None)
+        except (OSError, websockets.InvalidHandshake):
+            if time.monotonic() > deadline:
+                raise
+            await asyncio.sleep(0.05)
+
+
+async def collect(port: int, connect_timeout_s: float = 120.0, idle_timeout_s: float = 60.0) -> Received:
+    """Connect (retrying until the server is up), subscribe to each channel as it is advertised,
+    collect until the server closes the connection."""
+    got = Received()
+    by_subscription: dict[int, str] = {}
+    ws = await _connect(port, time.monotonic() + connect_timeout_s)
+    got.subprotocol = ws.subprotocol
+    try:
+        while True:
+            try:
+                frame = await asyncio.wait_for(ws.recv(), idle_timeout_s)
+            except websockets.ConnectionClosed:
+                break
+            if isinstance(frame, str):
+                message = json.loads(frame)
+                if message.get("op") == "advertise":
+                    subscriptions = []
+                    for channel in message["channels"]:
+                        got.channels[channel["topic"]] = channel
+                        sid = len(by_subscription) + 1
+                        by_subscription[sid] = channel["topic"]
+                        subscriptions.append({"id": sid, "channelId": channel["id"]})
+                    await ws.send(json.dumps({"op": "subscribe", "subscriptions": subscriptions}))
+            elif frame[0] == OP_MESSAGE_DATA:
+                sid, stamp = struct.unpack_from("<IQ", frame, 1)
+                got.messages.setdefault(by_subscription[sid], []).append((stamp, json.loads(frame[13:])))
+            elif frame[0] == OP_TIME:
+                got.times.append(struct.unpack_from("<Q", frame, 1)[0])
+    finally:
+        await ws.close()
+    return got
+
+
+def free_port() -> int:
+    """A TCP port on 127.0.0.1 that nothing listens on now."""
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
