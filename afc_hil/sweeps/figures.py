@@ -52,6 +52,7 @@ def draw_figures(sweep: Sweep, rows: Sequence[Mapping[str, object]], folder: Pat
     import matplotlib
 
     matplotlib.use("Agg")
+    folder.mkdir(parents=True, exist_ok=True)
     by_controller = cells(rows, axes)
     units = {a.name: a.unit for a in sweep.axes}
     written = []

@@ -1,0 +1,69 @@
+"""Sweep throughput: points per second with 1 and 2 local workers and with Dask on 2 workers.
+
+Each point is a 10 s run of ``experiments/p97_rip_lqr.toml`` in implementation conditions,
+nominal, metrics only (no session), one seed per point (the file's and the ones derived from
+it). The time is the whole :func:`~afc_hil.sweeps.engine.run_sweep` call: starting the pool
+or the LocalCluster, every point, the table. The load average when it started is printed
+with the figures: on a shared machine they are depressed by whatever else runs.
+
+    .venv/bin/python benchmarks/sweep_scaling.py [--points 200]
+
+Prints JSON: ``points_per_s_1_worker``, ``points_per_s_2_workers``,
+``points_per_s_dask_2_workers``, ``speedup_2_over_1``, ``dask_over_local_2``, the counts and
+the load.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import tempfile
+import time
+from pathlib import Path
+
+from afc_hil.sweeps.engine import run_sweep
+from afc_hil.sweeps.executors import ExecutorOptions
+from afc_hil.sweeps.spec import load_sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def sweep_file(folder: Path, points: int) -> Path:
+    path = folder / "scaling.toml"
+    path.write_text(f'name = "scaling"\nexperiments = ["{ROOT / "experiments" / "p97_rip_lqr.toml"}"]\n'
+                    f'conditions = "implementation"\ndisturbance = "nominal"\nduration_s = 10.0\nseeds = {points}\n'
+                    '[rules]\nkeeps_balance = "balanced == true and saturated_fraction <= 0.05"\n')
+    return path
+
+
+def points_per_s(sweep, out: Path, executor: str, workers: int) -> tuple[float, int]:
+    start = time.perf_counter()
+    outcome = run_sweep(sweep, out, executor, ExecutorOptions(workers=workers))
+    elapsed = time.perf_counter() - start
+    return outcome.points / elapsed, outcome.failed
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--points", type=int, default=200)
+    args = parser.parse_args()
+    load = os.getloadavg()
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        sweep = load_sweep(sweep_file(folder, args.points))
+        one, failed_1 = points_per_s(sweep, folder / "one", "processes", 1)
+        two, failed_2 = points_per_s(sweep, folder / "two", "processes", 2)
+        dask, failed_d = points_per_s(sweep, folder / "dask", "dask", 2)
+    print(json.dumps({
+        "points": args.points, "run_s": 10.0, "cpu_count": os.cpu_count(),
+        "points_per_s_1_worker": round(one, 3), "points_per_s_2_workers": round(two, 3),
+        "points_per_s_dask_2_workers": round(dask, 3),
+        "speedup_2_over_1": round(two / one, 3), "dask_over_local_2": round(dask / two, 3),
+        "failed_points": failed_1 + failed_2 + failed_d,
+        "load_average_at_start": [round(x, 2) for x in load], "load_average_at_end": [round(x, 2) for x in os.getloadavg()],
+    }, indent=2))
+
+
+if __name__ == "__main__":
+    main()
