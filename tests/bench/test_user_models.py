@@ -3,6 +3,7 @@ outside the package run exactly as the bench's own (docs/user_models.md)."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -96,15 +97,26 @@ period_s = 0.01
     return path
 
 
+def _toml_chain(chain) -> str:
+    """An instrument chain (tuple of config mappings) as a TOML array of inline tables."""
+    def value(v):
+        return json.dumps(v) if isinstance(v, str) else repr(v)
+    return "[ " + ", ".join("{ " + ", ".join(f"{k} = {value(v)}" for k, v in c.items()) + " }" for c in chain) + " ]"
+
+
 def test_user_fmu_and_controller_run_as_the_bench_runs_its_own(tmp_path, cartpole_fmu):
-    # same encoder and ±200 N limit as the bench's cart-pole implementation condition; the bench's
-    # encoder draws its power-on phase from its own stream (seed 5, its path), the user's is given it
+    # same encoder and actuator chain as the bench's cart-pole implementation condition (its
+    # chain copied into the user's file); the bench's encoder draws its power-on phase from its
+    # own stream (seed 5, its path), the user's is given it
+    bench_exp = load_experiment(_bench_file(tmp_path))
     bench_phase = instrument_rng(5, "sensor/pole_angle/encoder#0").random()
     user_file = _user_file(tmp_path, cartpole_fmu)
     user_file.write_text(user_file.read_text().replace(
-        "counts_per_rev = 4096 }", f"counts_per_rev = 4096, initial_phase = {bench_phase!r} }}"))
+        "counts_per_rev = 4096 }", f"counts_per_rev = 4096, initial_phase = {bench_phase!r} }}").replace(
+        'actuator = [ { kind = "saturation", lo = -200.0, hi = 200.0 } ]',
+        f"actuator = {_toml_chain(bench_exp.condition('implementation').actuator)}"))
     user = run_experiment(load_experiment(user_file), "implementation")
-    bench = run_experiment(load_experiment(_bench_file(tmp_path)), "implementation")
+    bench = run_experiment(bench_exp, "implementation")
     theta = user.channel("/plant/state")["theta"]
     assert np.array_equal(theta, bench.channel("/plant/state")["pole_angle"])
     assert abs(theta[0]) == pytest.approx(0.3) and np.max(np.abs(theta[-50:])) < 0.02  # the PD balances it
