@@ -17,7 +17,7 @@ from rich.console import Console
 
 from afc_hil.cli import COMMANDS, UserError
 from afc_hil.commands.rig import add_spec_arguments
-from afc_hil.commands.run import RUN_OUTPUTS, FreshFolder, _write_outputs, bench_errors, check_output_folder
+from afc_hil.commands.run import RUN_OUTPUTS, FreshFolder, _write_outputs, add_live_arguments, bench_errors, check_output_folder
 
 
 @COMMANDS.register("hil")
@@ -28,6 +28,7 @@ def add_hil(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--out", type=Path, default=None, help="output folder (default runs/<name>-hil-<conditions>-<disturbance>)")
     p.add_argument("--max-overruns", type=int, default=5, help="consecutive overruns after the grace period that halt")
     p.add_argument("--watchdog-ticks", type=int, default=3)
+    add_live_arguments(p)
     p.set_defaults(func=hil_command)
 
 
@@ -42,6 +43,8 @@ def hil_command(args: argparse.Namespace) -> int:
     from afc_hil.rig.setup import check_fits_bus
     from afc_hil.commands.rig import _link, _spec
     from afc_hil.sessions.mcap_log import read_session
+    from afc_hil.live.cosim import live_errors
+    from afc_hil.live.hil_view import hil_live
 
     console = Console()
     spec, link = _spec(args), _link(args)
@@ -59,14 +62,17 @@ def hil_command(args: argparse.Namespace) -> int:
             console.print(f"{exp.name}: {args.conditions}, {args.disturbance} on the {args.transport} link"
                           f"{', lockstep' if args.lockstep else ', real time'} ({loop.n_ticks} ticks of {loop.period_s:g} s)")
             failure = None
-            try:
-                summaries = run_nodes(spec, link, rig, ControllerConfig(), paths)
-            except NodeFailed as exc:
-                failure, summaries = exc, {}
-            except KeyboardInterrupt:
-                console.print("afc-hil: interrupted; merging what both nodes recorded")
-                failure = NodeFailed("hil", EXIT_INTERRUPTED, "interrupted")
-                summaries = {}
+            with hil_live(args.live, loop, console.print) as live:
+                try:
+                    summaries = run_nodes(spec, link, rig, ControllerConfig(), paths)
+                except NodeFailed as exc:
+                    failure, summaries = exc, {}
+                except KeyboardInterrupt:
+                    console.print("afc-hil: interrupted; merging what both nodes recorded")
+                    failure = NodeFailed("hil", EXIT_INTERRUPTED, "interrupted")
+                    summaries = {}
+            if live is not None:
+                console.print(live.summary())
             hil_meta = {**meta, "mode": "hil", "transport": args.transport, "lockstep": str(args.lockstep),
                         "node_summaries": json.dumps(summaries, sort_keys=True)}
             session = out / "session.mcap"
@@ -77,7 +83,7 @@ def hil_command(args: argparse.Namespace) -> int:
                 raise SystemExit(_fail(console, failure))
             data = read_session(session)
             metrics, metrics_path, figure_path = _write_outputs(data, out)
-    except (*bench_errors(), LinkError) as exc:
+    except (*bench_errors(), *live_errors(), LinkError) as exc:
         raise UserError(str(exc)) from exc
     from afc_hil.review.outputs import metrics_table
 

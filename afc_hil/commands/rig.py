@@ -42,6 +42,9 @@ def _node_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--ready-file", type=Path, default=None, help="write the link's address here when it is up")
     p.add_argument("--summary-file", type=Path, default=None, help="write the node's summary (JSON) here at the end")
     p.add_argument("--parent-pid", type=int, default=None, help="die with this process (set by afc-hil hil)")
+    p.add_argument("--live-relay", type=int, default=None, metavar="PORT",
+                   help="send each tick to the live view of afc-hil hil --live on 127.0.0.1:PORT "
+                        "(default: $AFC_HIL_LIVE_RELAY, set by afc-hil hil --live)")
 
 
 @COMMANDS.register("rig")
@@ -99,7 +102,8 @@ def _hooks(args, t0):
         signal.signal(signal.SIGTERM, lambda *_: node.stop())
         signal.signal(signal.SIGINT, lambda *_: node.stop())
 
-    return NodeHooks(ready=ready, t0=t0, started=started)
+    live = {} if getattr(args, "live_relay", None) is None else {"live_port": args.live_relay}
+    return NodeHooks(ready=ready, t0=t0, started=started, **live)
 
 
 def _node_errors():

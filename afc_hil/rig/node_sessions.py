@@ -5,6 +5,8 @@ The rig node records ``/plant/state``, ``/rig/actuator``, ``/timing``, ``/can/tx
 ``/controller/diagnostics``, ``/controller/timing``, ``/can/tx`` and ``/can/rx``. Every message
 of tick k is stamped t = k·T (the tick index is the clock); frames carry their monotonic
 timestamp (ns, the machine's one CLOCK_MONOTONIC, shared by both processes) as a field.
+A session given ``live`` also hands each tick's messages to it, from the same writer thread
+(``afc-hil hil --live``: :class:`afc_hil.live.relay.RelaySender`, which never waits).
 :mod:`afc_hil.rig.merge` rebuilds the usual session from the two.
 """
 
@@ -36,8 +38,10 @@ def frame_messages(frames, node: str) -> dict[str, list[dict]]:
 class NodeSession:
     """A node's session file: metadata, channels, and ``add`` for one tick's messages."""
 
-    def __init__(self, path: Path, metadata: Mapping[str, str], fields: Mapping[str, tuple[str, ...]]) -> None:
+    def __init__(self, path: Path, metadata: Mapping[str, str], fields: Mapping[str, tuple[str, ...]],
+                 live=None) -> None:
         self.writer = McapSessionWriter(path)
+        self.live = live  # also called with each tick (the live view's relay), or None
         self.writer.start(dict(metadata), {**fields, "/can/tx": FRAME_FIELDS, "/can/rx": FRAME_FIELDS})
 
     def add(self, t: float, messages: Mapping[str, dict], frames: dict[str, list[dict]]) -> None:
@@ -45,6 +49,8 @@ class NodeSession:
         for channel, items in frames.items():
             for item in items:
                 self.writer.record(t, {channel: item})
+        if self.live is not None:
+            self.live(t, messages, frames)
 
     def finish(self) -> None:
         self.writer.finish()
@@ -53,11 +59,11 @@ class NodeSession:
 class RigSession(NodeSession):
     """The rig node's session: its sink turns a :class:`RigTickRecord` into messages."""
 
-    def __init__(self, path: Path, metadata: Mapping[str, str], loop: Loop) -> None:
+    def __init__(self, path: Path, metadata: Mapping[str, str], loop: Loop, live=None) -> None:
         self.outputs = channel_fields(loop)["/plant/state"]
         self.period_s = loop.period_s
         super().__init__(path, metadata, {"/plant/state": self.outputs, "/rig/actuator": RIG_ACTUATOR_FIELDS,
-                                          "/timing": TIMING_FIELDS})
+                                          "/timing": TIMING_FIELDS}, live)
 
     def __call__(self, r: RigTickRecord) -> None:
         _, scheduled, woke, lateness, exec_ns, overruns = r.timing
@@ -73,14 +79,15 @@ class RigSession(NodeSession):
 class ControllerSession(NodeSession):
     """The controller node's session: its sink turns a :class:`ControllerTickRecord` into messages."""
 
-    def __init__(self, path: Path, metadata: Mapping[str, str], loop: Loop, diagnostics: tuple[str, ...]) -> None:
+    def __init__(self, path: Path, metadata: Mapping[str, str], loop: Loop, diagnostics: tuple[str, ...],
+                 live=None) -> None:
         fields = channel_fields(loop)
         self.sensors, self.diagnostics = fields["/sensors"], diagnostics
         self.period_s = loop.period_s
         super().__init__(path, metadata, {"/sensors": self.sensors, "/reference": ("value", "rate", "accel"),
                                           "/controller/control": CONTROLLER_FIELDS,
                                           "/controller/diagnostics": diagnostics,
-                                          "/controller/timing": CONTROLLER_TIMING_FIELDS})
+                                          "/controller/timing": CONTROLLER_TIMING_FIELDS}, live)
 
     def __call__(self, r: ControllerTickRecord) -> None:
         values, (value, rate, accel), u, mode, diag = r.record

@@ -68,6 +68,23 @@ class NodeHooks:
     t0: Callable[[], int | None] = lambda: None
     started: Callable[[object], None] = lambda node: None
     extra_metadata: dict = field(default_factory=dict)
+    #: The hil parent's live-view relay port (``afc-hil hil --live``; None: no live view).
+    live_port: int | None = field(default_factory=lambda: _environment_live_port())
+
+
+def _environment_live_port() -> int | None:
+    from afc_hil.live.relay import relay_port_from_environment
+
+    return relay_port_from_environment()
+
+
+def _live_sender(node: str, hooks: NodeHooks):
+    """The node's live relay (:class:`afc_hil.live.relay.RelaySender`) or None."""
+    if hooks.live_port is None:
+        return None
+    from afc_hil.live.relay import RelaySender
+
+    return RelaySender(node, hooks.live_port)
 
 
 def run_rig(spec: RunSpec, link_spec: LinkSpec, config: RigConfig, session: Path, hooks: NodeHooks) -> dict:
@@ -83,14 +100,17 @@ def run_rig(spec: RunSpec, link_spec: LinkSpec, config: RigConfig, session: Path
                 link.wait_peer(30.0)
             meta = {**meta, **hooks.extra_metadata, "node": "rig", "lockstep": str(config.lockstep),
                     "transport": link_spec.transport}
-            sink = RigSession(session, meta, loop)
+            live = _live_sender("rig", hooks)
+            sink = RigSession(session, meta, loop, live)
             node = RigNode(rig, link, loop.n_ticks, safe, config, sink, t0_ns=t0)
             hooks.started(node)
             try:
                 ticks = node.run()
             finally:
                 sink.finish()
-            return {"ticks": ticks, "halted_at": node.halted_at, "watchdog_trips": node.watchdog.trips,
+                if live is not None:
+                    live.close()
+            return {**(live.summary() if live else {}), "ticks": ticks, "halted_at": node.halted_at, "watchdog_trips": node.watchdog.trips,
                     "overruns": node.pacer.overruns, "missed": node.pacer.missed, "queue_drops": node.queue_drops,
                     "rejected_frames": link.rejected, "late_commands": node.late_commands,
                     "realtime": node.realtime_report.summary() if node.realtime_report else "lockstep: no pacing"}
@@ -108,14 +128,17 @@ def run_controller(spec: RunSpec, link_spec: LinkSpec, config: ControllerConfig,
             hooks.ready({})
             meta = {**meta, **hooks.extra_metadata, "node": "controller", "transport": link_spec.transport}
             loop.controller.reset()
-            sink = ControllerSession(session, meta, loop, tuple(loop.controller.diagnostics()))
+            live = _live_sender("controller", hooks)
+            sink = ControllerSession(session, meta, loop, tuple(loop.controller.diagnostics()), live)
             node = ControllerNode(side, link, loop.n_ticks, len(loop.sensors), config, sink)
             hooks.started(node)
             try:
                 ticks = node.run()
             finally:
                 sink.finish()
-            return {"ticks": ticks, "rejected_frames": link.rejected}
+                if live is not None:
+                    live.close()
+            return {**(live.summary() if live else {}), "ticks": ticks, "rejected_frames": link.rejected}
         finally:
             link.close()
 

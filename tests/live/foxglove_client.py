@@ -81,3 +81,41 @@ def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
+
+
+def file_schemas(path) -> dict[str, tuple[str, str, dict]]:
+    """topic -> (message encoding, schema encoding, schema) as an MCAP file has them."""
+    from mcap.reader import make_reader
+
+    with open(path, "rb") as f:
+        summary = make_reader(f).get_summary()
+    return {c.topic: (c.message_encoding, summary.schemas[c.schema_id].encoding,
+                      json.loads(summary.schemas[c.schema_id].data)) for c in summary.channels.values()}
+
+
+def same(a, b) -> bool:
+    """Equal values; null (a NaN in the file) equals NaN."""
+    import math
+
+    if a is None or (isinstance(b, float) and math.isnan(b)):
+        return a is None and isinstance(b, float) and math.isnan(b)
+    return a == b
+
+
+def raw_messages(*paths) -> dict[str, dict[float, list[dict]]]:
+    """Every message of MCAP files as topic -> t -> the decoded JSON messages at t (read with the
+    mcap library, not :func:`read_session`, so several messages at one t are all kept)."""
+    from mcap.reader import make_reader
+
+    out: dict[str, dict[float, list[dict]]] = {}
+    for path in paths:
+        with open(path, "rb") as f:
+            for _, channel, message in make_reader(f).iter_messages():
+                decoded = json.loads(message.data)
+                out.setdefault(channel.topic, {}).setdefault(decoded["t"], []).append(decoded)
+    return out
+
+
+def in_file(message: dict, at_t: list[dict]) -> bool:
+    """True if one of the file's messages at the same t has the same fields and values."""
+    return any(m == message for m in at_t)

@@ -12,30 +12,13 @@ import sys
 from pathlib import Path
 
 import pytest
-from mcap.reader import make_reader
-
 from afc_hil.cli import main
 from afc_hil.sessions.mcap_log import read_session
-from foxglove_client import collect, free_port
+from foxglove_client import collect, file_schemas, free_port, same
 
 ROOT = Path(__file__).resolve().parents[2]
 EXPERIMENT = ROOT / "experiments" / "p97_rip_iafc_known.toml"
 DURATION_S, PACE = 3.0, 2.0
-
-
-def file_schemas(path: Path) -> dict[str, tuple[str, str, dict]]:
-    """topic -> (message encoding, schema encoding, schema) as the MCAP file has them."""
-    with path.open("rb") as f:
-        summary = make_reader(f).get_summary()
-    return {c.topic: (c.message_encoding, summary.schemas[c.schema_id].encoding,
-                      json.loads(summary.schemas[c.schema_id].data)) for c in summary.channels.values()}
-
-
-def same(a, b) -> bool:
-    """Equal values; null (a NaN in the file) equals NaN."""
-    if a is None or (isinstance(b, float) and math.isnan(b)):
-        return a is None and isinstance(b, float) and math.isnan(b)
-    return a == b
 
 
 @pytest.fixture(scope="module")
