@@ -173,6 +173,16 @@ def saturation(lo: float, hi: float) -> InstrumentConfig:
     return frozen(kind="saturation", lo=lo, hi=hi)
 
 
+#: Bits of the lab's command DAC [proposed]: the Command frame's 16-bit code (docs/rig.md).
+DAC_BITS = 16
+
+
+def dac(lo: float, hi: float, bits: int = DAC_BITS) -> InstrumentConfig:
+    """The interface card's command DAC on [lo, hi]: the controller computes its code, the rig
+    outputs lo + code·q (what the Command frame carries) [proposed]."""
+    return frozen(kind="dac", bits=bits, lo=lo, hi=hi)
+
+
 def exact(*names: str) -> tuple[Sensor, ...]:
     """Sensors that hand the controller the true outputs ``names`` unchanged."""
     return tuple(Sensor(n, n) for n in names)

@@ -9,7 +9,7 @@ columns. The physics is ``fmus/BallBeam/`` and ``plant_emulators/models/ball_bea
 
 from __future__ import annotations
 
-from afc_hil.experiment.conditions import Condition, Disturbance, PlantConditions, Sensor, conditions_pair, frozen
+from afc_hil.experiment.conditions import Condition, Disturbance, PlantConditions, Sensor, conditions_pair, dac, frozen
 from afc_hil.profiles.plant_profile import PlantProfile
 from afc_hil.review.figures import FigureStyle
 from plant_emulators.models.ball_beam import DIODE_PITCH_M
@@ -35,6 +35,7 @@ PLANT_CONDITIONS = PlantConditions(
             sensors=(Sensor("ball_diode", "ball_position", (
                 frozen(kind="photodiode_array", spike_rate_hz=0.2, spike_size=4),  # [proposed] Fig. 14(b)
             )),),
+            actuator=(dac(-0.2, 0.2),),  # 16-bit DAC of the beam-angle reference on ±0.2 rad [proposed]
             notes="100 Hz; photodiode index with spikes [proposed]; 0.01 rad levelling offset [proposed] (C.7)",
         ),
     ),

@@ -21,6 +21,7 @@ from afc_hil.experiment.conditions import (
     conditions_pair,
     exact,
     frozen,
+    dac,
     saturation,
 )
 from afc_hil.profiles.plant_profile import PlantProfile
@@ -44,7 +45,7 @@ PLANT_CONDITIONS = PlantConditions(
         implementation=Condition(
             "implementation", period_s=0.01,  # [proposed] D.7
             sensors=(Sensor("pole_angle", "pole_angle", (ENCODER_4096,)),),
-            actuator=(saturation(-200.0, 200.0),),  # [proposed] D.7: 100 Hz needs ~200 N
+            actuator=(dac(-200.0, 200.0), saturation(-200.0, 200.0)),  # 16-bit DAC scaled to ±200 N [proposed]; [proposed] D.7: 100 Hz needs ~200 N
             notes="100 Hz; 4096-count angle encoder, random power-on phase [proposed]; |u| <= 200 N [proposed] (D.7)",
         ),
     ),

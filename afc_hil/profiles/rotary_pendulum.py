@@ -20,6 +20,7 @@ from afc_hil.experiment.conditions import (
     conditions_pair,
     exact,
     frozen,
+    dac,
     saturation,
     wrap_pi,
 )
@@ -52,7 +53,7 @@ PLANT_CONDITIONS = PlantConditions(
             plant_params=frozen(model=2),  # the rig (A.12) [proposed]
             sensors=(Sensor("pend_angle", "pend_angle", (ENCODER_4096,)),
                      Sensor("base_angle", "base_angle", (ENCODER_4096,))),
-            actuator=(saturation(-5.0, 5.0),),  # [seed] ±5 V amplifier (A.1)
+            actuator=(dac(-10.0, 10.0), saturation(-5.0, 5.0)),  # 16-bit ±10 V DAC [proposed]; [seed] ±5 V amplifier (A.1)
             disturbances=("nominal", "bolts", "water"),  # [seed] A.10; only in the lab
             notes="rig (A.12); 100 Hz; 4096-count encoders, random power-on phase [proposed]; rates by the controller; ±5 V",
         ),

@@ -19,6 +19,7 @@ from afc_hil.experiment.conditions import (
     conditions_pair,
     exact,
     frozen,
+    dac,
     saturation,
 )
 from afc_hil.profiles.plant_profile import DEFAULT_REPORT_COLUMNS, PlantProfile
@@ -45,7 +46,7 @@ PLANT_CONDITIONS = PlantConditions(
                 frozen(kind="float_bobbing", base_gal=0.02, gal_per_flow=0.6, freq_hz=0.8),  # [proposed] B.5
                 frozen(kind="adc", bits=12, lo=0.0, hi=10.0, noise_sigma=0.01),  # [proposed] B.5
             )),),
-            actuator=(frozen(kind="delay", samples=2), TANK_PUMP_RANGE),  # 2-sample pump delay [proposed] B.5
+            actuator=(dac(-10.0, 10.0), frozen(kind="delay", samples=2), TANK_PUMP_RANGE),  # 16-bit ±10 V DAC [proposed]; 2-sample pump delay [proposed] B.5
             disturbances=("nominal", "pump"),
             notes="rig constants ~5 % off (B.5); 0.25 s; 12-bit ADC, noise, float bobbing; 2-sample delay",
         ),
