@@ -6,21 +6,26 @@ with each disturbance allowed there, the report's controller variants, and the s
 implementation (the claims' robustness runs) and every sweep cell are made under
 ``REPLICATES`` seeds (the file's seed and two derived from it, :func:`~afc_hil.reproduction.sweep
 .replicate_seeds`): one seed per cell was not enough to call a design robust (docs/reproduction.md).
-The tables (which runs are repeated, how often, the sweeps) are data:
-``experiments/claims/plan.toml``.
+The tables (which runs are repeated, how often) are data: ``experiments/claims/plan.toml``;
+the sweeps are sweep files (``sweeps/reproduce_bolts.toml``, ``sweeps/reproduce_water.toml``,
+docs/sweeps.md) whose points the sweeps' point runner makes, one job per point, on each
+experiment file of the sweep's plant.
 """
 
 from __future__ import annotations
 
+import dataclasses
 from collections import defaultdict
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from afc_hil.reproduction.claims import IMPL, Run
 from afc_hil.reproduction.data_files import PROJECT_CLAIMS_DIR, ClaimsData, check_keys, get_typed, read_claims_data
 from afc_hil.reproduction.findings import FINDINGS
 from afc_hil.reproduction.sweep import REPORT_VARIANTS, Job, JobResult, replicate_seeds
+from afc_hil.sweeps.points import plan_points
+from afc_hil.sweeps.spec import Sweep, SweepError, load_sweep
 
 @dataclass(frozen=True)
 class SweepSpec:
@@ -31,6 +36,8 @@ class SweepSpec:
     parameter: str
     unit: str
     levels: tuple[float, ...]
+    #: The sweep file whose points the jobs are (None: a sweep of plan.toml's ``[[sweeps]]``).
+    sweep: Sweep | None = field(default=None, compare=False, repr=False)
 
 
 _SWEEP_KEYS = ("plant", "disturbance", "parameter", "unit", "levels")
@@ -48,6 +55,31 @@ def sweeps_of(data: ClaimsData) -> tuple[SweepSpec, ...]:
         sweeps.append(SweepSpec(*(get_typed(entry, table, k, str) for k in _SWEEP_KEYS[:4]),
                                 tuple(float(x) for x in levels)))
     return tuple(sweeps)
+
+
+#: The reproduction's sweep files.
+SWEEP_FILES = tuple(Path(__file__).resolve().parents[2] / "sweeps" / f"reproduce_{name}.toml" for name in ("bolts", "water"))
+
+
+def sweep_spec(sweep: Sweep) -> SweepSpec:
+    """A reproduction sweep from its sweep file: one axis, a parameter of the file's disturbance
+    (``disturbances.<disturbance>.params.<parameter>``), the plant of its first experiment."""
+    from afc_hil.experiment.loading import load_experiment
+
+    paths = [a.path.parts for a in sweep.axes]
+    if len(paths) != 1 or paths[0][:3] != ("disturbances", sweep.disturbance, "params") or len(paths[0]) != 4:
+        raise SweepError(f"{sweep.path}: a reproduction sweep has one axis, "
+                         f"disturbances.{sweep.disturbance}.params.<parameter>")
+    axis = sweep.axes[0]
+    plant = load_experiment(sweep.experiments[0], check_controller=False).plant
+    return SweepSpec(plant, sweep.disturbance, paths[0][3], axis.unit, tuple(float(x) for x in axis.values), sweep)
+
+
+def sweep_jobs(spec: SweepSpec, path: Path) -> list[Job]:
+    """The jobs of ``spec``'s sweep file on experiment ``path``: one per point (level, then seed)."""
+    points = plan_points(dataclasses.replace(spec.sweep, experiments=(path,)))
+    return [Job(path, p.conditions, spec.disturbance, disturbance_params=((spec.parameter, dict(p.columns)[spec.sweep.axes[0].name]),),
+                seed=p.seed, replicate=p.replicate, point=p) for p in points]
 
 
 def replication_of(data: ClaimsData) -> tuple[int, frozenset[tuple[str, str, str]]]:
@@ -77,10 +109,9 @@ _PROJECT_DATA = read_claims_data([PROJECT_CLAIMS_DIR])
 #: runs the robustness claims P97-1, 4-7 read). Every sweep cell is repeated too.
 REPLICATES, REPLICATED = replication_of(_PROJECT_DATA)
 
-#: The sweeps (experiments/claims/plan.toml ``[[sweeps]]``): how strong must the bolts' rattle or
-#: the tip load be before a design fails (models.md A.11–A.12 found the LQR more robust than
-#: [P97] did).
-SWEEPS: tuple[SweepSpec, ...] = sweeps_of(_PROJECT_DATA)
+#: The sweeps (the sweep files :data:`SWEEP_FILES`): how strong must the bolts' rattle or the
+#: tip load be before a design fails (models.md A.11–A.12 found the LQR more robust than [P97] did).
+SWEEPS: tuple[SweepSpec, ...] = tuple(sweep_spec(load_sweep(f, check_experiments=False)) for f in SWEEP_FILES)
 
 
 def _seeded(job: Job, seed: int, n: int) -> list[Job]:
@@ -110,9 +141,7 @@ def plan(experiments: Sequence[Path], out_dir: Path) -> list[Job]:
             jobs.append(Job(path, cond, "nominal", variant, figure=out_dir / "figures" / f"{exp.name}-{cond}-{variant}.png"))
         for sweep in SWEEPS:
             if sweep.plant == exp.plant and sweep.disturbance in exp.disturbances_for(IMPL):
-                for level in sweep.levels:
-                    jobs += _seeded(Job(path, IMPL, sweep.disturbance, disturbance_params=((sweep.parameter, level),)),
-                                    exp.seed, REPLICATES)
+                jobs += sweep_jobs(sweep, path)
     return jobs
 
 

@@ -6,31 +6,29 @@ seeds (the file's and two derived from it); :func:`run_jobs` runs jobs over a pr
 (the machine's cores) and returns each one's metrics, or the error that stopped it, so one
 failing run never hides the others.
 
-The workers come from a fork server (:func:`afc_hil.sessions.processes.pool_context`: the
-parent, which runs rich's refresh thread, is never forked) and ignore Ctrl-C: the parent
-decides. On Ctrl-C (or any exception in the parent) :func:`run_jobs` terminates the workers
-(SIGTERM; a worker exits at once, removing the figure it was writing, since figures are
-written under a temporary name and renamed) and re-raises; no worker outlives it.
+The pool is the bench's one process pool, :func:`afc_hil.sweeps.pool.run_in_pool` (the
+sweeps' local executor too): workers from a fork server (the parent, which runs rich's
+refresh thread, is never forked) that ignore Ctrl-C; on Ctrl-C (or any exception in the
+parent) the workers are terminated (SIGTERM; a worker exits at once, removing the figure it
+was writing, since figures are written under a temporary name and renamed) and the error
+re-raised; no worker outlives :func:`run_jobs`. A sweep cell's job carries its sweep point
+(:class:`afc_hil.sweeps.points.Point`) and is run by the sweeps' point runner.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
-import os
-import signal
-import threading
 from collections.abc import Callable, Iterable, Mapping
-from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
 
-from afc_hil.loop.seeds import check_seed, derived_seed
 from afc_hil.reproduction.data_files import (PROJECT_CLAIMS_DIR, ClaimsData, Entry, check_keys, frozen,
                                              get_typed, read_claims_data)
 from afc_hil.sessions.atomic import atomic_path
-from afc_hil.sessions.processes import pool_context
+from afc_hil.sweeps.points import Point, replicate_seeds
+from afc_hil.sweeps.pool import run_in_pool
 
 
 @dataclass(frozen=True)
@@ -156,6 +154,9 @@ class Job:
         The run's seed (None: the experiment file's).
     replicate : int
         Which of a cell's seeds this is (0: the file's own seed, see :func:`replicate_seeds`).
+    point : Point or None
+        A sweep cell's point (:mod:`afc_hil.sweeps`): the job is run by the sweeps' point
+        runner (the same run: the file, its disturbance's parameter at the level, the seed).
     """
 
     experiment: Path
@@ -166,6 +167,7 @@ class Job:
     figure: Path | None = None
     seed: int | None = None
     replicate: int = 0
+    point: Point | None = None
 
 
 @dataclass(frozen=True)
@@ -179,19 +181,6 @@ class JobResult:
     metrics: Mapping[str, float] = field(default_factory=dict)
     error: str = ""
     units: Mapping[str, str] = field(default_factory=dict)
-
-
-def replicate_seeds(seed: int, n: int) -> tuple[int, ...]:
-    """``n`` seeds for one cell: the experiment's ``seed``, then ``n − 1`` derived from it.
-
-    Seed i ≥ 1 is the first 32-bit word of ``SeedSequence(seed, spawn_key=(crc32("replicate"),
-    i))``, shifted right by one (a non-negative Int32): deterministic, different for every i
-    and every experiment seed, and unrelated to the plant's and the instruments' own streams.
-    """
-    check_seed(seed)
-    if n < 1:
-        raise ValueError(f"the number of seeds must be >= 1, got {n!r}")
-    return (seed, *(derived_seed(seed, b"replicate", i) for i in range(1, n)))
 
 
 def with_variant(exp, variant: str):
@@ -247,6 +236,8 @@ def run_job(job: Job) -> JobResult:
     from afc_hil.experiment.runner import run_experiment
     from afc_hil.review.outputs import MetricUnits
 
+    if job.point is not None:
+        return _run_point_job(job)
     try:
         exp = load_experiment(job.experiment)
         exp = with_disturbance_params(with_variant(exp, job.variant), job.disturbance, job.disturbance_params)
@@ -263,6 +254,18 @@ def run_job(job: Job) -> JobResult:
         return JobResult(job, error=f"{type(exc).__name__}: {exc}")
 
 
+def _run_point_job(job: Job) -> JobResult:
+    """A sweep cell's job, run by :func:`afc_hil.sweeps.point_run.run_point`."""
+    from afc_hil.experiment.loading import load_experiment
+    from afc_hil.sweeps.point_run import PointTask, run_point
+
+    result = run_point(PointTask(job.point))
+    if result.error:
+        return JobResult(job, error=result.error)
+    exp = load_experiment(job.experiment)
+    return JobResult(job, exp.controller_id, exp.plant, exp.paper_figure, result.metrics, units=result.units)
+
+
 def run_jobs(jobs: list[Job], progress: Callable[[int, int], None] | None = None,
              workers: int | None = None) -> list[JobResult]:
     """Run ``jobs`` over ``workers`` processes (default: the CPU count); results in job order.
@@ -270,49 +273,12 @@ def run_jobs(jobs: list[Job], progress: Callable[[int, int], None] | None = None
     ``progress(done, total)`` is called after each finished job. On KeyboardInterrupt (or any
     other exception here) the workers are terminated before it propagates.
     """
-    if not jobs:
-        return []
-    workers = min(workers or os.cpu_count() or 1, len(jobs))
     results: dict[int, JobResult] = {}
-    pool = pool_context().Pool(workers, initializer=_worker_signals)
-    try:
-        for i, result in pool.imap_unordered(_run_indexed, enumerate(jobs)):
-            results[i] = result
-            if progress is not None:
-                progress(len(results), len(jobs))
-        pool.close()
-    except BaseException:
-        with _second_ctrl_c_ignored():  # a second press must not cut the terminate short
-            pool.terminate()
-            pool.join()
-        raise
-    pool.join()
+
+    def finished(i: int, result: JobResult) -> None:
+        results[i] = result
+        if progress is not None:
+            progress(len(results), len(jobs))
+
+    run_in_pool(run_job, jobs, finished, workers)
     return [results[i] for i in range(len(jobs))]
-
-
-@contextmanager
-def _second_ctrl_c_ignored():
-    """Ignore SIGINT inside the block (main thread only; elsewhere nothing changes)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
-
-
-def _run_indexed(indexed: tuple[int, Job]) -> tuple[int, JobResult]:
-    return indexed[0], run_job(indexed[1])
-
-
-def _worker_signals() -> None:
-    """A worker ignores Ctrl-C (the parent decides) and exits on SIGTERM through SystemExit,
-    so its ``finally`` blocks remove a half-written file."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, _exit_on_sigterm)
-
-
-def _exit_on_sigterm(signum: int, frame) -> None:
-    raise SystemExit(128 + signum)

@@ -9,7 +9,6 @@ Any error is returned in the result, never raised: one failing point never stops
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,9 +32,11 @@ class PointTask:
 
 @dataclass(frozen=True)
 class PointResult:
-    """A point's outcome: its metrics (floats) and rule verdicts, or the error that stopped it.
+    """A point's outcome: its metrics (as compute_metrics gives them) and rule verdicts, or the
+    error that stopped it.
 
-    ``session`` is the kept session's file name (in the sweep's ``sessions/`` folder), or "".
+    ``session`` is the kept session's file name (in the sweep's ``sessions/`` folder), or "";
+    ``units`` each metric's unit (:class:`~afc_hil.review.outputs.MetricUnits`; not journalled).
     """
 
     index: int
@@ -44,6 +45,7 @@ class PointResult:
     verdicts: Mapping[str, bool | None] = field(default_factory=dict)
     error: str = ""
     session: str = ""
+    units: Mapping[str, str] = field(default_factory=dict, compare=False)
 
 
 def point_experiment(point: Point):
@@ -59,13 +61,14 @@ def run_point(task: PointTask) -> PointResult:
     """Run one point here; its errors are in the result."""
     from afc_hil.experiment.runner import run_experiment
     from afc_hil.review.metrics import compute_metrics
+    from afc_hil.review.outputs import MetricUnits
 
     point = task.point
     try:
         exp = point_experiment(point)
         data = run_experiment(exp, conditions=point.conditions, disturbance=point.disturbance,
                               duration=point.duration_s, seed=point.seed)
-        metrics = {name: _float(value) for name, value in compute_metrics(data).items()}
+        metrics = compute_metrics(data)
     except Exception as exc:  # recorded in the table; the sweep goes on
         return PointResult(point.index, point.key, verdicts={r.name: None for r in task.rules},
                            error=f"{type(exc).__name__}: {exc}")
@@ -74,7 +77,9 @@ def run_point(task: PointTask) -> PointResult:
     session = ""
     if task.sessions == "all" or (task.sessions == "failed" and not all(verdicts.values())):
         session = _keep_session(data, Path(task.sessions_dir) / point.session_name)
-    return PointResult(point.index, point.key, metrics, verdicts, session=session)
+    units = MetricUnits.of(data.metadata)
+    return PointResult(point.index, point.key, metrics, verdicts, session=session,
+                       units={name: units.unit(name) for name in metrics})
 
 
 def _keep_session(data, path: Path) -> str:
@@ -83,14 +88,6 @@ def _keep_session(data, path: Path) -> str:
     path.parent.mkdir(parents=True, exist_ok=True)
     write_session(data, path)  # written under a temporary name and renamed by its writer
     return path.name
-
-
-def _float(value: object) -> float:
-    """A metric as a float (``balanced`` True → 1.0); a non-number as NaN."""
-    try:
-        return float(value)
-    except (TypeError, ValueError):
-        return math.nan
 
 
 __all__ = ["PointResult", "PointTask", "SESSIONS", "point_experiment", "run_point"]

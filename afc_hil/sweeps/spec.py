@@ -80,8 +80,9 @@ class Sweep:
     figures: Figures
 
 
-def load_sweep(path: str | Path) -> Sweep:
-    """Read and validate a sweep file, its experiment files and every axis path against them.
+def load_sweep(path: str | Path, *, check_experiments: bool = True) -> Sweep:
+    """Read and validate a sweep file, its experiment files and every axis path against them
+    (``check_experiments=False``: the file alone, e.g. when its experiments are replaced).
 
     Raises
     ------
@@ -99,7 +100,7 @@ def load_sweep(path: str | Path) -> Sweep:
         raise SweepError(f"{path}: not valid TOML: {exc}") from None
     try:
         sweep = _parse(path, data)
-        for exp_path in sweep.experiments:
+        for exp_path in sweep.experiments if check_experiments else ():
             check_experiment(sweep, load_experiment(exp_path))
         return sweep
     except (SchemaError, RuleError, ExperimentError) as exc:

@@ -31,11 +31,19 @@ def table_rows(points: Sequence[Point], results: Mapping[str, PointResult],
                                   "conditions": p.conditions, "disturbance": p.disturbance}
         row.update(p.columns)
         row.update(seed=p.seed, replicate=p.replicate)
-        row.update({m: r.metrics.get(m, math.nan) for m in metric_names})
+        row.update({m: metric_float(r.metrics.get(m, math.nan)) for m in metric_names})
         row.update({f"rule_{name}": r.verdicts.get(name) for name in rule_names})
         row.update(error=r.error, session=r.session)
         rows.append(row)
     return rows
+
+
+def metric_float(value: object) -> float:
+    """A metric as a float (``balanced`` True → 1.0); a non-number as NaN."""
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        return math.nan
 
 
 def arrow_table(rows: Sequence[Mapping[str, object]], axis_names: Sequence[str], rule_names: Sequence[str]):
