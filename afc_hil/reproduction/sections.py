@@ -13,7 +13,7 @@ from pathlib import Path
 from afc_hil.profiles import ProfileField
 from afc_hil.profiles.plant_profile import DEFAULT_REPORT_COLUMNS as DEFAULT_COLUMNS
 
-from afc_hil.reproduction.claims import BOLTS, IMPL, WATER, Verdict
+from afc_hil.reproduction.claims import BOLTS, IMPL, WATER, Verdict, keeps_balance_metrics
 from afc_hil.reproduction.doc import Doc
 from afc_hil.reproduction.plan import SWEEPS, SweepSpec, by_seed, sweep_cells
 from afc_hil.reproduction.seed_status import LEGEND, CellStatus, status_word
@@ -113,7 +113,9 @@ def _sweep_line(controller: str, sweep: SweepSpec, status: Mapping[float, CellSt
                    ", under no level under every seed")
 
 
-def sweep_section(doc: Doc, results: Sequence[JobResult]) -> None:
+def sweep_section(doc: Doc, results: Sequence[JobResult], out_dir: Path | None = None) -> None:
+    """Each sweep's table of cells, its lines, its saturation times; given ``out_dir``, also its
+    success map (``figures/sweep_<disturbance>.png``, :func:`afc_hil.sweeps.figures.success_map`)."""
     for sweep in SWEEPS:
         cells = sweep_cells(results, sweep)
         if not cells:
@@ -131,6 +133,20 @@ def sweep_section(doc: Doc, results: Sequence[JobResult]) -> None:
                  "(one value where every seed gives the same; — never):")
         doc.table(header, [[c] + [_per_seed(cells[(c, x)], "time_to_first_saturation") if (c, x) in cells else "—"
                                   for x in sweep.levels] for c in controllers])
+        if out_dir is not None:
+            _success_map(doc, sweep, cells, out_dir)
+
+
+def _success_map(doc: Doc, sweep: SweepSpec, cells: Mapping[tuple[str, float], Sequence[JobResult]], out_dir: Path) -> None:
+    """The fraction of seeds keeping balance per controller over the sweep's levels, as a figure."""
+    from afc_hil.sweeps.figures import success_map
+
+    rows = [{"controller": c, sweep.parameter: level, "rule_keeps_balance": keeps_balance_metrics(r.metrics)}
+            for (c, level), runs in sorted(cells.items()) for r in runs]
+    path = success_map(rows, (sweep.parameter,), {sweep.parameter: sweep.unit}, "keeps_balance",
+                       out_dir / "figures" / f"sweep_{sweep.disturbance}.png")
+    doc.image(str(path.relative_to(out_dir)), f"Success map of the {sweep.disturbance} sweep: the fraction of seeds "
+              f"under which each design keeps balance, over {sweep.parameter} ({sweep.unit})")
 
 
 def _per_seed(runs: Sequence[JobResult], metric: str) -> str:

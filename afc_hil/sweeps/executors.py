@@ -67,7 +67,8 @@ def run_on_dask(tasks: Sequence[PointTask], on_result: OnResult, options: Execut
 @contextmanager
 def dask_client(options: ExecutorOptions):
     """A ``distributed.Client``: of ``options.scheduler``, else of a LocalCluster started here
-    (127.0.0.1, no dashboard, ``options.workers`` single-threaded worker processes)."""
+    (every socket on 127.0.0.1, the HTTP server on a free port, ``options.workers``
+    single-threaded worker processes)."""
     import logging
     import os
 
@@ -79,7 +80,7 @@ def dask_client(options: ExecutorOptions):
         return
     workers = options.workers or os.cpu_count() or 1
     cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address=None, silence_logs=logging.ERROR)
+                           dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
     try:
         with Client(cluster) as client:
             yield client

@@ -57,7 +57,7 @@ def draw_figures(sweep: Sweep, rows: Sequence[Mapping[str, object]], folder: Pat
     units = {a.name: a.unit for a in sweep.axes}
     written = []
     if sweep.success:
-        written.append(_save(_success_figure(by_controller, axes, units, sweep.success), folder / "success_map.png"))
+        written.append(success_map(rows, axes, units, sweep.success, folder / "success_map.png"))
     for metric in sweep.figures.metrics:
         if len(axes) == 2:
             fig = _heatmap_figure(by_controller, axes, units, metric)
@@ -65,6 +65,17 @@ def draw_figures(sweep: Sweep, rows: Sequence[Mapping[str, object]], folder: Pat
         else:
             written.append(_save(_line_figure(by_controller, axes[0], units, metric), folder / f"line_{metric}.png"))
     return written
+
+
+def success_map(rows: Sequence[Mapping[str, object]], axes: Sequence[str], units: Mapping[str, str], rule: str,
+                path: Path) -> Path:
+    """The success map of ``rows`` (each with ``controller``, the ``axes`` and ``rule_<rule>``)
+    over one or two axes, written to ``path``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return _save(_success_figure(cells(rows, axes), tuple(axes), units, rule), path)
 
 
 def _label(axis: str, units: Mapping[str, str]) -> str:
@@ -191,4 +202,4 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-__all__ = ["cells", "draw_figures", "map_axes", "success_fraction"]
+__all__ = ["cells", "draw_figures", "map_axes", "success_fraction", "success_map"]
