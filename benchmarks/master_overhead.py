@@ -16,13 +16,28 @@ is one run with every stage timed (each timed call adds ~0.3 us of its own), per
   of the bench's own stages.
 
     .venv/bin/python benchmarks/master_overhead.py [--backend fmu2] [--repeat 5]
+
+``--presplit WORKTREE`` instead compares the tick loop with the pre-split master (a ``git
+worktree`` of commit 8ce315c: its ``afc_hil/loop/master.py`` and its instruments, loaded beside
+the current ones in this process) on the same FMU, controller and instrument configuration:
+runs interleaved A, B, B, A, ..., each one's tick loop (reset not included) timed in CPU time,
+per tick in us; also with a do-nothing plant and controller (the master's and instruments' own
+work)::
+
+    git worktree add --detach /tmp/presplit 8ce315c
+    .venv/bin/python benchmarks/master_overhead.py --presplit /tmp/presplit [--repeat 40]
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
+import importlib.util
 import json
+import statistics
+import sys
 import time
+import types
 from pathlib import Path
 
 from afc_hil.experiment.loading import load_experiment
@@ -151,13 +166,121 @@ def stages(backend: str, file: str, conditions: str) -> dict:
             "master_us_per_tick": master_us}
 
 
+def _presplit(worktree: Path):
+    """The pre-split master module, and a function turning a current chain into one of the
+    pre-split instruments (same kinds, same fields)."""
+    name = "plant_emulators._presplit_instruments"
+    if name not in sys.modules:
+        folder = worktree / "plant_emulators" / "instruments"
+        spec = importlib.util.spec_from_file_location(name, folder / "__init__.py",
+                                                      submodule_search_locations=[str(folder)])
+        sys.modules[name] = module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+    old_instruments = sys.modules[name]
+    path = worktree / "afc_hil" / "loop" / "master.py"
+    source = path.read_text().replace("from plant_emulators.instruments import", f"from {name} import")
+    old_master = sys.modules["presplit_master"] = types.ModuleType("presplit_master")
+    exec(compile(source, str(path), "exec"), old_master.__dict__)
+
+    def old_chain(chain):
+        return old_instruments.Chain([old_instruments.INSTRUMENTS.get(i.kind)(
+            **{f.name: getattr(i, f.name) for f in dataclasses.fields(i)}) for i in chain.instruments])
+
+    def old_loop(loop):
+        return old_master.Loop(
+            loop.plant, loop.controller,
+            [old_master.SensorPath(s.name, s.output_index, old_chain(s.chain)) for s in loop.sensors],
+            old_chain(loop.actuator), loop.reference, loop.reference_output_index, loop.period_s,
+            loop.n_ticks, loop.seed, loop.to_reference_units, loop.plant_params, loop.x0, loop.scenario)
+
+    return old_master, old_loop
+
+
+class _IdlePlant:
+    """A plant that does nothing: constant outputs (the spec of the plant it stands for)."""
+
+    def __init__(self, plant) -> None:
+        self.spec = plant.spec
+        self._y = tuple(plant.outputs())
+
+    def reset(self, params=None, x0=None) -> None:
+        pass
+
+    def step(self, u, dt) -> None:
+        pass
+
+    def outputs(self):
+        return self._y
+
+
+class _IdleController:
+    """A controller that does nothing: u = 0, no diagnostics."""
+
+    id, mode, safe_output = "idle", "run", 0.0
+
+    def reset(self) -> None:
+        pass
+
+    def update(self, k, t, sensors, reference) -> float:
+        return 0.0
+
+    def diagnostics(self) -> dict:
+        return {}
+
+
+def _tick_timer(module, times: list[float]):
+    """Replace ``module._ticks`` by one that appends its CPU time to ``times``; returns the original."""
+    ticks = module._ticks
+
+    def timed(*args):
+        t0 = time.process_time()
+        ticks(*args)
+        times.append(time.process_time() - t0)
+
+    module._ticks = timed
+    return ticks
+
+
+def presplit_ab(worktree: Path, backend: str, file: str, conditions: str, repeat: int) -> dict:
+    """The A/B of the tick loop: pre-split master (A) against the current one (B), interleaved."""
+    old_master, old_loop = _presplit(worktree)
+    plant, loop = _build(backend, file, conditions)
+    idle = dataclasses.replace(loop, plant=_IdlePlant(plant), controller=_IdleController())
+    result = {}
+    for case, new in (("experiment", loop), ("do_nothing", idle)):
+        old = old_loop(new)
+        times = {"presplit": [], "split": []}
+        originals = [(m, _tick_timer(m, times[key])) for m, key in ((old_master, "presplit"), (master, "split"))]
+        runs = ((old_master.run_loop, old), (run_loop, new))
+        try:
+            for r in range(repeat):
+                for run, lp in (runs if r % 2 == 0 else runs[::-1]):
+                    run(lp, [Recorder()], {})
+        finally:
+            for module, ticks in originals:
+                module._ticks = ticks
+        per_tick = {key: [1e6 * v / loop.n_ticks for v in vs] for key, vs in times.items()}
+        med = {key: statistics.median(v) for key, v in per_tick.items()}
+        low = {key: min(v) for key, v in per_tick.items()}
+        result[case] = {"us_per_tick_median": med, "us_per_tick_min": low,
+                        "split_over_presplit_median": med["split"] / med["presplit"] - 1.0,
+                        "split_over_presplit_min": low["split"] / low["presplit"] - 1.0}
+    plant.close()
+    return {"benchmark": "master_overhead_presplit_ab", "backend": backend, "file": file, "conditions": conditions,
+            "repeat": repeat, "ticks": loop.n_ticks, "cpu_time": "process_time, tick loop only", **result}
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__)
     p.add_argument("--backend", default="fmu2")
     p.add_argument("--file", default="p97_rip_lqr.toml")
     p.add_argument("--conditions", default="implementation")
     p.add_argument("--repeat", type=int, default=5)
+    p.add_argument("--presplit", type=Path, help="a git worktree of 8ce315c: A/B against its master")
     args = p.parse_args()
+    if args.presplit is not None:
+        print(json.dumps(presplit_ab(args.presplit, args.backend, args.file, args.conditions, args.repeat), indent=2))
+        return
     runs = [untimed(args.backend, args.file, args.conditions) for _ in range(args.repeat)]
     timed = min((stages(args.backend, args.file, args.conditions) for _ in range(args.repeat)),
                 key=lambda r: r["loop_s_timed"])

@@ -7,7 +7,8 @@ One tick k (t = k·dt) on the controller::
     command, record = side.control(k, readings)
 
 ``command`` crosses back to the rig (the float u, or the DAC code when the actuator chain
-opens with a DAC); ``record`` is the controller's part of the tick's rows
+opens with a DAC; for a plant with several inputs a tuple of them in input order, from a
+controller that returns a tuple in that order or a mapping by input name); ``record`` is the controller's part of the tick's rows
 (:data:`~afc_hil.loop.rows.ControllerRecord`). Everything in and out is a plain value, so the
 controller can run in its own process; its instruments are its own copies, built from the
 same configuration (nothing is shared with the rig by reference).
@@ -15,18 +16,20 @@ same configuration (nothing is shared with the rig by reference).
 
 from __future__ import annotations
 
-import operator
 from collections.abc import Sequence
+from numbers import Real
 
 from afc_hil.controllers.base import Controller, Reference
 from plant_emulators.instruments import Chain, instrument_rng
 from plant_emulators.instruments.split import ActuatorSplit, SensorSplit
 
+from afc_hil.loop import fanout
+from afc_hil.loop.commands import commands_in_order
 from afc_hil.loop.errors import RunError
 from afc_hil.loop.messages import Calibration, Command, Measurement
 from afc_hil.loop.references import ReferenceFn
 from afc_hil.loop.rows import ControllerRecord
-from afc_hil.loop.wiring import ACTUATOR_PREFIX, Loop, SensorPath, chain_paths, sensor_prefix
+from afc_hil.loop.wiring import ActuatorPath, Loop, SensorPath, actuator_paths, chain_paths, input_names, sensor_prefix
 from afc_hil.sessions.data import values_at
 
 
@@ -38,8 +41,9 @@ class ControllerSide:
     controller : Controller
     sensors : sequence of SensorPath
         In the order of the measurement's readings (``output_index`` is not used here).
-    actuator : Chain
-        The actuator chain (only a DAC in first place is the controller's).
+    actuator : Chain or sequence of ActuatorPath
+        The actuator chain, or each input's (``Loop.actuator``; only a DAC in first place is
+        the controller's).
     reference : ReferenceFn
         t -> (value, rate, accel).
     period_s : float
@@ -47,7 +51,7 @@ class ControllerSide:
         The experiment seed (the streams of float stages after a sensor's converter).
     """
 
-    def __init__(self, controller: Controller, sensors: Sequence[SensorPath], actuator: Chain,
+    def __init__(self, controller: Controller, sensors: Sequence[SensorPath], actuator: Chain | Sequence[ActuatorPath],
                  reference: ReferenceFn, period_s: float, seed: int) -> None:
         self.controller = controller
         self.reference = reference
@@ -56,9 +60,15 @@ class ControllerSide:
         #: The sensor names, in reading order (the keys the controller reads).
         self.names = tuple(s.name for s in sensors)
         self._sensors = tuple((s, SensorSplit.of(s.chain)) for s in sensors)
-        self._dac = ActuatorSplit.of(actuator).coder
-        self._converts, self._converts_at = _conversions(tuple(split for _, split in self._sensors))
-        self._command = self._dac.read if self._dac is not None else None
+        #: The plant's input names when it has several (None: one input, one number).
+        self.inputs = input_names(actuator)
+        self._dacs = tuple((prefix, ActuatorSplit.of(chain).coder) for prefix, chain in actuator_paths(actuator))
+        self._observe = _observation(self.names, tuple(split for _, split in self._sensors))
+        dacs = tuple(dac for _, dac in self._dacs)
+        #: One input: the DAC's ``(u, t) -> code`` (None: u crosses); several: None.
+        self._code = dacs[0].read if self.inputs is None and dacs[0] is not None else None
+        #: Several inputs: ``(u, t) -> (raw commands, u in input order)``; one: None.
+        self._commands = _commands_of(self.inputs, dacs) if self.inputs is not None else None
         self._calibrated = False
         self._diag_names: tuple[str, ...] = ()
         self._diag_values = values_at(())
@@ -74,11 +84,15 @@ class ControllerSide:
         return self._diag_names
 
     @property
-    def safe_command(self) -> int | float:
+    def safe_command(self) -> int | float | tuple:
         """The raw command of the controller's ``safe_output`` (0 V, pumps off, zero force): what
-        the rig's watchdog applies when commands stop."""
+        the rig's watchdog applies when commands stop (several inputs: a number is every input's)."""
         u = self.controller.safe_output
-        return self._command(u, 0.0) if self._command is not None else u
+        if self.inputs is not None and isinstance(u, Real):
+            u = (u,) * len(self.inputs)
+        if self._commands is not None:
+            return self._commands(u, 0.0)[0]
+        return self._code(u, 0.0) if self._code is not None else u
 
     def reset(self) -> None:
         """Start afresh: controller reset, its instruments on their own streams, calibration to come."""
@@ -88,8 +102,9 @@ class ControllerSide:
             paths = chain_paths(sensor_prefix(sensor.name), sensor.chain)
             for instrument, path in zip(mine, paths[len(paths) - len(mine):], strict=True):
                 instrument.reset(instrument_rng(self.seed, path))
-        if self._dac is not None:
-            self._dac.reset(instrument_rng(self.seed, f"{ACTUATOR_PREFIX}/{self._dac.kind}#0"))
+        for prefix, dac in self._dacs:
+            if dac is not None:
+                dac.reset(instrument_rng(self.seed, f"{prefix}/{dac.kind}#0"))
         self._diag_names = tuple(self.controller.diagnostics())
         self._diag_values = values_at(self._diag_names)
         self._calibrated = False
@@ -109,29 +124,25 @@ class ControllerSide:
 
     # reset() replaces control on the instance by a closure over locals (the hot path: no
     # attribute look-ups per tick); this one says what it does, and that reset comes first.
-    def control(self, k: int, readings: Sequence[int | float]) -> tuple[int | float, ControllerRecord]:
-        """Tick ``k``: readings -> values -> u (-> DAC code); returns (command, record)."""
+    def control(self, k: int, readings: Sequence[int | float]) -> tuple[int | float | tuple, ControllerRecord]:
+        """Tick ``k``: readings -> values -> u (-> DAC code); returns (command, record) (several
+        inputs: the commands and u as tuples in input order)."""
         raise RuntimeError("ControllerSide.reset() must come before the first tick")
 
     def _armed(self):
-        side, ctrl, reference, dt, names = self, self.controller, self.reference, self.period_s, self.names
-        update, diagnostics = ctrl.update, ctrl.diagnostics
-        converts, converts_at = self._converts, self._converts_at
-        n_diag, diag_values, command_of, call = len(self._diag_names), self._diag_values, self._command, operator.call
+        side, ctrl, reference, dt = self, self.controller, self.reference, self.period_s
+        update, diagnostics, observe = ctrl.update, ctrl.diagnostics, self._observe
+        code, commands_of = self._code, self._commands
+        n_diag, diag_values = len(self._diag_names), self._diag_values
 
-        def control(k: int, readings: Sequence[int | float]) -> tuple[int | float, ControllerRecord]:
+        def control(k: int, readings: Sequence[int | float]):
             if not k and not side._calibrated:
                 raise RuntimeError("ControllerSide.control(0, ...) before calibrate(): tick 0's calibration is missing")
             t = k * dt
-            if converts_at is not None:
-                values = tuple(map(call, converts_at, readings, (t,) * len(names)))
-            elif converts is not None:
-                values = tuple(map(call, converts, readings))
-            else:
-                values = tuple(readings)
+            values, sensors = observe(readings, t)
             ref = reference(t)
             r_value, r_rate, r_accel = ref
-            u = update(k, t, dict(zip(names, values)), Reference(r_value, r_rate, r_accel))
+            u = update(k, t, sensors, Reference(r_value, r_rate, r_accel))
             diag = diagnostics()
             try:
                 if len(diag) != n_diag:
@@ -139,7 +150,10 @@ class ControllerSide:
                 diag_row = diag_values(diag)
             except KeyError:
                 raise RunError(f"controller {ctrl.id!r} changed its diagnostics keys to {sorted(diag)}") from None
-            return (u if command_of is None else command_of(u, t)), (values, ref, u, ctrl.mode, diag_row)
+            if commands_of is not None:
+                command, u = commands_of(u, t)
+                return command, (values, ref, u, ctrl.mode, diag_row)
+            return (u if code is None else code(u, t)), (values, ref, u, ctrl.mode, diag_row)
 
         return control
 
@@ -151,21 +165,25 @@ class ControllerSide:
         return Command(measurement.k, command), record
 
 
-def _conversions(splits: Sequence[SensorSplit]) -> tuple[tuple | None, tuple | None]:
-    """``(converts, converts_at)``: both None when every reading is its value; else ``converts``,
-    each sensor's ``raw -> value`` (its converter's own ``convert``) when no float stage follows a
-    converter; else ``converts_at``, each sensor's ``(raw, t) -> value``."""
+def _observation(names: tuple[str, ...], splits: Sequence[SensorSplit]) -> fanout.Observation:
+    """``(raw, t) -> (values, {name: value})``: each converter's own ``convert(raw)`` when no
+    float stage follows any converter, else each sensor's ``(raw, t) -> value``."""
     conversions = [split.conversion() for split in splits]
     if all(c is None for c in conversions):
-        return None, None
+        return fanout.observation(names, None, timed=False)
     if all(not split.tail for split in splits):
-        return tuple(split.converter.convert if split.converter is not None else _as_is for split in splits), None
-    return None, tuple(c if c is not None else _as_is_at for c in conversions)
+        return fanout.observation(names, [s.converter.convert if s.converter is not None else None for s in splits],
+                                  timed=False)
+    return fanout.observation(names, conversions, timed=True)
 
 
-def _as_is(raw):
-    return raw
+def _commands_of(inputs: tuple[str, ...], dacs: Sequence):
+    """Several inputs: ``(u, t) -> (raw commands, u in input order)``: u put in input order
+    (:func:`commands_in_order`), each command through its DAC when its chain opens with one."""
+    codes = tuple(dac.read if dac is not None else None for dac in dacs)
 
+    def commands(u, t):
+        us = commands_in_order(u, inputs)
+        return tuple(v if code is None else code(v, t) for code, v in zip(codes, us)), us
 
-def _as_is_at(raw, t):
-    return raw
+    return commands

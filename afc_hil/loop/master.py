@@ -43,7 +43,7 @@ from afc_hil.loop.controller_side import ControllerSide
 from afc_hil.loop.errors import CONTROLLER, OBSERVER, RIG, RunError, stopped
 from afc_hil.loop.rig import RigSide
 from afc_hil.loop.rows import row_merger
-from afc_hil.loop.wiring import Loop, SensorPath, chain_paths, channel_fields
+from afc_hil.loop.wiring import ActuatorPath, Loop, SensorPath, chain_paths, channel_fields
 from afc_hil.sessions.data import Observer
 
 
@@ -72,7 +72,7 @@ def run_loop(loop: Loop, observers: Sequence[Observer], metadata: Mapping[str, s
         for obs in observers:
             obs.start(metadata, fields)
             started.append(obs)
-        _ticks(rig, ctrl, row_merger(loop.reference_output_index, loop.to_reference_units),
+        _ticks(rig, ctrl, row_merger(loop.reference_output_index, loop.to_reference_units, ctrl.inputs is not None),
                tuple(_row_recorder(obs, fields) for obs in observers), loop.n_ticks, loop.period_s, progress)
     finally:
         _finish(started)
@@ -154,4 +154,4 @@ def _ticks(rig: RigSide, ctrl: ControllerSide, merge, record: tuple[Callable[[fl
         progress(1.0)
 
 
-__all__ = ["Loop", "RunError", "SensorPath", "chain_paths", "channel_fields", "run_loop"]
+__all__ = ["ActuatorPath", "Loop", "RunError", "SensorPath", "chain_paths", "channel_fields", "run_loop"]

@@ -6,7 +6,8 @@
   ADC code), the ``float`` value for a chain with none (an exact sensor: the plant's value).
   Tick 0's measurement also carries the :data:`Calibration`.
 * :class:`Command` (controller -> rig), one per tick: ``k`` and the raw command: the float
-  ``u``, or the DAC code (an ``int``) when the actuator chain opens with a DAC.
+  ``u``, or the DAC code (an ``int``) when the actuator chain opens with a DAC; for a plant
+  with several inputs, a tuple of them, one per input in the plant's input order.
 * :data:`Calibration`: per sensor, the constants its conversion needs that the rig learns only
   at power-on (the encoder's start reading y0; empty for every other instrument), a tuple of
   float tuples in sensor order. It is sent once; on a bus it becomes one frame at tick 0.
@@ -31,7 +32,8 @@ class Measurement(NamedTuple):
 
 
 class Command(NamedTuple):
-    """Tick ``k``'s raw command: the float u, or the DAC code."""
+    """Tick ``k``'s raw command: the float u, or the DAC code (several inputs: a tuple of
+    them in input order)."""
 
     k: int
-    value: int | float
+    value: int | float | tuple[int | float, ...]

@@ -6,6 +6,7 @@ One tick k (t = k·dt) on the rig::
     readings = rig.measure(k)       # events due at k, y = plant.outputs(), raw readings
     (tick 0: rig.calibration() goes with the measurement)
     u_applied = rig.apply(k, command)   # the raw command -> actuator chain -> u_applied
+                                        # (several inputs: a tuple each way, in input order)
     rig.step()                      # plant.step(u_applied, dt)
 
 ``rig.outputs`` (y of the last ``measure``) and ``u_applied`` are the rig's record of the tick
@@ -20,15 +21,18 @@ until it is re-armed.
 
 from __future__ import annotations
 
+import operator
 from collections.abc import Mapping, Sequence
+from itertools import repeat
 
 from plant_emulators.instruments import Chain, instrument_rng
 from plant_emulators.instruments.split import ActuatorSplit, SensorSplit
 from plant_emulators.plant import Plant
 
+from afc_hil.loop import fanout
 from afc_hil.loop.messages import Calibration, Measurement
 from afc_hil.loop.scenario import Scenario
-from afc_hil.loop.wiring import ACTUATOR_PREFIX, Loop, SensorPath, chain_paths, sensor_prefix
+from afc_hil.loop.wiring import ActuatorPath, Loop, SensorPath, actuator_paths, chain_paths, sensor_prefix
 
 
 class RigSide:
@@ -39,7 +43,8 @@ class RigSide:
     plant : Plant
     sensors : sequence of SensorPath
         In the order of the measurement's readings.
-    actuator : Chain
+    actuator : Chain or sequence of ActuatorPath
+        The plant's one input's chain, or each input's (``Loop.actuator``).
     period_s : float
         dt; the plant is stepped by exactly dt per tick, t = k·dt.
     seed : int
@@ -49,7 +54,8 @@ class RigSide:
         What ``plant.reset`` gets.
     """
 
-    def __init__(self, plant: Plant, sensors: Sequence[SensorPath], actuator: Chain, period_s: float, seed: int,
+    def __init__(self, plant: Plant, sensors: Sequence[SensorPath], actuator: Chain | Sequence[ActuatorPath],
+                 period_s: float, seed: int,
                  scenario: Scenario, plant_params: Mapping[str, float | int] = {}, x0: Mapping[str, float] = {}) -> None:
         self.plant = plant
         self.scenario = scenario
@@ -57,9 +63,9 @@ class RigSide:
         self.seed = seed
         self.plant_params, self.x0 = dict(plant_params), dict(x0)
         self._sensors = tuple((s, SensorSplit.of(s.chain)) for s in sensors)
-        self._actuator = (actuator, ActuatorSplit.of(actuator))
-        self._reads = tuple((s.output_index, split.reading()) for s, split in self._sensors)
-        self._apply = self._actuator[1].application()
+        self._actuators = tuple((prefix, chain, ActuatorSplit.of(chain)) for prefix, chain in actuator_paths(actuator))
+        self._several = not isinstance(actuator, Chain)
+        self._read = fanout.readings([(s.output_index, split.reading()) for s, split in self._sensors])
         #: y at the last :meth:`measure` (the rig's ``/plant/state`` row).
         self.outputs: tuple[float, ...] = ()
 
@@ -76,9 +82,9 @@ class RigSide:
         for sensor, split in self._sensors:  # the rig's stages open the chain
             mine = split.rig_instruments()
             _reset(mine, chain_paths(sensor_prefix(sensor.name), sensor.chain)[:len(mine)], self.seed)
-        chain, split = self._actuator  # and close the actuator chain
-        mine = split.rig_instruments()
-        _reset(mine, chain_paths(ACTUATOR_PREFIX, chain)[len(chain) - len(mine):], self.seed)
+        for prefix, chain, split in self._actuators:  # and close the actuator chains
+            mine = split.rig_instruments()
+            _reset(mine, chain_paths(prefix, chain)[len(chain) - len(mine):], self.seed)
         self.scenario.reset()
         self.outputs = ()
         self.measure, self.apply, self.step = self._armed()
@@ -91,8 +97,9 @@ class RigSide:
         :attr:`outputs`."""
         raise RuntimeError("RigSide.reset() must come before the first tick")
 
-    def apply(self, k: int, command: int | float) -> float:
-        """The raw command (float u, or the DAC code) through the actuator chain: returns u_applied."""
+    def apply(self, k: int, command: int | float | tuple) -> float | tuple[float, ...]:
+        """The raw command (float u, or the DAC code) through the actuator chain: returns u_applied
+        (several inputs: a tuple of raw commands in input order, each through its own chain)."""
         raise RuntimeError("RigSide.reset() must come before the first tick")
 
     def step(self) -> None:
@@ -101,8 +108,9 @@ class RigSide:
 
     def _armed(self):
         side, plant, scenario, dt = self, self.plant, self.scenario, self.period_s
-        reads, actuate, outputs, plant_step = self._reads, self._apply, plant.outputs, plant.step
+        read, outputs, plant_step = self._read, plant.outputs, plant.step
         next_event, u_applied = scenario.next_tick, 0.0
+        actuate = self._application()
 
         def measure(k: int) -> tuple[int | float, ...]:
             nonlocal next_event
@@ -110,10 +118,9 @@ class RigSide:
                 scenario.apply(k, plant)
                 next_event = scenario.next_tick
             y = side.outputs = outputs()
-            t = k * dt
-            return tuple([read(y[i], t) for i, read in reads])
+            return read(y, k * dt)
 
-        def apply(k: int, command: int | float) -> float:
+        def apply(k: int, command):
             nonlocal u_applied
             u_applied = actuate(command, k * dt)
             return u_applied
@@ -122,6 +129,15 @@ class RigSide:
             plant_step(u_applied, dt)
 
         return measure, apply, step
+
+    def _application(self):
+        """``(raw command, t) -> u_applied``: the one chain's, or each input's chain on its own
+        command (a tuple in input order)."""
+        applications = tuple(split.application() for _, _, split in self._actuators)
+        if not self._several:
+            return applications[0]
+        call, n = operator.call, len(applications)
+        return lambda commands, t: tuple(map(call, applications, commands, repeat(t, n)))
 
     def calibration(self) -> Calibration:
         """Per sensor, its converter's power-on constants (valid after ``measure(0)``)."""

@@ -23,6 +23,14 @@ class SensorPath:
     chain: Chain
 
 
+@dataclass(frozen=True)
+class ActuatorPath:
+    """Plant input ``name``: its command through ``chain`` (a plant with several inputs)."""
+
+    name: str
+    chain: Chain
+
+
 @dataclass
 class Loop:
     """Everything one run wires together (built by :mod:`afc_hil.experiment.runner` or a test).
@@ -31,7 +39,10 @@ class Loop:
     ----------
     plant, controller : Plant, Controller
     sensors : sequence of SensorPath
-    actuator : Chain
+    actuator : Chain or sequence of ActuatorPath
+        One chain: the plant's one input (the controller returns one number). Several paths:
+        the plant's inputs in its input order, each through its own chain (the controller
+        returns a tuple in that order or a mapping by input name).
     reference : ReferenceFn
         t -> (value, rate, accel).
     reference_output_index : int
@@ -50,7 +61,7 @@ class Loop:
     plant: Plant
     controller: Controller
     sensors: Sequence[SensorPath]
-    actuator: Chain
+    actuator: Chain | Sequence[ActuatorPath]
     reference: ReferenceFn
     reference_output_index: int
     period_s: float
@@ -81,8 +92,29 @@ def sensor_prefix(name: str) -> str:
     return f"sensor/{name}"
 
 
-#: The stream prefix of the actuator chain's instruments.
+#: The stream prefix of the actuator chain's instruments (one input; ``actuator/<input>`` for several).
 ACTUATOR_PREFIX = "actuator"
+
+
+def actuator_paths(actuator: Chain | Sequence[ActuatorPath]) -> tuple[tuple[str, Chain], ...]:
+    """``(stream prefix, chain)`` per plant input: ``("actuator", chain)`` for one input,
+    ``("actuator/<input>", chain)`` each for several."""
+    if isinstance(actuator, Chain):
+        return ((ACTUATOR_PREFIX, actuator),)
+    return tuple((f"{ACTUATOR_PREFIX}/{path.name}", path.chain) for path in actuator)
+
+
+def input_names(actuator: Chain | Sequence[ActuatorPath]) -> tuple[str, ...] | None:
+    """The plant's input names when it has several (``Loop.actuator`` paths); None for one input."""
+    return None if isinstance(actuator, Chain) else tuple(path.name for path in actuator)
+
+
+def control_fields(names: Sequence[str] | None) -> tuple[str, ...]:
+    """``/control``'s fields: ``u, u_applied, mode`` (one input), else ``u.<input>`` each,
+    ``u_applied.<input>`` each, ``mode``."""
+    if names is None:
+        return ("u", "u_applied", "mode")
+    return (*(f"u.{n}" for n in names), *(f"u_applied.{n}" for n in names), "mode")
 
 
 def channel_fields(loop: Loop) -> dict[str, tuple[str, ...]]:
@@ -91,6 +123,6 @@ def channel_fields(loop: Loop) -> dict[str, tuple[str, ...]]:
         "/plant/state": tuple(loop.plant.spec.output_names),
         "/sensors": tuple(s.name for s in loop.sensors),
         "/reference": ("value", "rate", "accel", "y", "error"),
-        "/control": ("u", "u_applied", "mode"),
+        "/control": control_fields(input_names(loop.actuator)),
         "/controller/diagnostics": tuple(loop.controller.diagnostics()),
     }
