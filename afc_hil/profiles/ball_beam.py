@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from afc_hil.experiment.conditions import Condition, Disturbance, PlantConditions, Sensor, conditions_pair, dac, frozen
 from afc_hil.profiles.plant_profile import PlantProfile
-from afc_hil.review.figures import FigureStyle
+from afc_hil.review.figure_style import FigureStyle
 from plant_emulators.models.ball_beam import DIODE_PITCH_M
 
 

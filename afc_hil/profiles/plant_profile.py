@@ -11,7 +11,7 @@ from pathlib import Path
 
 from afc_hil.experiment.conditions import PlantConditions
 from afc_hil.profiles import snake_case
-from afc_hil.review.figures import FigureStyle
+from afc_hil.review.figure_style import FigureStyle
 from afc_hil.review.metrics import PlantMetrics
 
 #: Where the plants' bus frames are: ``<DBC_DIR>/<snake_name>.dbc`` (afc_hil/can/dbc/).

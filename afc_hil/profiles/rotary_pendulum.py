@@ -25,7 +25,7 @@ from afc_hil.experiment.conditions import (
     wrap_pi,
 )
 from afc_hil.profiles.plant_profile import PlantProfile
-from afc_hil.review.figures import FigureStyle
+from afc_hil.review.figure_style import FigureStyle
 from afc_hil.review.metrics import final_stretch, ls_slope, wrap_angle
 from afc_hil.sessions.data import SessionData
 

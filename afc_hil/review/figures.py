@@ -29,31 +29,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from afc_hil.profiles import ProfileField  # noqa: E402
+from afc_hil.profiles import ProfileField
+from afc_hil.review.figure_style import FigureStyle  # noqa: E402,F401  (the profiles' type, re-exported)
 
 from afc_hil.review.metrics import wrap_angle  # noqa: E402
 from afc_hil.sessions.data import SessionData  # noqa: E402
-
-
-@dataclass(frozen=True)
-class FigureStyle:
-    """How a plant's sessions are drawn.
-
-    Attributes
-    ----------
-    horizon_s : float or None
-        The window the paper plots (marked with a dotted line and named on the time axis;
-        the whole run is drawn). None: no mark.
-    wrapped : tuple of str
-        ``/plant/state`` fields drawn wrapped to (−π, π] (continuous angles).
-    measured : tuple of str
-        ``/sensors`` fields drawn (as held samples) on the output's axes, in its units
-        (besides the sensor fields named like a state, which are drawn on that state's axes).
-    """
-
-    horizon_s: float | None = None
-    wrapped: tuple[str, ...] = ()
-    measured: tuple[str, ...] = ()
 
 
 #: Figure styles by plant name; a plant without one gets ``FigureStyle()``.
