@@ -67,6 +67,9 @@ class Condition:
         The controller's measurements (architecture.md "What the bench hands a controller").
     actuator : tuple[InstrumentConfig, ...]
         Instruments between the commanded and the applied input, in order.
+    actuators : Mapping[str, tuple[InstrumentConfig, ...]]
+        A plant with several inputs: input name -> its own chain (an input not named here
+        takes ``actuator``).
     disturbances : tuple[str, ...]
         Disturbance names allowed in this condition.
     notes : str
@@ -78,6 +81,7 @@ class Condition:
     plant_params: Mapping[str, float | int] = field(default_factory=frozen)
     sensors: tuple[Sensor, ...] = ()
     actuator: tuple[InstrumentConfig, ...] = ()
+    actuators: Mapping[str, tuple[InstrumentConfig, ...]] = field(default_factory=frozen)
     disturbances: tuple[str, ...] = ("nominal",)
     notes: str = ""
 

@@ -338,7 +338,7 @@ def _instrument_list(value: Any, where: str) -> tuple[Mapping[str, Any], ...]:
 
 
 def _condition_override(cond: Condition, over: Any, where: str, plant: PlantConfig) -> Condition:
-    check_keys(over, where, ("period_s", "params", "sensors", "actuator"))
+    check_keys(over, where, ("period_s", "params", "sensors", "actuator", "actuators"))
     period = get_number(over, "period_s", where, cond.period_s, positive=True)
     params = {**cond.plant_params, **number_table(get_table(over, "params", where), f"{where[:-1]}.params]")}
     sensors = {s.name: s for s in cond.sensors}
@@ -349,12 +349,16 @@ def _condition_override(cond: Condition, over: Any, where: str, plant: PlantConf
     actuator = cond.actuator
     if "actuator" in over:
         actuator = _instrument_list(over["actuator"], f"{where[:-1]}.actuator]")
+    actuators = dict(cond.actuators)
+    for name, chain in get_table(over, "actuators", where).items():
+        actuators[name] = _instrument_list(chain, f"{where[:-1]}.actuators.{name}]")
     if plant.fmu is None:
         spec = _spec_or_none(plant.name)
         if spec is not None:
             known_names(list(params), tuple(spec.parameter_defaults), f"{where[:-1]}.params]", "parameter")
     return dataclasses.replace(cond, period_s=period, plant_params=MappingProxyType(params),
-                               sensors=tuple(sensors.values()), actuator=actuator)
+                               sensors=tuple(sensors.values()), actuator=actuator,
+                               actuators=MappingProxyType(actuators))
 
 
 def _disturbance_override(name: str, base: Disturbance | None, over: Any,

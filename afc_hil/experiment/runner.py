@@ -25,7 +25,7 @@ from plant_emulators.plant import Plant, make_plant
 from afc_hil.experiment.conditions import Condition
 from afc_hil.experiment.loading import Experiment, ExperimentError, make_controller
 from afc_hil.experiment.schema import SchemaError
-from afc_hil.loop.master import Loop, SensorPath, run_loop
+from afc_hil.loop.master import ActuatorPath, Loop, SensorPath, run_loop
 from afc_hil.loop.references import build_reference
 from afc_hil.loop.scenario import Scenario, ScenarioEvent
 from afc_hil.loop.seeds import check_seed, derived_seed
@@ -113,10 +113,6 @@ def _make_plant(exp: Experiment, backend: str) -> tuple[Plant, Path | None]:
             plant = make_mapped_plant(exp.plant_config, backend)
         except (SchemaError, FmuFileError) as exc:
             raise ExperimentError(f"{exp.path}: {exc}") from None
-        if len(plant.spec.input_names) > 1:  # until the loop's tick takes several commands (docs/user_models.md)
-            plant.close()
-            raise ExperimentError(f"{exp.path}: [plant.map.inputs] maps {len(plant.spec.input_names)} inputs "
-                                  f"({', '.join(plant.spec.input_names)}): the run loop takes one command per tick for now")
         return plant, exp.plant_config.fmu
     if backend == "python":
         return make_plant(exp.plant, backend="python"), None
@@ -132,7 +128,7 @@ def _loop(exp: Experiment, cond: Condition, dist, plant: Plant, controller, dura
     try:
         sensors = [SensorPath(s.name, names.index(s.output), _chain(s.instruments, f"sensor {s.name}"))
                    for s in cond.sensors]
-        actuator = _chain(cond.actuator, "actuator")
+        actuator = _actuator(exp, cond, tuple(plant.spec.input_names))
     except InstrumentError as exc:
         raise ExperimentError(f"{exp.path}: {exc}") from None
     params = _plant_params(exp, cond, plant, seed)
@@ -144,6 +140,19 @@ def _loop(exp: Experiment, cond: Condition, dist, plant: Plant, controller, dura
         to_reference_units=pc.to_reference_units, plant_params=params, x0=dict(exp.plant_config.initial),
         scenario=Scenario(events, cond.period_s),
     )
+
+
+def _actuator(exp: Experiment, cond: Condition, inputs: tuple[str, ...]) -> Chain | list[ActuatorPath]:
+    """The one input's chain (``actuator``), or for several inputs each one's: its own from
+    ``actuators`` if named there, else a chain built from ``actuator``."""
+    unknown = sorted(set(cond.actuators) - set(inputs)) if len(inputs) > 1 else sorted(cond.actuators)
+    if unknown:
+        raise ExperimentError(f"{exp.path}: [conditions.{cond.name}.actuators] {', '.join(map(repr, unknown))}: "
+                              + (f"not an input of the plant (inputs: {', '.join(inputs)})" if len(inputs) > 1
+                                 else "the plant has one input: give its chain as 'actuator'"))
+    if len(inputs) <= 1:
+        return _chain(cond.actuator, "actuator")
+    return [ActuatorPath(name, _chain(cond.actuators.get(name, cond.actuator), f"actuator {name}")) for name in inputs]
 
 
 def _chain(configs, where: str) -> Chain:
@@ -183,7 +192,7 @@ def metadata(exp: Experiment, cond: Condition, disturbance: str, seed: int, dura
     """
     import fmpy
 
-    u_min, u_max = actuator_limits(loop.actuator)
+    u_min, u_max = actuator_limits(loop.actuator if isinstance(loop.actuator, Chain) else loop.actuator[0].chain)
     pc = exp.plant_conditions
     meta = {
         "experiment_file": str(exp.path), "experiment_toml": exp.text, "experiment_name": exp.name,

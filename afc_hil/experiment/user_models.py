@@ -4,8 +4,9 @@
   the FMU variable behind it. The run's plant is the bench's one FMU back end
   (:class:`plant_emulators.fmu.backend.FmuPlant`) given that name map; everything the map
   names is checked (existence, causality, type) when the experiment loads.
-* **Several inputs**: ``[plant.map.inputs]`` maps several commands; :class:`ActuatorBank` puts
-  each through its own actuator chain.
+* **Several inputs**: ``[plant.map.inputs]`` maps several commands; the loop puts each
+  through its own actuator chain (:class:`afc_hil.loop.wiring.ActuatorPath`), the controller's
+  return value put in input order by :func:`commands_in_order`.
 * **Controller**: ``[controller] class = "package.module:Class"`` (optionally
   ``python_path``, a folder to find the package in), any subclass of ``Controller``.
 
@@ -24,10 +25,14 @@ from types import MappingProxyType
 from typing import Any
 
 from afc_hil.controllers.base import Controller
+from afc_hil.loop.commands import commands_in_order
 from afc_hil.registry import UnknownNameError
 
 from afc_hil.experiment.conditions import CONDITIONS, Condition, Disturbance, PlantConditions, exact, frozen
 from afc_hil.experiment.schema import SchemaError, check_keys, get_number, get_str, get_table
+
+__all__ = ["checked_fmu", "commands_in_order", "controller_class", "import_class", "make_mapped_plant",
+           "mapped_conditions"]
 
 _MAP_KEYS = ("input", "inputs", "outputs", "parameters", "reference_output", "reference_units", "period_s")
 
@@ -217,49 +222,3 @@ def make_mapped_plant(plant, backend: str | None = None):
                           f"it runs on {checked.backend}")
     _user_backend(checked.md, plant.fmu, backend)
     return make_plant(plant.name, backend=backend, path=plant.fmu, names=checked.names, description=checked.md)
-
-
-# --- several commands --------------------------------------------------------------------------------
-def commands_in_order(u: Any, inputs: tuple[str, ...]) -> tuple[float, ...]:
-    """A controller's commands as a tuple in the plant's input order.
-
-    ``u`` is a number (one input), a sequence of ``len(inputs)`` numbers in input order, or a
-    mapping with exactly the input names as keys.
-
-    Raises
-    ------
-    ValueError
-        Naming the inputs expected and what came (a controller bug: the loop shows it as one).
-    """
-    if isinstance(u, Mapping):
-        if set(u) != set(inputs):
-            raise ValueError(f"the controller returned commands for {sorted(u)}, the plant's inputs are {list(inputs)}")
-        return tuple(float(u[name]) for name in inputs)
-    if isinstance(u, (tuple, list)):
-        if len(u) != len(inputs):
-            raise ValueError(f"the controller returned {len(u)} commands, the plant has {len(inputs)} inputs {list(inputs)}")
-        return tuple(float(v) for v in u)
-    if len(inputs) != 1:
-        raise ValueError(f"the controller returned one command {u!r}, the plant has inputs {list(inputs)}")
-    return (float(u),)
-
-
-@dataclass(frozen=True)
-class ActuatorBank:
-    """Several commands, each through its own actuator chain (the adapter a loop with several
-    plant inputs uses in place of its one actuator chain).
-
-    ``bank(u, t)`` takes what the controller returned (see :func:`commands_in_order`) and
-    returns the applied inputs as a tuple in ``inputs`` order, for ``plant.step(u_applied, dt)``.
-    Each chain is reset with the streams of ``actuator/<input>/<kind>#<n>`` (:meth:`stream_prefixes`).
-    """
-
-    inputs: tuple[str, ...]
-    chains: tuple[Any, ...]
-
-    def __call__(self, u: Any, t: float) -> tuple[float, ...]:
-        return tuple(chain(v, t) for chain, v in zip(self.chains, commands_in_order(u, self.inputs)))
-
-    def stream_prefixes(self) -> tuple[tuple[str, Any], ...]:
-        """``(stream prefix, chain)`` per input: ``("actuator/<input>", chain)``."""
-        return tuple((f"actuator/{name}", chain) for name, chain in zip(self.inputs, self.chains))

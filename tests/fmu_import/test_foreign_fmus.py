@@ -15,11 +15,10 @@ import pytest
 from afc_hil.cli import main
 from afc_hil.experiment.loading import ExperimentError, load_experiment
 from afc_hil.experiment.runner import run_experiment
-from afc_hil.experiment.user_models import ActuatorBank, commands_in_order
+from afc_hil.experiment.user_models import commands_in_order
 from afc_hil.loop.master import RunError
 from plant_emulators.fmu.backend import FmuPlant, NameMap
 from plant_emulators.fmu.name_map import FmuMapError
-from plant_emulators.instruments import Chain, build_instrument
 from plant_emulators.plant import PlantError
 
 from toy_fmus import STATE_SPACE
@@ -224,28 +223,23 @@ def test_several_inputs_and_outputs_are_mapped_in_order(toy_fmu, version):
             plant.step((1.0,), 0.01)
 
 
-def test_an_actuator_bank_routes_each_command_through_its_own_chain():
-    saturation = Chain([build_instrument({"kind": "saturation", "lo": -1.0, "hi": 1.0}, "actuator torque")])
-    gain_free = Chain([])
-    bank = ActuatorBank(("torque", "force"), (saturation, gain_free))
-    assert bank((5.0, 5.0), 0.0) == (1.0, 5.0)
-    assert bank({"force": -3.0, "torque": -3.0}, 0.0) == (-1.0, -3.0)
-    assert [p for p, _ in bank.stream_prefixes()] == ["actuator/torque", "actuator/force"]
+def test_commands_are_put_in_the_plants_input_order_or_refused_naming_the_inputs():
+    inputs = ("torque", "force")
+    assert commands_in_order({"force": -3.0, "torque": 1.0}, inputs) == (1.0, -3.0)
+    assert commands_in_order([5.0, 6.0], inputs) == (5.0, 6.0)
     with pytest.raises(ValueError, match=r"commands for \['force'\], the plant's inputs are \['torque', 'force'\]"):
-        bank({"force": 1.0}, 0.0)
+        commands_in_order({"force": 1.0}, inputs)
     with pytest.raises(ValueError, match=r"returned 3 commands, the plant has 2 inputs"):
-        bank((1.0, 2.0, 3.0), 0.0)
+        commands_in_order((1.0, 2.0, 3.0), inputs)
     assert commands_in_order(2.0, ("u",)) == (2.0,)
 
 
-def test_an_experiment_maps_several_inputs_and_the_run_says_the_loop_takes_one(tmp_path, toy_fmu):
+def test_an_experiment_maps_several_inputs_in_order_and_refuses_input_with_inputs(tmp_path, toy_fmu):
     fmu = toy_fmu("StateSpace2", 2)
     path = _experiment(tmp_path, fmu, '[plant.map.inputs]\nforce = "u1"\ntorque = "u2"\n'
                                       '[plant.map.outputs]\ny = "y1"\nv = "y2"')
     exp = load_experiment(path)
     assert exp.plant_config.checked_fmu.tables["inputs"] == {"force": "u1", "torque": "u2"}
-    with pytest.raises(ExperimentError, match=r"maps 2 inputs \(force, torque\): the run loop takes one command"):
-        run_experiment(exp, "ideal")
     both = _experiment(tmp_path, fmu, 'input = { u = "u1" }\ninputs = { w = "u2" }\noutputs = { y = "y1" }')
     with pytest.raises(ExperimentError, match=r"needs exactly one of 'input' .* or 'inputs'"):
         load_experiment(both)
@@ -284,3 +278,101 @@ def test_fmus_build_out_on_a_file_or_an_unwritable_place_is_one_line_exit_2(tmp_
         assert main(["fmus", "build", "--out", str(out), "--plant", "TankProcess"]) == 2
         err = capsys.readouterr().err
         assert f"--out {out}: {message}" in err and err.count("\n") == 1 and "Traceback" not in err
+
+
+_TWO_INPUTS = '''
+name = "two inputs"
+paper_figure = "none"
+duration_s = 0.5
+seed = 3
+
+[plant]
+name = "TwoInputToy"
+fmu = "{fmu}"
+
+[plant.map]
+period_s = 0.01
+reference_output = "pos"
+
+[plant.map.inputs]
+force = "u1"
+torque = "u2"
+
+[plant.map.outputs]
+pos = "y1"
+vel = "y2"
+
+[plant.initial]
+x1 = 0.8
+x2 = -0.3
+
+[controller]
+class = "two_input_controller:TwoInputFeedback"
+python_path = "{here}"
+
+[controller.params]
+as_tuple = {as_tuple}
+
+[reference]
+kind = "constant"
+value = 0.2
+
+[conditions.implementation.actuators]
+force = [ {{ kind = "saturation", lo = -0.5, hi = 0.5 }} ]
+torque = [ {{ kind = "dac", bits = 6, lo = -1.0, hi = 1.0 }}, {{ kind = "saturation", lo = -0.4, hi = 0.4 }} ]
+'''
+
+
+def _two_input_reference(n: int, dt: float, r: float, x0, k: float = 2.0, c: float = 0.5):
+    """The closed loop by numpy alone: the law, the force saturated to ±0.5, the torque through
+    a 6-bit DAC on [−1, 1] (code = clip(floor((u + 1)/q + 1/2), 0, 63), q = 2/63) then ±0.4,
+    the plant by RK4 as state_space.c (substeps of at most 1 ms)."""
+    q = 2.0 / 63
+    x = np.array(x0, dtype=float)
+    rows = []
+    for i in range(n):
+        t = i * dt
+        u = np.array([1.5 * (r - x[0]), -0.8 * x[1] + 0.1 * t])
+        code = min(max(np.floor((u[1] + 1.0) / q + 0.5), 0), 63)
+        applied = np.array([np.clip(u[0], -0.5, 0.5), np.clip(-1.0 + code * q, -0.4, 0.4)])
+        rows.append((*x, *u, *applied))
+        x = _rk4_reference(x, applied, k, c, dt, 1)
+    return np.array(rows)
+
+
+@pytest.mark.parametrize("version", VERSIONS)
+@pytest.mark.parametrize("as_tuple", [False, True])
+def test_a_controller_returning_two_commands_drives_a_two_input_fmu_through_two_chains(tmp_path, toy_fmu, version,
+                                                                                        as_tuple):
+    path = tmp_path / "two.toml"
+    path.write_text(_TWO_INPUTS.format(fmu=toy_fmu("StateSpace2", version), here=Path(__file__).resolve().parent,
+                                       as_tuple=str(as_tuple).lower()))
+    data = run_experiment(load_experiment(path), "implementation")
+    control, state = data.channel("/control"), data.channel("/plant/state")
+    assert [f for f in control if f != "t"] == ["u.force", "u.torque", "u_applied.force", "u_applied.torque", "mode"]
+    expected = _two_input_reference(50, 0.01, 0.2, (0.8, -0.3))
+    got = np.column_stack([state["pos"], state["vel"], control["u.force"], control["u.torque"],
+                           control["u_applied.force"], control["u_applied.torque"]])
+    assert got.shape == expected.shape
+    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
+    assert np.any(np.abs(control["u.force"]) > 0.5)  # the force chain saturated
+    assert len(set(np.round(control["u_applied.torque"] * 63 / 2 + 31.5, 9))) > 1  # DAC levels
+
+
+def test_per_input_chains_must_name_the_plants_inputs(tmp_path, toy_fmu):
+    text = _TWO_INPUTS.format(fmu=toy_fmu("StateSpace2", 2), here=Path(__file__).resolve().parent, as_tuple="false")
+    path = tmp_path / "two.toml"
+    path.write_text(text.replace("torque = [ {", "twist = [ {"))
+    with pytest.raises(ExperimentError, match=r"actuators\] 'twist': not an input of the plant \(inputs: force, torque\)"):
+        run_experiment(load_experiment(path), "implementation")
+
+
+def test_a_controller_returning_the_wrong_commands_is_a_bug_naming_the_inputs(tmp_path, toy_fmu):
+    text = _TWO_INPUTS.format(fmu=toy_fmu("StateSpace2", 2), here=Path(__file__).resolve().parent, as_tuple="false")
+    path = tmp_path / "two.toml"
+    path.write_text(text.replace('"two_input_controller:TwoInputFeedback"', '"user_controller_example:UserPd"')
+                    .replace(f'python_path = "{Path(__file__).resolve().parent}"',
+                             f'python_path = "{Path(__file__).resolve().parent.parent / "bench"}"')
+                    .replace("as_tuple = false", 'sensor = "pos"'))
+    with pytest.raises(ValueError, match=r"returned one command .* the plant has inputs \['force', 'torque'\]"):
+        run_experiment(load_experiment(path), "ideal")
