@@ -48,7 +48,7 @@ from afc_hil.sessions.mcap_file import COMPRESSION
 from afc_hil.sessions.processes import start_server
 from afc_hil.sessions.writer_process import SessionPlan, WriterProcess
 from afc_hil.sessions.data import Message as TickMessage
-from afc_hil.sessions.data import SessionData
+from afc_hil.sessions.data import EVENT_CHANNELS, SessionData
 
 __all__ = [
     "METADATA_RECORD", "READ_STATUS_KEY", "McapSessionWriter", "ReadStatus", "SessionFileError", "json_schema",
@@ -276,7 +276,8 @@ def read_session_status(path: str | Path) -> tuple[SessionData, ReadStatus]:
 
     A file cut short (a killed process: no footer, no summary, maybe half a chunk) is read
     with the stream reader up to the last record that is whole; the ticks recovered are those
-    every channel has (channels are trimmed to the shortest).
+    every tick channel has (they are trimmed to the shortest; event channels such as
+    ``/can/rx`` are kept whole).
 
     Raises
     ------
@@ -303,7 +304,7 @@ def read_session_status(path: str | Path) -> tuple[SessionData, ReadStatus]:
                 raise SessionFileError(f"{path} is not a readable MCAP session: {exc}") from None
             problem = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
         bytes_read = file_bytes if complete else bytes_read
-    data = _to_session(collector)
+    data = _to_session(collector, complete)
     status = _status(data, complete, bytes_read, file_bytes, problem)
     data.metadata[READ_STATUS_KEY] = status.describe()
     return data, status
@@ -344,15 +345,19 @@ def _scalar(value: object) -> float | str:
     return value if isinstance(value, str) else float(value)
 
 
-def _to_session(collector: _Collector) -> SessionData:
-    lengths = [len(rows) for rows in collector.rows.values()]
+def _to_session(collector: _Collector, complete: bool) -> SessionData:
+    """The collected rows as arrays. A truncated file's tick channels are trimmed to the
+    shortest (the ticks every channel has); event channels (:data:`EVENT_CHANNELS`, any number
+    of messages a tick) and every channel of a complete file are kept whole."""
+    lengths = [len(rows) for topic, rows in collector.rows.items() if topic not in EVENT_CHANNELS]
     n = min(lengths) if lengths else 0
     channels = {}
     for topic, rows in collector.rows.items():
         types = collector.field_types(topic)
         cols: dict[str, np.ndarray] = {}
+        keep = len(rows) if complete or topic in EVENT_CHANNELS else n
         for f, kind in types.items():
-            values = [row[f] for row in rows[:n]]
+            values = [row[f] for row in rows[:keep]]
             cols[f] = (np.asarray(values, dtype=object) if kind == "string"
                        else np.asarray([np.nan if v is None else v for v in values], dtype=float))
         channels[topic] = cols

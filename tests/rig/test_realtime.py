@@ -81,4 +81,6 @@ def test_controller_killed_leaves_the_rig_safe_within_three_ticks(tmp_path: Path
     assert np.all(tripped[last + 3:] == 1)
     assert np.all(rig["command"][last + 3:] == rig["command"][last + 3])  # the safe code, held
     merged = read_session(out / "session.mcap")
-    assert len(merged.channel("/plant/state")["t"]) >= last  # readable up to the controller's death
+    # readable up to the controller's death, less what its writer had not been handed yet
+    # (a batch is at most half a chunk, 0.5 s of experiment: docs/review.md)
+    assert last - 50 <= len(merged.channel("/plant/state")["t"]) <= last + 1
