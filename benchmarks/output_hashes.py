@@ -9,7 +9,11 @@ JSON ``{case: {"metrics": sha, "messages": sha, "n_messages": n}}``.
     python benchmarks/output_hashes.py > before.json          # record
     python benchmarks/output_hashes.py --check before.json    # compare; exit 1 on any change
 
-The baseline of the wave that split the tick is kept in ``benchmarks/output_hashes_baseline.json``.
+Two baselines are kept: ``output_hashes_house.json``, recorded before the house was rebuilt (the
+wings, the split tick, the profiles, one FMU back end: after them the check said 84 identical at
+commit e5bc936), and ``output_hashes_baseline.json``, the current one, recorded after the lab's
+command DAC was added to the implementation conditions (08e5f88: the 56 implementation cases
+changed by its quantization, the 28 ideal ones did not; docs/rig.md "The DAC").
 """
 
 from __future__ import annotations
