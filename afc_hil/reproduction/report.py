@@ -23,7 +23,7 @@ from pathlib import Path
 from afc_hil import __version__
 from afc_hil.sessions.atomic import atomic_write_text, remove_partials, staging_folder
 
-from afc_hil.reproduction.claims import evaluate_all
+from afc_hil.reproduction.claims import CLAIMS, Claim, claims_for, evaluate_all
 from afc_hil.review.metrics import metrics_for_json
 from afc_hil.reproduction.doc import Doc
 from afc_hil.reproduction.findings import FINDINGS, rig_volts_per_base_rate
@@ -44,10 +44,11 @@ def _metrics_file(results: Sequence[JobResult], out_dir: Path) -> None:
          for r in results], indent=1))
 
 
-def write_report(results: Sequence[JobResult], out_dir: Path, elapsed_s: float) -> tuple[Path, Path]:
-    """Write ``report.md``, ``report.html`` and ``metrics.json`` from finished jobs."""
+def write_report(results: Sequence[JobResult], out_dir: Path, elapsed_s: float,
+                 claims: Sequence[Claim] = CLAIMS) -> tuple[Path, Path]:
+    """Write ``report.md``, ``report.html`` and ``metrics.json`` from finished jobs, deciding ``claims``."""
     main = main_results(results)
-    verdicts = evaluate_all(main)
+    verdicts = evaluate_all(main, claims)
     doc = Doc()
     doc.heading("afc-hil: reproduction of [P97] and [H13]", 1)
     doc.para(f"afc-hil {__version__}; {len(results)} runs in {elapsed_s:.0f} s; generated {time.strftime('%Y-%m-%d %H:%M')}.")
@@ -85,7 +86,7 @@ def reproduce(out_dir: Path, progress: Callable[[int, int], None] | None = None,
     jobs = plan(files, out_dir)
     try:
         results = run_jobs(jobs + without_duplicates(finding_jobs(files), jobs), progress, workers)
-        return write_report(results, out_dir, time.monotonic() - start)
+        return write_report(results, out_dir, time.monotonic() - start, claims_for(experiments_dir))
     finally:  # what a killed worker could not remove itself (each file is otherwise whole or absent)
         for folder in (out_dir, out_dir / "figures"):
             remove_partials(folder)

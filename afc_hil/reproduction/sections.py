@@ -46,7 +46,7 @@ def check_lines(v: Verdict) -> list[str]:
 
 def claims_section(doc: Doc, verdicts: Sequence[Verdict]) -> None:
     doc.heading("Claims of the papers", 2)
-    doc.para("Each verdict is computed from the measured metrics by the rule shown (afc_hil/reproduction/claims.py, "
+    doc.para("Each verdict is computed from the measured metrics by the rule shown (experiments/claims/*.toml, "
              "docs/review.md). A failed claim means the bench contradicts the paper at these settings. A claim "
              "that reads the pendulum's disturbed runs is decided under each of their seeds (the experiment file's "
              "and two derived from it, seed i of every repeated run together); it holds only if it holds under "
