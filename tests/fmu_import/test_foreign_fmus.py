@@ -376,3 +376,32 @@ def test_a_controller_returning_the_wrong_commands_is_a_bug_naming_the_inputs(tm
                     .replace("as_tuple = false", 'sensor = "pos"'))
     with pytest.raises(ValueError, match=r"returned one command .* the plant has inputs \['force', 'torque'\]"):
         run_experiment(load_experiment(path), "ideal")
+
+
+def test_two_commands_cross_as_plain_tuples_between_the_sides_and_give_the_direct_calls_rows(tmp_path, toy_fmu):
+    from afc_hil.experiment.runner import prepared_run
+    from afc_hil.loop.controller_side import ControllerSide
+    from afc_hil.loop.rig import RigSide
+    from afc_hil.loop.rows import row_merger
+
+    path = tmp_path / "two.toml"
+    path.write_text(_TWO_INPUTS.format(fmu=toy_fmu("StateSpace2", 2), here=Path(__file__).resolve().parent,
+                                       as_tuple="false"))
+    exp = load_experiment(path)
+    direct = run_experiment(exp, "implementation").channel("/control")
+    with prepared_run(exp, "implementation") as (loop, _meta):
+        rig, ctrl = RigSide.of(loop), ControllerSide.of(loop)
+        rig.reset()
+        ctrl.reset()
+        assert ctrl.inputs == ("force", "torque")
+        safe = ctrl.safe_command
+        assert type(safe[0]) is float and type(safe[1]) is int  # 0 N as is; the torque's DAC code of 0
+        merge = row_merger(loop.reference_output_index, loop.to_reference_units, several_inputs=True)
+        rows = []
+        for k in range(loop.n_ticks):
+            command, record = ctrl.receive(rig.measurement(k))
+            assert command.k == k and len(command.value) == 2 and type(command.value[1]) is int
+            rows.append(merge(rig.outputs, rig.apply(k, command.value), record)[3])
+            rig.step()
+    for i, name in enumerate(("u.force", "u.torque", "u_applied.force", "u_applied.torque")):
+        assert [r[i] for r in rows] == list(direct[name])
