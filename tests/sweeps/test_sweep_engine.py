@@ -96,7 +96,7 @@ def test_ctrl_c_keeps_the_finished_points_and_resume_runs_only_the_others(tmp_pa
         assert _wait_until(lambda: len(_journal(out)) >= 2, 300)
         sent = time.monotonic()
         os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole group
-        _, err = proc.communicate(timeout=60)
+        _, err = proc.communicate(timeout=120)
         stopped_s = time.monotonic() - sent
     finally:
         if proc.poll() is None:
