@@ -1,5 +1,5 @@
 """The report's "Why the failed claims fail": for each failed claim with a :class:`~afc_hil
-.bench.report_findings.Finding`, what the paper says, the failed checks, why, the targeted runs
+.reproduction.findings.Finding`, what the paper says, the failed checks, why, the targeted runs
 tried (each variant labelled; the bench's repeated runs under each seed), and where the finding
 names one, an alternative verdict with one run replaced by a variant's.
 """

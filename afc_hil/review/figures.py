@@ -3,9 +3,9 @@
 (commanded and applied, with the actuator limits) at the bottom; time on a shared axis.
 
 The whole run is drawn (the x axis spans 0 to the session's ``duration_s``). [P97] plots the
-pendulum's first 6 s, swing-up included (models.md A.1); a plant says so by registering a
-:class:`FigureStyle` in ``FIGURE_STYLES`` with ``horizon_s``, which is marked by a dotted
-vertical line and named on the time axis, never used to cut the run. Every axis is labelled
+pendulum's first 6 s, swing-up included (models.md A.1); a plant says so by the ``horizon_s``
+of its profile's ``figure_style`` (a :class:`FigureStyle`, read through ``FIGURE_STYLES``),
+which is marked by a dotted vertical line and named on the time axis, never used to cut the run. Every axis is labelled
 with its variable and unit (from the plant's variables table; the output in the reference's
 units, e.g. diode for the ball). Angles drawn wrapped to (−π, π] are broken where they wrap
 (:func:`break_at_wraps`), so the swing-up draws no vertical jumps at ±π. What the controller
