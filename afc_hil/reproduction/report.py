@@ -61,7 +61,7 @@ def write_report(results: Sequence[JobResult], out_dir: Path, elapsed_s: float,
     doc.heading("Robustness of the LQR", 2)
     lqr_statement(doc, results)
     seeds_section(doc, results)
-    sweep_section(doc, results)
+    sweep_section(doc, results, out_dir)
     plant_sections(doc, results, out_dir)
     errors_section(doc, results)
     _metrics_file(results, out_dir)
