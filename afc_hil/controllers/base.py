@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from numbers import Real
 import typing
 from abc import ABC, abstractmethod
 from collections.abc import Mapping
@@ -159,7 +160,7 @@ class Controller(ABC):
         if self.mode == "safe":
             self.mode = self._mode_before_safe
         u = self.compute(k, t, sensors, reference)
-        if not math.isfinite(u):
+        if not _finite_command(u):
             return self._go_safe()
         self._invalid = 0
         return u
@@ -175,3 +176,11 @@ class Controller(ABC):
     def invalid_measurement(self) -> int:
         """1 if the last tick had an invalid measurement or output, else 0."""
         return self._invalid
+
+
+def _finite_command(u) -> bool:
+    """A command (a number, or one per plant input as a tuple or a mapping) with every value finite."""
+    if isinstance(u, Real):
+        return math.isfinite(u)
+    values = u.values() if isinstance(u, Mapping) else u
+    return all(map(math.isfinite, values))

@@ -47,3 +47,12 @@ def test_params_from_mapping_names_the_bad_key_and_type():
         params_from_mapping(_Params, {"steps": 2.5})
     with pytest.raises(ConfigError, match="'gain' must be a number"):
         params_from_mapping(_Params, {"gain": "fast"})
+
+
+def test_a_command_per_input_is_checked_value_by_value() -> None:
+    from afc_hil.controllers.base import _finite_command
+
+    assert _finite_command(1.5) and _finite_command((1.0, 2.0)) and _finite_command({"force": 1.0, "torque": 0.0})
+    assert not _finite_command((1.0, float("nan")))
+    assert not _finite_command({"force": float("inf")})
+    assert not _finite_command(float("nan"))
