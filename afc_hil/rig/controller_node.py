@@ -22,8 +22,8 @@ import time
 from dataclasses import dataclass, field
 
 from afc_hil.loop.controller_side import ControllerSide
-from afc_hil.realtime import DropNewestQueue, helper_thread_setup, realtime_setup
-from afc_hil.rig.rig_node import other_core
+from afc_hil.realtime import DropNewestQueue, realtime_setup
+from afc_hil.rig.writer_thread import WriterThread
 
 
 @dataclass(frozen=True)
@@ -85,8 +85,8 @@ class ControllerNode:
         if self.config.realtime:
             self.realtime_report = realtime_setup(cpu=self.config.cpu)
             sys.setswitchinterval(0.0002)
-        writer = threading.Thread(target=self._drain, name="controller-writer", daemon=True)
-        writer.start()
+        writer = WriterThread(self.records, self.sink, "controller-writer")
+        writer.start(self.realtime_report)
         try:
             side.calibrate(link.receive_calibration(self.n_sensors, self.config.first_frame_timeout_s))
             timeout = self.config.first_frame_timeout_s
@@ -103,17 +103,5 @@ class ControllerNode:
                 self.records.put(ControllerTickRecord(k, record, command, received, time.monotonic_ns(), link.take_frames()))
                 self.ticks = k + 1
         finally:
-            self._stop.set()
-            writer.join()
+            writer.stop()
         return self.ticks
-
-    def _drain(self) -> None:
-        if self.realtime_report is not None:
-            helper_thread_setup(self.realtime_report, cpu=other_core(self.realtime_report))
-        while True:
-            stopping = self._stop.is_set()
-            for record in self.records.drain():
-                self.sink(record)
-            if stopping:
-                return
-            time.sleep(0.01)

@@ -6,7 +6,8 @@ so does :mod:`afc_hil.rig.hil` for the in-process ``virtual`` transport (two thr
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -104,13 +105,9 @@ def run_rig(spec: RunSpec, link_spec: LinkSpec, config: RigConfig, session: Path
             sink = RigSession(session, meta, loop, live)
             node = RigNode(rig, link, loop.n_ticks, safe, config, sink, t0_ns=t0)
             hooks.started(node)
-            try:
+            with _finishing(sink, live):
                 ticks = node.run()
-            finally:
-                sink.finish()
-                if live is not None:
-                    live.close()
-            return {**(live.summary() if live else {}), "ticks": ticks, "halted_at": node.halted_at, "watchdog_trips": node.watchdog.trips,
+            return {**_live_summary(live), "ticks": ticks, "halted_at": node.halted_at, "watchdog_trips": node.watchdog.trips,
                     "overruns": node.pacer.overruns, "missed": node.pacer.missed, "queue_drops": node.queue_drops,
                     "rejected_frames": link.rejected, "late_commands": node.late_commands,
                     "realtime": node.realtime_report.summary() if node.realtime_report else "lockstep: no pacing"}
@@ -132,15 +129,26 @@ def run_controller(spec: RunSpec, link_spec: LinkSpec, config: ControllerConfig,
             sink = ControllerSession(session, meta, loop, tuple(loop.controller.diagnostics()), live)
             node = ControllerNode(side, link, loop.n_ticks, len(loop.sensors), config, sink)
             hooks.started(node)
-            try:
+            with _finishing(sink, live):
                 ticks = node.run()
-            finally:
-                sink.finish()
-                if live is not None:
-                    live.close()
-            return {**(live.summary() if live else {}), "ticks": ticks, "rejected_frames": link.rejected}
+            return {**_live_summary(live), "ticks": ticks, "rejected_frames": link.rejected}
         finally:
             link.close()
+
+
+@contextmanager
+def _finishing(sink, live) -> Iterator[None]:
+    """Close the node's session (and its live sender) however the run ends."""
+    try:
+        yield
+    finally:
+        sink.finish()
+        if live is not None:
+            live.close()
+
+
+def _live_summary(live) -> dict:
+    return live.summary() if live is not None else {}
 
 
 def write_json(path: Path, value: dict) -> None:

@@ -19,23 +19,16 @@ writer thread, one real-time priority below the tick, drains it into the node's 
 
 from __future__ import annotations
 
-import os
 import sys
 import threading
 import time
 from dataclasses import dataclass, field
 
 from afc_hil.loop.rig import RigSide
-from afc_hil.realtime import DropNewestQueue, Pacer, PacerConfig, collect_if_idle, helper_thread_setup, realtime_setup
+from afc_hil.realtime import DropNewestQueue, Pacer, PacerConfig, collect_if_idle, realtime_setup
 from afc_hil.rig.link import MODE_HALTED, MODE_RUN, MODE_SAFE, LinkError, ReceivedCommand, RigStatus
 from afc_hil.rig.watchdog import WATCHDOG_TICKS, Watchdog
-
-def other_core(report) -> int | None:
-    """A core that is not the tick's (None on a one-core machine)."""
-    tick = set(report.cpu_affinity)
-    others = [c for c in sorted(os.sched_getaffinity(0) | set(range(os.cpu_count() or 1))) if c not in tick]
-    return others[0] if others else None
-
+from afc_hil.rig.writer_thread import WriterThread
 
 #: Fault codes in the Status frame.
 FAULT_NONE, FAULT_OVERRUNS = 0, 1
@@ -117,11 +110,11 @@ class RigNode:
         controller does not answer."""
         rig = self.rig
         rig.reset()
-        writer = threading.Thread(target=self._drain, name="rig-writer", daemon=True)
+        writer = WriterThread(self.records, self.sink, "rig-writer")
         if not self.config.lockstep:
             self.realtime_report = realtime_setup(cpu=self.config.cpu)
             sys.setswitchinterval(0.0002)  # the writer thread gives the GIL back within 0.2 ms
-        writer.start()
+        writer.start(self.realtime_report)
         self.pacer.start(self.t0_ns)
         k = 0
         try:
@@ -134,8 +127,7 @@ class RigNode:
             else:
                 k = self.n_ticks
         finally:
-            self._stop.set()
-            writer.join()
+            writer.stop()
         return k
 
     def _tick(self, k: int) -> None:
@@ -183,17 +175,6 @@ class RigNode:
                 if command.tick == want:
                     return command
                 self._late_commands += 1
-
-    def _drain(self) -> None:
-        if self.realtime_report is not None:
-            helper_thread_setup(self.realtime_report, cpu=other_core(self.realtime_report))
-        while True:
-            stopping = self._stop.is_set()
-            for record in self.records.drain():
-                self.sink(record)
-            if stopping:
-                return
-            time.sleep(0.01)
 
     @property
     def queue_drops(self) -> int:
