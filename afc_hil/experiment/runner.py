@@ -34,7 +34,8 @@ from afc_hil.sessions.data import Observer, Recorder, SessionData
 
 def run_experiment(exp: Experiment, conditions: str = "implementation", disturbance: str = "nominal",
                    observers: Sequence[Observer] = (), duration: float | None = None, seed: int | None = None,
-                   backend: str | None = None, progress: Callable[[float], None] | None = None) -> SessionData:
+                   backend: str | None = None, progress: Callable[[float], None] | None = None,
+                   plant: tuple[Plant, Path | None] | None = None) -> SessionData:
     """Run ``exp`` and return what a :class:`Recorder` saw (the observers see the same ticks).
 
     Parameters
@@ -51,6 +52,9 @@ def run_experiment(exp: Experiment, conditions: str = "implementation", disturba
         Override the file's ``duration_s``, ``seed`` and ``[plant] backend``.
     progress : callable, optional
         Called with the fraction done (0 … 1), about a hundred times per run.
+    plant : (Plant, Path or None), optional
+        A plant to run on instead of a new one, with its ``.fmu``, as :func:`make_run_plant`
+        gives them (a sweep worker's cached instance): the loop resets it, the caller closes it.
 
     Raises
     ------
@@ -63,7 +67,7 @@ def run_experiment(exp: Experiment, conditions: str = "implementation", disturba
         A bug (in the bench or in a user's controller) propagates as itself, with the tick, the
         time and the side in a note (``afc_hil.loop.errors``).
     """
-    with prepared_run(exp, conditions, disturbance, duration, seed, backend) as (loop, meta):
+    with prepared_run(exp, conditions, disturbance, duration, seed, backend, plant) as (loop, meta):
         recorder = Recorder()
         run_loop(loop, (recorder, *observers), meta, progress)
         return recorder.data()
@@ -72,10 +76,12 @@ def run_experiment(exp: Experiment, conditions: str = "implementation", disturba
 @contextmanager
 def prepared_run(exp: Experiment, conditions: str = "implementation", disturbance: str = "nominal",
                  duration: float | None = None, seed: int | None = None,
-                 backend: str | None = None) -> Iterator[tuple[Loop, dict[str, str]]]:
+                 backend: str | None = None,
+                 plant: tuple[Plant, Path | None] | None = None) -> Iterator[tuple[Loop, dict[str, str]]]:
     """The run's :class:`Loop` and its session metadata, wired but not started; the plant is
-    closed when the block ends. ``afc-hil run`` runs it in one process; the rig and controller
-    nodes each build the same loop from the same file and keep their side of it.
+    closed when the block ends (unless it is ``plant``, the caller's, which stays open).
+    ``afc-hil run`` runs it in one process; the rig and controller nodes each build the same
+    loop from the same file and keep their side of it.
 
     Raises
     ------
@@ -94,15 +100,17 @@ def prepared_run(exp: Experiment, conditions: str = "implementation", disturbanc
         controller = make_controller(exp, conditions)
     except (SchemaError, ConfigError) as exc:
         raise ExperimentError(f"{exp.path}: {exc}") from None
-    plant, fmu = _make_plant(exp, backend)
+    owned = plant is None
+    plant, fmu = make_run_plant(exp, backend) if owned else plant
     try:
         loop = _loop(exp, cond, dist, plant, controller, duration, seed)
         yield loop, metadata(exp, cond, disturbance, seed, duration, backend, fmu, loop)
     finally:
-        plant.close()
+        if owned:
+            plant.close()
 
 
-def _make_plant(exp: Experiment, backend: str) -> tuple[Plant, Path | None]:
+def make_run_plant(exp: Experiment, backend: str) -> tuple[Plant, Path | None]:
     """The run's plant (the bench's back end ``backend``, or the user's FMU with its name map,
     on its own FMI version) and its ``.fmu`` (None for the Python emulator)."""
     if exp.plant_config.fmu is not None:
@@ -120,6 +128,9 @@ def _make_plant(exp: Experiment, backend: str) -> tuple[Plant, Path | None]:
 
     path = fmu_path(exp.plant, int(backend[-1]))
     return make_plant(exp.plant, backend=backend, path=path), path
+
+
+_make_plant = make_run_plant  # the name tests/loop/tick_wiring.py and benchmarks/master_overhead.py import
 
 
 def _loop(exp: Experiment, cond: Condition, dist, plant: Plant, controller, duration: float, seed: int) -> Loop:
@@ -249,4 +260,4 @@ def _sha256(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
-__all__ = ["run_experiment", "metadata", "plant_seed"]
+__all__ = ["make_run_plant", "metadata", "plant_seed", "run_experiment"]

@@ -1,6 +1,7 @@
 """Where a sweep's points run: local worker processes, or a Dask cluster.
 
-An executor runs :func:`~afc_hil.sweeps.point_run.run_point` on every task and calls
+An executor runs :func:`~afc_hil.sweeps.worker.run_point_in_worker` on every task (the
+point, with the worker's cache of experiments and FMU instances) and calls
 ``on_result(result)`` in this process as each point finishes (in any order; the table is
 put in point order afterwards, so every executor gives the same table row for row).
 
@@ -20,7 +21,8 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 
 from afc_hil.registry import Registry
-from afc_hil.sweeps.point_run import PointResult, PointTask, run_point
+from afc_hil.sweeps.point_run import PointResult, PointTask
+from afc_hil.sweeps.worker import run_point_in_worker
 
 OnResult = Callable[[PointResult], None]
 
@@ -43,7 +45,7 @@ def run_on_processes(tasks: Sequence[PointTask], on_result: OnResult, options: E
     """The points over a local process pool."""
     from afc_hil.sweeps.pool import run_in_pool
 
-    run_in_pool(run_point, tasks, lambda i, result: on_result(result), options.workers)
+    run_in_pool(run_point_in_worker, tasks, lambda i, result: on_result(result), options.workers)
 
 
 @EXECUTORS.register("dask")
@@ -54,7 +56,7 @@ def run_on_dask(tasks: Sequence[PointTask], on_result: OnResult, options: Execut
     if not tasks:
         return
     with dask_client(options) as client:
-        futures = client.map(run_point, list(tasks), key=[f"sweep-point-{t.point.key}-{t.point.index}" for t in tasks],
+        futures = client.map(run_point_in_worker, list(tasks), key=[f"sweep-point-{t.point.key}-{t.point.index}" for t in tasks],
                              pure=False)
         try:
             for future in as_completed(futures):

@@ -5,6 +5,9 @@
 (:func:`~afc_hil.review.metrics.compute_metrics`, exactly what ``afc-hil run`` writes into
 ``metrics.json``) and the verdict of each rule, and writes the session when it is to be kept.
 Any error is returned in the result, never raised: one failing point never stops a sweep.
+Given a :class:`~afc_hil.sweeps.point_cache.PointCache` it takes the loaded experiment and
+the plant instance from there (the workers do: :mod:`afc_hil.sweeps.worker`); the numbers are
+the same either way.
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from afc_hil.sweeps.point_cache import PointCache
 from afc_hil.sweeps.points import Point
 from afc_hil.sweeps.rules import Rule
 
@@ -48,26 +52,23 @@ class PointResult:
     units: Mapping[str, str] = field(default_factory=dict, compare=False)
 
 
-def point_experiment(point: Point):
-    """The point's experiment: the file with the point's overrides set."""
+def point_experiment(path: str, overrides: tuple[tuple[str, object], ...]):
+    """The experiment in ``path`` with the (parameter path, value) ``overrides`` set."""
     from afc_hil.experiment.loading import load_experiment
     from afc_hil.sweeps.paths import ParameterPath, apply_all
 
-    exp = load_experiment(point.experiment)
-    return apply_all(exp, ((ParameterPath(p, tuple(p.split("."))), v) for p, v in point.overrides))
+    exp = load_experiment(path)
+    return apply_all(exp, ((ParameterPath(p, tuple(p.split("."))), v) for p, v in overrides))
 
 
-def run_point(task: PointTask) -> PointResult:
-    """Run one point here; its errors are in the result."""
-    from afc_hil.experiment.runner import run_experiment
+def run_point(task: PointTask, cache: PointCache | None = None) -> PointResult:
+    """Run one point here (with ``cache``'s experiment and plant if given); its errors are in the result."""
     from afc_hil.review.metrics import compute_metrics
     from afc_hil.review.outputs import MetricUnits
 
     point = task.point
     try:
-        exp = point_experiment(point)
-        data = run_experiment(exp, conditions=point.conditions, disturbance=point.disturbance,
-                              duration=point.duration_s, seed=point.seed)
+        data = _run(point, cache)
         metrics = compute_metrics(data)
     except Exception as exc:  # recorded in the table; the sweep goes on
         return PointResult(point.index, point.key, verdicts={r.name: None for r in task.rules},
@@ -80,6 +81,19 @@ def run_point(task: PointTask) -> PointResult:
     units = MetricUnits.of(data.metadata)
     return PointResult(point.index, point.key, metrics, verdicts, session=session,
                        units={name: units.unit(name) for name in metrics})
+
+
+def _run(point: Point, cache: PointCache | None):
+    """The point's run (its SessionData), on ``cache``'s experiment and plant if given."""
+    from afc_hil.experiment.runner import run_experiment
+
+    if cache is None:
+        return run_experiment(point_experiment(point.experiment, point.overrides), conditions=point.conditions,
+                              disturbance=point.disturbance, duration=point.duration_s, seed=point.seed)
+    exp = cache.experiment(point.experiment, point.overrides)
+    with cache.plant(exp) as plant:
+        return run_experiment(exp, conditions=point.conditions, disturbance=point.disturbance,
+                              duration=point.duration_s, seed=point.seed, plant=plant)
 
 
 def _keep_session(data, path: Path) -> str:
