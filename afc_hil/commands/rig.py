@@ -18,7 +18,6 @@ from pathlib import Path
 from afc_hil.cli import COMMANDS, UserError
 from afc_hil.commands.run import CONDITIONS
 
-TRANSPORTS = ("slcan", "socketcan", "virtual", "remote", "modbus")
 _PR_SET_PDEATHSIG = 1
 
 
@@ -30,7 +29,8 @@ def add_spec_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=float, default=None, help="experiment time in s (default: the file's)")
     p.add_argument("--seed", type=int, default=None)
     p.add_argument("--backend", default=None, help="plant back end (default: the file's)")
-    p.add_argument("--transport", choices=TRANSPORTS, default="slcan")
+    p.add_argument("--transport", default="slcan",
+                   help="slcan (default), socketcan, virtual, remote, modbus: any registered rig link")
     p.add_argument("--channel", default=None, help="CAN channel: the slcan pty (controller), vcan0 (socketcan), ...")
     p.add_argument("--port", type=int, default=0, help="Modbus TCP port on 127.0.0.1 (0: any free one)")
     p.add_argument("--bus-timing", action="store_true", help="delay frames by their transmission time at 500 kbit/s")
@@ -75,8 +75,14 @@ def _spec(args):
 
 
 def _link(args):
+    from afc_hil.registry import UnknownNameError
+    from afc_hil.rig.link import find_link
     from afc_hil.rig.nodes import LinkSpec
 
+    try:
+        find_link(args.transport)
+    except UnknownNameError as exc:
+        raise UserError(f"--transport: {exc}") from None
     return LinkSpec(args.transport, args.channel, args.port, args.bus_timing)
 
 

@@ -26,7 +26,7 @@ import can
 
 from afc_hil.can.codec import PlantCodec
 from afc_hil.can.errors import FrameError
-from afc_hil.can.transports import BusConfig, open_bus
+from afc_hil.can.transports import TRANSPORTS, BusConfig, open_bus
 from afc_hil.profiles import profile
 from afc_hil.rig.link import LINKS, LinkError, ReceivedCommand, RigStatus
 
@@ -236,6 +236,10 @@ class CanLinks:
     def __init__(self, transport: str) -> None:
         self.transport = transport
 
+    def open(self, role: str, spec, loop, plant: str) -> CanRigLink | CanControllerLink:
+        config = BusConfig(channel=spec.channel, bus_timing=spec.bus_timing)
+        return self.rig(plant, config) if role == "rig" else self.controller(plant, config)
+
     def rig(self, plant: str, config: BusConfig) -> CanRigLink:
         return CanRigLink(plant, _open(self.transport, "rig", config))
 
@@ -251,5 +255,5 @@ def _open(transport: str, role: str, config: BusConfig) -> can.BusABC:
                         f"{exc}") from exc
 
 
-for _name in ("slcan", "socketcan", "virtual", "remote"):
+for _name in TRANSPORTS.names():  # every CAN transport is a rig link
     LINKS.register(_name)(CanLinks(_name))

@@ -10,7 +10,6 @@ and Modbus TCP (:mod:`afc_hil.rig.modbus_link`) implement both; a transport is r
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -93,6 +92,38 @@ class ControllerLink(Protocol):
     def close(self) -> None: ...
 
 
-#: Link factories by transport name: ``LINKS.get(name)`` -> an object with ``rig(...)`` and
-#: ``controller(...)`` constructors (see the CAN and Modbus modules).
-LINKS: Registry[Callable] = Registry("rig transport")
+class LinkFactory(Protocol):
+    """A transport as :data:`LINKS` holds it: ``open(role, spec, loop, plant)`` builds the rig's
+    (``role = "rig"``) or the controller's end from the run's :class:`~afc_hil.rig.nodes.LinkSpec`
+    (channel, port, bus timing), its loop (the DAC's bits, the sensors) and its plant's name."""
+
+    def open(self, role: str, spec, loop, plant: str): ...
+
+
+#: Transports by name. A module ``afc_hil/rig/<name>_link.py`` registers its transports here
+#: when imported; :func:`find_link` imports every such module on first use (no list names them).
+LINKS: Registry[LinkFactory] = Registry("rig transport")
+
+
+def _import_link_modules() -> None:
+    import importlib
+    import pkgutil
+
+    import afc_hil.rig as package
+
+    for info in pkgutil.iter_modules(package.__path__):
+        if info.name.endswith("_link"):
+            importlib.import_module(f"{package.__name__}.{info.name}")
+
+
+def find_link(name: str) -> LinkFactory:
+    """The transport ``name``; ``UnknownNameError`` lists the known ones."""
+    if name not in LINKS:
+        _import_link_modules()
+    return LINKS.get(name)
+
+
+def link_names() -> list[str]:
+    """Every transport's name."""
+    _import_link_modules()
+    return LINKS.names()

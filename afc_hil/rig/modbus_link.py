@@ -471,3 +471,10 @@ class ModbusTransport:
 
     rig = ModbusRigLink
     controller = ModbusControllerLink
+
+    @classmethod
+    def open(cls, role: str, spec, loop, plant: str) -> "ModbusRigLink | ModbusControllerLink":
+        """The ``role``'s end for a run: the actuator's DAC gives the command's bits."""
+        end = cls.rig if role == "rig" else cls.controller
+        return end(host=LOOPBACK, port=spec.port, dac_bits=loop.actuator.instruments[0].bits,
+                   n_sensors=len(loop.sensors))

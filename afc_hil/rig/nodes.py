@@ -11,12 +11,10 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from afc_hil.can.transports import BusConfig
 from afc_hil.loop.controller_side import ControllerSide
 from afc_hil.loop.rig import RigSide
-from afc_hil.rig import can_link  # noqa: F401  (registers the CAN links)
 from afc_hil.rig.controller_node import ControllerConfig, ControllerNode
-from afc_hil.rig.link import LINKS
+from afc_hil.rig.link import find_link
 from afc_hil.rig.node_sessions import ControllerSession, RigSession
 from afc_hil.rig.rig_node import RigConfig, RigNode
 from afc_hil.rig.setup import RunSpec, node_loop
@@ -40,14 +38,7 @@ class LinkSpec:
         return self._open("controller", loop, plant)
 
     def _open(self, role: str, loop, plant: str):
-        if self.transport == "modbus":
-            from afc_hil.rig import modbus_link  # noqa: F401  (registers the Modbus link)
-        links = LINKS.get(self.transport)
-        if self.transport == "modbus":
-            dac = loop.actuator.instruments[0]
-            return getattr(links, role)(host="127.0.0.1", port=self.port, dac_bits=dac.bits,
-                                        n_sensors=len(loop.sensors))
-        return getattr(links, role)(plant, BusConfig(channel=self.channel, bus_timing=self.bus_timing))
+        return find_link(self.transport).open(role, self, loop, plant)
 
 
 def link_address(link) -> dict:

@@ -49,3 +49,17 @@ def test_an_exact_sensor_is_refused_on_the_bus(tmp_path: Path, capsys) -> None:
     assert code == 2
     assert "no digital stage" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def test_the_tank_over_modbus_equals_cosimulation_and_tracks(tmp_path: Path) -> None:
+    experiment = EXPERIMENTS / "p97_tank_iafc.toml"
+    args = ["--duration", "40"]  # 160 ticks of 0.25 s
+    cosim = run_cosim(experiment, tmp_path / "run", *args)
+    done = run_hil_subprocess(experiment, tmp_path / "hil", "--transport", "modbus", "--lockstep", *args)
+    assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
+    assert differences(cosim, tmp_path / "hil" / "session.mcap") == []
+    from afc_hil.sessions.mcap_log import read_session
+
+    ref = read_session(tmp_path / "hil" / "session.mcap").channel("/reference")
+    # the level follows V_r = 3 + 3(1 - exp(-t/40)) gal over the bus: 0.045 gal behind at 40 s, 0.074 at most
+    assert abs(ref["error"]).max() < 0.1
