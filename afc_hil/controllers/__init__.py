@@ -3,13 +3,13 @@
 Importing this package imports every sub-package, which registers its controllers.
 """
 
+import pkgutil
 from importlib import import_module
 
 from .base import CONTROLLERS, Controller, Reference, register_controller
 
-_SUBPACKAGES = ("rotary_pendulum", "tank", "ballbeam", "cartpole")
-
-for _name in _SUBPACKAGES:
-    import_module(f"{__name__}.{_name}")
+for _info in pkgutil.iter_modules(__path__):  # every sub-package is a plant's laws (no list names them)
+    if _info.ispkg:
+        import_module(f"{__name__}.{_info.name}")
 
 __all__ = ["CONTROLLERS", "Controller", "Reference", "register_controller"]

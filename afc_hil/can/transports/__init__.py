@@ -9,11 +9,16 @@ from __future__ import annotations
 
 import can
 
-from afc_hil.can.transports import remote, slcan, socketcan, virtual  # noqa: F401  (registration)
+import pkgutil
+from importlib import import_module
+
 from afc_hil.can.transports.base import ROLES, TRANSPORTS, BusConfig, check_role
 from afc_hil.can.transports.remote import RemoteHub
 from afc_hil.can.transports.slcan_adapter import SlcanPtyAdapter
 from afc_hil.can.transports.timing import TimedBus
+
+for _info in pkgutil.iter_modules(__path__):  # each module registers its transports (no list names them)
+    import_module(f"{__name__}.{_info.name}")
 
 __all__ = [
     "ROLES", "TRANSPORTS", "BusConfig", "RemoteHub", "SlcanPtyAdapter", "TimedBus",
