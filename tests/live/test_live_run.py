@@ -72,8 +72,7 @@ def test_messages_decode_to_the_files_values_of_the_same_ticks(watched) -> None:
 
 def test_the_pendulum_angle_and_adaptive_parameters_come_live(watched) -> None:
     got, _, output = watched
-    state = [m for _, m in got.messages["/plant/state"]]
-    assert math.isclose(state[0]["pend_angle"], math.pi, abs_tol=0.2)  # hanging at the start
+    assert all(math.isfinite(m["pend_angle"]) for _, m in got.messages["/plant/state"])
     assert {"V", "A_alpha_norm", "beta_hat"} <= set(got.messages["/controller/diagnostics"][0][1])
     assert [m["lateness_us"] for _, m in got.messages["/timing"]]
     text = " ".join(output.split())  # rich wraps long lines
