@@ -6,11 +6,18 @@ it). The time is the whole :func:`~afc_hil.sweeps.engine.run_sweep` call: starti
 or the LocalCluster, every point, the table. The load average when it started is printed
 with the figures: on a shared machine they are depressed by whatever else runs.
 
-    .venv/bin/python benchmarks/sweep_scaling.py [--points 200]
+Less sensitive to that load is the CPU time of a point in a worker: ``cpu_ms_per_point_*``
+are one pool worker's ``time.process_time()`` around each of ``--cpu-points`` points run one
+after the other exactly as a sweep's worker runs them
+(:func:`~afc_hil.sweeps.worker.run_point_in_worker`, with the worker's cache): the first
+point (``first``: the experiment loaded, the FMU unpacked and instantiated) and the median
+of the others (``warm``: everything reused).
+
+    .venv/bin/python benchmarks/sweep_scaling.py [--points 200] [--cpu-points 40]
 
 Prints JSON: ``points_per_s_1_worker``, ``points_per_s_2_workers``,
-``points_per_s_dask_2_workers``, ``speedup_2_over_1``, ``dask_over_local_2``, the counts and
-the load.
+``points_per_s_dask_2_workers``, ``speedup_2_over_1``, ``dask_over_local_2``,
+``cpu_ms_per_point_first``, ``cpu_ms_per_point_warm``, the counts and the load.
 """
 
 from __future__ import annotations
@@ -18,13 +25,18 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import statistics
 import tempfile
 import time
 from pathlib import Path
 
 from afc_hil.sweeps.engine import run_sweep
 from afc_hil.sweeps.executors import ExecutorOptions
+from afc_hil.sweeps.point_run import PointTask
+from afc_hil.sweeps.points import plan_points
+from afc_hil.sweeps.pool import run_in_pool
 from afc_hil.sweeps.spec import load_sweep
+from afc_hil.sweeps.worker import run_point_in_worker
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -44,9 +56,30 @@ def points_per_s(sweep, out: Path, executor: str, workers: int) -> tuple[float, 
     return outcome.points / elapsed, outcome.failed
 
 
+def cpu_ms_per_point(sweep, points: int) -> tuple[float, float]:
+    """(first, median of the others): one worker's CPU ms for each of the sweep's first ``points``."""
+    tasks = [PointTask(p, sweep.rules) for p in plan_points(sweep)[:points]]
+    times: list[list[float]] = []
+    run_in_pool(worker_cpu_ms, [tasks], lambda i, result: times.append(result), workers=1)
+    return times[0][0], statistics.median(times[0][1:])
+
+
+def worker_cpu_ms(tasks: list[PointTask]) -> list[float]:
+    """In a worker: the CPU ms of each task, run one after the other as the sweep runs them."""
+    times = []
+    for task in tasks:
+        start = time.process_time()
+        result = run_point_in_worker(task)
+        times.append((time.process_time() - start) * 1e3)
+        if result.error:
+            raise RuntimeError(result.error)
+    return times
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--points", type=int, default=200)
+    parser.add_argument("--cpu-points", type=int, default=40)
     args = parser.parse_args()
     load = os.getloadavg()
     with tempfile.TemporaryDirectory() as tmp:
@@ -55,11 +88,13 @@ def main() -> None:
         one, failed_1 = points_per_s(sweep, folder / "one", "processes", 1)
         two, failed_2 = points_per_s(sweep, folder / "two", "processes", 2)
         dask, failed_d = points_per_s(sweep, folder / "dask", "dask", 2)
+        cpu_first, cpu_warm = cpu_ms_per_point(sweep, min(args.cpu_points, args.points))
     print(json.dumps({
         "points": args.points, "run_s": 10.0, "cpu_count": os.cpu_count(),
         "points_per_s_1_worker": round(one, 3), "points_per_s_2_workers": round(two, 3),
         "points_per_s_dask_2_workers": round(dask, 3),
         "speedup_2_over_1": round(two / one, 3), "dask_over_local_2": round(dask / two, 3),
+        "cpu_ms_per_point_first": round(cpu_first, 2), "cpu_ms_per_point_warm": round(cpu_warm, 2),
         "failed_points": failed_1 + failed_2 + failed_d,
         "load_average_at_start": [round(x, 2) for x in load], "load_average_at_end": [round(x, 2) for x in os.getloadavg()],
     }, indent=2))

@@ -7,7 +7,9 @@
 Any error is returned in the result, never raised: one failing point never stops a sweep.
 Given a :class:`~afc_hil.sweeps.point_cache.PointCache` it takes the loaded experiment and
 the plant instance from there (the workers do: :mod:`afc_hil.sweeps.worker`); the numbers are
-the same either way.
+the same either way. The run path is imported with this module (about 0.5 s of CPU), so a
+worker forked from a server that imported the sweeps engine (a script's ``__main__`` is
+preloaded by the forkserver) starts with it.
 """
 
 from __future__ import annotations
@@ -16,6 +18,11 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from afc_hil.experiment.loading import load_experiment
+from afc_hil.experiment.runner import run_experiment
+from afc_hil.review.metrics import compute_metrics
+from afc_hil.review.outputs import MetricUnits
+from afc_hil.sweeps.paths import ParameterPath, apply_all
 from afc_hil.sweeps.point_cache import PointCache
 from afc_hil.sweeps.points import Point
 from afc_hil.sweeps.rules import Rule
@@ -54,18 +61,12 @@ class PointResult:
 
 def point_experiment(path: str, overrides: tuple[tuple[str, object], ...]):
     """The experiment in ``path`` with the (parameter path, value) ``overrides`` set."""
-    from afc_hil.experiment.loading import load_experiment
-    from afc_hil.sweeps.paths import ParameterPath, apply_all
-
     exp = load_experiment(path)
     return apply_all(exp, ((ParameterPath(p, tuple(p.split("."))), v) for p, v in overrides))
 
 
 def run_point(task: PointTask, cache: PointCache | None = None) -> PointResult:
     """Run one point here (with ``cache``'s experiment and plant if given); its errors are in the result."""
-    from afc_hil.review.metrics import compute_metrics
-    from afc_hil.review.outputs import MetricUnits
-
     point = task.point
     try:
         data = _run(point, cache)
@@ -85,8 +86,6 @@ def run_point(task: PointTask, cache: PointCache | None = None) -> PointResult:
 
 def _run(point: Point, cache: PointCache | None):
     """The point's run (its SessionData), on ``cache``'s experiment and plant if given."""
-    from afc_hil.experiment.runner import run_experiment
-
     if cache is None:
         return run_experiment(point_experiment(point.experiment, point.overrides), conditions=point.conditions,
                               disturbance=point.disturbance, duration=point.duration_s, seed=point.seed)
