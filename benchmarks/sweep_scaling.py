@@ -16,8 +16,11 @@ of the others (``warm``: everything reused).
     .venv/bin/python benchmarks/sweep_scaling.py [--points 200] [--cpu-points 40]
 
 Prints JSON: ``points_per_s_1_worker``, ``points_per_s_2_workers``,
-``points_per_s_dask_2_workers``, ``speedup_2_over_1``, ``dask_over_local_2``,
-``cpu_ms_per_point_first``, ``cpu_ms_per_point_warm``, the counts and the load.
+``points_per_s_dask_2_workers``, ``speedup_2_over_1``, ``dask_over_local_2`` (whole calls);
+per executor ``first_point_s`` (the fixed cost of a call: pool or cluster start, a worker's
+imports, its first experiment and FMU) and ``warm_points_per_s`` (from the first finished
+point to the last), and ``warm_speedup_2_over_1``; ``cpu_ms_per_point_first``,
+``cpu_ms_per_point_warm``; the counts and the load.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ import os
 import statistics
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from afc_hil.sweeps.engine import run_sweep
@@ -49,11 +53,27 @@ def sweep_file(folder: Path, points: int) -> Path:
     return path
 
 
-def points_per_s(sweep, out: Path, executor: str, workers: int) -> tuple[float, int]:
+@dataclass(frozen=True)
+class Rate:
+    """One run_sweep call: points/s over the whole call, seconds to the first finished point
+    (the pool or cluster started, a worker's imports, its first experiment and FMU), and
+    points/s from the first finished point to the last (the workers warm)."""
+
+    points_per_s: float
+    first_point_s: float
+    warm_points_per_s: float
+    failed: int
+
+
+def points_per_s(sweep, out: Path, executor: str, workers: int) -> Rate:
+    finished: list[float] = []
     start = time.perf_counter()
-    outcome = run_sweep(sweep, out, executor, ExecutorOptions(workers=workers))
+    outcome = run_sweep(sweep, out, executor, ExecutorOptions(workers=workers),
+                        progress=lambda done, total: finished.append(time.perf_counter()))
     elapsed = time.perf_counter() - start
-    return outcome.points / elapsed, outcome.failed
+    first, last = finished[1], finished[-1]  # finished[0]: the call before any point
+    warm = (len(finished) - 2) / (last - first) if last > first else float("nan")
+    return Rate(outcome.points / elapsed, first - start, warm, outcome.failed)
 
 
 def cpu_ms_per_point(sweep, points: int) -> tuple[float, float]:
@@ -85,17 +105,21 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         sweep = load_sweep(sweep_file(folder, args.points))
-        one, failed_1 = points_per_s(sweep, folder / "one", "processes", 1)
-        two, failed_2 = points_per_s(sweep, folder / "two", "processes", 2)
-        dask, failed_d = points_per_s(sweep, folder / "dask", "dask", 2)
+        one = points_per_s(sweep, folder / "one", "processes", 1)
+        two = points_per_s(sweep, folder / "two", "processes", 2)
+        dask = points_per_s(sweep, folder / "dask", "dask", 2)
         cpu_first, cpu_warm = cpu_ms_per_point(sweep, min(args.cpu_points, args.points))
     print(json.dumps({
         "points": args.points, "run_s": 10.0, "cpu_count": os.cpu_count(),
-        "points_per_s_1_worker": round(one, 3), "points_per_s_2_workers": round(two, 3),
-        "points_per_s_dask_2_workers": round(dask, 3),
-        "speedup_2_over_1": round(two / one, 3), "dask_over_local_2": round(dask / two, 3),
+        "points_per_s_1_worker": round(one.points_per_s, 3), "points_per_s_2_workers": round(two.points_per_s, 3),
+        "points_per_s_dask_2_workers": round(dask.points_per_s, 3),
+        "speedup_2_over_1": round(two.points_per_s / one.points_per_s, 3),
+        "dask_over_local_2": round(dask.points_per_s / two.points_per_s, 3),
+        "first_point_s": {k: round(r.first_point_s, 3) for k, r in (("1_worker", one), ("2_workers", two), ("dask_2_workers", dask))},
+        "warm_points_per_s": {k: round(r.warm_points_per_s, 3) for k, r in (("1_worker", one), ("2_workers", two), ("dask_2_workers", dask))},
+        "warm_speedup_2_over_1": round(two.warm_points_per_s / one.warm_points_per_s, 3),
         "cpu_ms_per_point_first": round(cpu_first, 2), "cpu_ms_per_point_warm": round(cpu_warm, 2),
-        "failed_points": failed_1 + failed_2 + failed_d,
+        "failed_points": one.failed + two.failed + dask.failed,
         "load_average_at_start": [round(x, 2) for x in load], "load_average_at_end": [round(x, 2) for x in os.getloadavg()],
     }, indent=2))
 
