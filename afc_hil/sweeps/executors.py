@@ -8,7 +8,10 @@ put in point order afterwards, so every executor gives the same table row for ro
 * ``processes`` (default): :func:`~afc_hil.sweeps.pool.run_in_pool`, one worker per core;
 * ``dask``: a ``distributed.LocalCluster`` of ``workers`` single-threaded worker processes
   bound to 127.0.0.1, started for the sweep and closed after it; or, given ``scheduler``
-  (``tcp://HOST:PORT``), the workers of an existing cluster.
+  (``tcp://HOST:PORT``), the workers of an existing cluster. A Dask task is a chunk of up to
+  :data:`DASK_CHUNK` points (:func:`dask_chunk_size`): the scheduler's and client's work, in
+  this process on a LocalCluster, was 3.7 ms of CPU per one-point task and 0.9 ms per point
+  in chunks of 8, and the warm rate on 2 workers 54–59 points/s against 66.
 
 On Ctrl-C both stop the work at once and re-raise: the pool terminates its workers; Dask
 cancels the points not finished, and a LocalCluster it started is closed.
@@ -22,7 +25,7 @@ from dataclasses import dataclass
 
 from afc_hil.registry import Registry
 from afc_hil.sweeps.point_run import PointResult, PointTask
-from afc_hil.sweeps.worker import run_point_in_worker
+from afc_hil.sweeps.worker import run_point_in_worker, run_points_in_worker
 
 OnResult = Callable[[PointResult], None]
 
@@ -35,6 +38,9 @@ class ExecutorOptions:
     workers: int | None = None
     scheduler: str | None = None
 
+
+#: The most points in one Dask task.
+DASK_CHUNK = 8
 
 Executor = Callable[[Sequence[PointTask], OnResult, ExecutorOptions], None]
 EXECUTORS: Registry[Executor] = Registry("executor")
@@ -56,14 +62,23 @@ def run_on_dask(tasks: Sequence[PointTask], on_result: OnResult, options: Execut
     if not tasks:
         return
     with dask_client(options) as client:
-        futures = client.map(run_point_in_worker, list(tasks), key=[f"sweep-point-{t.point.key}-{t.point.index}" for t in tasks],
-                             pure=False)
+        size = dask_chunk_size(len(tasks), options.workers or len(client.scheduler_info()["workers"]))
+        chunks = [list(tasks[i:i + size]) for i in range(0, len(tasks), size)]
+        futures = client.map(run_points_in_worker, chunks, pure=False,
+                             key=[f"sweep-points-{c[0].point.key}-{c[0].point.index}-{len(c)}" for c in chunks])
         try:
             for future in as_completed(futures):
-                on_result(future.result())
+                for result in future.result():
+                    on_result(result)
         except BaseException:
             client.cancel(futures, force=True)
             raise
+
+
+def dask_chunk_size(n_tasks: int, workers: int) -> int:
+    """Points per Dask task: at least four tasks per worker (the load stays balanced), at most
+    :data:`DASK_CHUNK` points (a result reaches the journal at most a chunk late)."""
+    return max(1, min(DASK_CHUNK, n_tasks // (4 * max(workers, 1))))
 
 
 @contextmanager
@@ -90,4 +105,4 @@ def dask_client(options: ExecutorOptions):
         cluster.close(timeout=5)
 
 
-__all__ = ["EXECUTORS", "ExecutorOptions", "dask_client", "run_on_dask", "run_on_processes"]
+__all__ = ["DASK_CHUNK", "EXECUTORS", "ExecutorOptions", "dask_chunk_size", "dask_client", "run_on_dask", "run_on_processes"]

@@ -1,8 +1,9 @@
 """A sweep worker process's own state: its :class:`~afc_hil.sweeps.point_cache.PointCache`,
 and one BLAS thread.
 
-Both executors run :func:`run_point_in_worker` (the pool's workers and Dask's), which runs
-the point with the worker's cache. The cache is the one piece of process-wide state of the
+Both executors run :func:`run_point_in_worker` (the pool's workers; Dask's through
+:func:`run_points_in_worker`, a chunk of points per task), which runs the point with the
+worker's cache. The cache is the one piece of process-wide state of the
 sweeps engine, on purpose: it lives as long as the worker. It is made on the first point (a
 process forked from one that has a cache starts its own, the pid tells) and closed when the
 process exits (``multiprocessing``'s finalizers run on a worker's exit, SIGTERM included,
@@ -45,6 +46,11 @@ def run_point_in_worker(task: PointTask) -> PointResult:
     return run_point(task, worker_cache())
 
 
+def run_points_in_worker(tasks: list[PointTask]) -> list[PointResult]:
+    """:func:`run_point_in_worker` on each task in turn (a Dask task of several points)."""
+    return [run_point_in_worker(task) for task in tasks]
+
+
 def limit_blas_threads() -> None:
     """One BLAS thread in this process (nothing if ``threadpoolctl`` is not installed)."""
     try:
@@ -61,4 +67,4 @@ def _close_at_exit(cache: PointCache) -> None:
     atexit.register(cache.close)  # any other process (close is idempotent)
 
 
-__all__ = ["limit_blas_threads", "run_point_in_worker", "worker_cache"]
+__all__ = ["limit_blas_threads", "run_point_in_worker", "run_points_in_worker", "worker_cache"]
