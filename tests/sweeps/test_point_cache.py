@@ -116,3 +116,16 @@ def test_pool_workers_give_afc_hil_runs_metrics_json(tmp_path):
         got = by_seed[task.point.key]
         assert got.error == ""
         assert metrics_for_json(got.metrics) == expected
+
+
+def test_dask_chunks_of_points_give_the_numbers_of_points_run_alone():
+    from afc_hil.sweeps.executors import dask_chunk_size
+
+    tasks = [PointTask(point(LQR, seed, "bolts", index=i)) for i, seed in enumerate(range(20, 28))]
+    assert dask_chunk_size(len(tasks), 1) == 2  # one worker: tasks of two points
+    results = []
+    EXECUTORS.get("dask")(tasks, results.append, ExecutorOptions(workers=1))
+    got = {r.key: bits(r.metrics) for r in results}
+    assert sorted(got) == sorted(t.point.key for t in tasks)
+    assert got == {t.point.key: bits(run_point(t).metrics) for t in tasks}
+    assert len({r.metrics["iae"] for r in results}) == len(tasks)
