@@ -7,9 +7,9 @@
 Any error is returned in the result, never raised: one failing point never stops a sweep.
 Given a :class:`~afc_hil.sweeps.point_cache.PointCache` it takes the loaded experiment and
 the plant instance from there (the workers do: :mod:`afc_hil.sweeps.worker`); the numbers are
-the same either way. The run path is imported with this module (about 0.5 s of CPU), so a
-worker forked from a server that imported the sweeps engine (a script's ``__main__`` is
-preloaded by the forkserver) starts with it.
+the same either way. The run path is imported with this module (about 0.9 s of CPU, once
+per worker: matplotlib through ``review.outputs``' MetricUnits, every controller and scipy
+through the experiment loader).
 """
 
 from __future__ import annotations

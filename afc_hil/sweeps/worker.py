@@ -12,10 +12,11 @@ and ``atexit`` elsewhere), so no unpacked FMU is left behind.
 One BLAS thread per worker: a worker is one core's worth of work, and OpenBLAS's own threads
 on a busy machine made each LQR design (``solve_continuous_are``, a few 4×4 solves) cost
 15 ms of CPU instead of 1 ms. Dask's workers already start so (its ``pre-spawn-environ``
-sets ``OPENBLAS_NUM_THREADS=1``); the pool's are forked from a server that has loaded BLAS
-already, so the limit is set with ``threadpoolctl`` (skipped if it is not installed). The
-bench's matrices are far below OpenBLAS's threading thresholds, so the numbers are those of
-``afc-hil run`` bit for bit (tests/sweeps/test_point_cache.py compares them).
+sets ``OPENBLAS_NUM_THREADS=1``); a pool worker has loaded BLAS before its first point
+(it re-runs the parent's ``__main__`` imports when it starts), so the limit is set with
+``threadpoolctl`` (skipped if it is not installed). The thread count can change the last bits
+of a large solve (a 30×30 Riccati equation differs), not of the bench's 4×4 ones: the numbers
+are those of ``afc-hil run`` bit for bit (tests/sweeps/test_point_cache.py compares them).
 """
 
 from __future__ import annotations
