@@ -10,8 +10,9 @@ Less sensitive to that load is the CPU time of a point in a worker: ``cpu_ms_per
 are one pool worker's ``time.process_time()`` around each of ``--cpu-points`` points run one
 after the other exactly as a sweep's worker runs them
 (:func:`~afc_hil.sweeps.worker.run_point_in_worker`, with the worker's cache): the first
-point (``first``: the experiment loaded, the FMU unpacked and instantiated) and the median
-of the others (``warm``: everything reused).
+point (``first``: the experiment loaded, the FMU unpacked and instantiated; not the ~0.9 s
+of imports a worker does when it starts, which are in ``first_point_s``) and the median of
+the others (``warm``: everything reused).
 
     .venv/bin/python benchmarks/sweep_scaling.py [--points 200] [--cpu-points 40]
 
