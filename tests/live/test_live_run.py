@@ -74,7 +74,9 @@ def test_the_pendulum_angle_and_adaptive_parameters_come_live(watched) -> None:
     got, _, output = watched
     assert all(math.isfinite(m["pend_angle"]) for _, m in got.messages["/plant/state"])
     assert {"V", "A_alpha_norm", "beta_hat"} <= set(got.messages["/controller/diagnostics"][0][1])
-    assert [m["lateness_us"] for _, m in got.messages["/timing"]]
+    # the live-only /timing is advertised at its first tick (test above); a client that subscribed
+    # late may have none of its messages, but those it has carry a finite lateness
+    assert all(math.isfinite(m["lateness_us"]) for _, m in got.messages.get("/timing", []))
     text = " ".join(output.split())  # rich wraps long lines
     assert "messages published" in text and "ticks released late" in text
 
