@@ -4,7 +4,9 @@ disturbance where its condition has it, the claims' verdicts, and the disturbanc
 ``reproduce(out_dir, progress, experiments_dir, workers)`` plans the runs
 (:mod:`afc_hil.reproduction.plan`), runs them in parallel (:func:`afc_hil.reproduction.sweep.run_jobs`),
 and writes ``report.md`` and ``report.html`` (the same content, :mod:`afc_hil.reproduction.doc`)
-with the figures under ``figures/`` and every run's metrics in ``metrics.json``. The sections
+with the figures under ``figures/`` and every run's metrics in ``metrics.json``. It then runs
+the sweep files of :func:`map_sweep_files` through the sweeps engine (:mod:`afc_hil.sweeps`,
+the same worker count) into ``sweeps/<name>/`` (table and figures) for the robustness maps. The sections
 are :mod:`afc_hil.reproduction.sections` and :mod:`afc_hil.reproduction.why`; docs/review.md
 describes the report.
 
@@ -28,13 +30,54 @@ from afc_hil.review.metrics import metrics_for_json
 from afc_hil.reproduction.doc import Doc
 from afc_hil.reproduction.findings import FINDINGS, rig_volts_per_base_rate
 from afc_hil.reproduction.plan import REPLICATES, SWEEPS, finding_jobs, main_results, plan, run_key, without_duplicates
-from afc_hil.reproduction.sections import (claims_section, errors_section, lqr_statement, plant_sections, seeds_section,
-                              sweep_section)
+from afc_hil.reproduction.sections import (SweepMap, claims_section, errors_section, lqr_statement, maps_section,
+                                           plant_sections, seeds_section, sweep_section)
 from afc_hil.reproduction.why import failed_checks, findings_section
 from afc_hil.reproduction.sweep import JobResult, run_jobs
 
 #: Where the project's experiment files live.
 EXPERIMENTS_DIR = Path(__file__).resolve().parents[2] / "experiments"
+#: Where the project's sweep files live.
+SWEEPS_DIR = Path(__file__).resolve().parents[2] / "sweeps"
+#: The project's sweep files whose success maps the report shows (issue 9).
+MAP_SWEEPS = ("p97_rip_tip_mass.toml", "p97_rip_bolts.toml")
+
+Progress = Callable[[int, int], None]
+
+
+def map_sweep_files(experiments_dir: Path) -> list[Path]:
+    """The sweep files of the report's maps: ``<experiments_dir>/sweeps/*.toml`` if that folder
+    exists, else the project's :data:`MAP_SWEEPS`."""
+    own = Path(experiments_dir) / "sweeps"
+    return sorted(own.glob("*.toml")) if own.is_dir() else [SWEEPS_DIR / name for name in MAP_SWEEPS]
+
+
+def _shifted(progress: Progress | None, before: int, total: int) -> Progress | None:
+    """``progress`` of one stage, counted as ``before`` done ahead of it, out of ``total`` overall."""
+    if progress is None:
+        return None
+    return lambda done, _stage_total: progress(before + done, total)
+
+
+def run_maps(sweeps: Sequence, out_dir: Path, workers: int | None, progress: Progress | None = None,
+             before: int = 0, total: int = 0) -> list[SweepMap]:
+    """Run each sweep (``afc_hil.sweeps``, local processes) into ``out_dir/sweeps/<name>/`` with its figures.
+
+    ``progress`` counts their points after ``before`` others, out of ``total``.
+    """
+    from afc_hil.sweeps.engine import run_sweep
+    from afc_hil.sweeps.executors import ExecutorOptions
+    from afc_hil.sweeps.figures import draw_figures
+
+    maps = []
+    for sweep in sweeps:
+        folder = out_dir / "sweeps" / sweep.name
+        outcome = run_sweep(sweep, folder, options=ExecutorOptions(workers), progress=_shifted(progress, before, total))
+        before += outcome.points
+        rows = outcome.table.to_pylist()
+        figures = draw_figures(sweep, rows, folder)
+        maps.append(SweepMap(sweep, rows, next((f for f in figures if f.name == "success_map.png"), None)))
+    return maps
 
 
 def _metrics_file(results: Sequence[JobResult], out_dir: Path) -> None:
@@ -45,8 +88,9 @@ def _metrics_file(results: Sequence[JobResult], out_dir: Path) -> None:
 
 
 def write_report(results: Sequence[JobResult], out_dir: Path, elapsed_s: float,
-                 claims: Sequence[Claim] = CLAIMS) -> tuple[Path, Path]:
-    """Write ``report.md``, ``report.html`` and ``metrics.json`` from finished jobs, deciding ``claims``."""
+                 claims: Sequence[Claim] = CLAIMS, maps: Sequence[SweepMap] = ()) -> tuple[Path, Path]:
+    """Write ``report.md``, ``report.html`` and ``metrics.json`` from finished jobs, deciding
+    ``claims``, with the sweep files' ``maps``."""
     main = main_results(results)
     verdicts = evaluate_all(main, claims)
     doc = Doc()
@@ -62,6 +106,7 @@ def write_report(results: Sequence[JobResult], out_dir: Path, elapsed_s: float,
     lqr_statement(doc, results)
     seeds_section(doc, results)
     sweep_section(doc, results, out_dir)
+    maps_section(doc, maps, out_dir)
     plant_sections(doc, results, out_dir)
     errors_section(doc, results)
     _metrics_file(results, out_dir)
@@ -72,7 +117,8 @@ def write_report(results: Sequence[JobResult], out_dir: Path, elapsed_s: float,
 
 def reproduce(out_dir: Path, progress: Callable[[int, int], None] | None = None,
               experiments_dir: Path = EXPERIMENTS_DIR, workers: int | None = None) -> tuple[Path, Path]:
-    """Run every design of the experiment files and write the report into ``out_dir``.
+    """Run every design of the experiment files and the sweep files of :func:`map_sweep_files`,
+    and write the report into ``out_dir``.
 
     Returns
     -------
@@ -81,16 +127,23 @@ def reproduce(out_dir: Path, progress: Callable[[int, int], None] | None = None,
     files = sorted(Path(experiments_dir).glob("*.toml"))
     if not files:
         raise FileNotFoundError(f"no experiment files (*.toml) in {experiments_dir}")
+    from afc_hil.sweeps.points import plan_points
+    from afc_hil.sweeps.spec import load_sweep
+
+    sweeps = [load_sweep(p) for p in map_sweep_files(experiments_dir)]  # a bad sweep file stops it before any run
     out_dir.mkdir(parents=True, exist_ok=True)
     start = time.monotonic()
     jobs = plan(files, out_dir)
+    jobs = jobs + without_duplicates(finding_jobs(files), jobs)
+    total = len(jobs) + sum(len(plan_points(s)) for s in sweeps)
     try:
-        results = run_jobs(jobs + without_duplicates(finding_jobs(files), jobs), progress, workers)
-        return write_report(results, out_dir, time.monotonic() - start, claims_for(experiments_dir))
+        results = run_jobs(jobs, _shifted(progress, 0, total), workers)
+        maps = run_maps(sweeps, out_dir, workers, progress, len(jobs), total)
+        return write_report(results, out_dir, time.monotonic() - start, claims_for(experiments_dir), maps)
     finally:  # what a killed worker could not remove itself (each file is otherwise whole or absent)
-        for folder in (out_dir, out_dir / "figures"):
+        for folder in (out_dir, out_dir / "figures", *(out_dir / "sweeps" / s.name for s in sweeps)):
             remove_partials(folder)
 
 
-__all__ = ["EXPERIMENTS_DIR", "FINDINGS", "SWEEPS", "failed_checks", "plan", "reproduce", "rig_volts_per_base_rate",
+__all__ = ["EXPERIMENTS_DIR", "FINDINGS", "MAP_SWEEPS", "SWEEPS_DIR", "map_sweep_files", "run_maps", "SWEEPS", "failed_checks", "plan", "reproduce", "rig_volts_per_base_rate",
            "write_report"]

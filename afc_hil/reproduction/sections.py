@@ -1,6 +1,6 @@
 """The sections of the reproduction report, each from the finished runs: the claims and their
 evaluated rules, the seeds of the disturbed runs, the LQR's robustness, the sweeps, one
-comparison table per plant with its figures, and the runs that stopped with an error.
+comparison table per plant with its figures, the sweep files' robustness maps, and the runs that stopped with an error.
 (The findings of the failed claims are :mod:`afc_hil.reproduction.why`.)
 """
 
@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 from afc_hil.profiles import ProfileField
@@ -19,6 +20,7 @@ from afc_hil.reproduction.plan import SWEEPS, SweepSpec, by_seed, sweep_cells
 from afc_hil.reproduction.seed_status import LEGEND, CellStatus, status_word
 from afc_hil.review.outputs import format_metric
 from afc_hil.reproduction.sweep import JobResult
+from afc_hil.sweeps.figures import cells
 
 #: Columns of the per-plant comparison table, by plant: each plant's profile's ``report_columns``
 #: (afc_hil.profiles); a plant without a profile gets ``DEFAULT_COLUMNS``.
@@ -153,6 +155,83 @@ def _per_seed(runs: Sequence[JobResult], metric: str) -> str:
     """The metric under each seed (``4.19 / 4.16 / —``), once when every seed gives the same."""
     shown = [format_metric(r.metrics.get(metric, math.nan)) for r in runs]
     return shown[0] if len(set(shown)) == 1 else " / ".join(shown)
+
+
+# ----------------------------------------------------------------------------- maps
+
+
+@dataclass(frozen=True)
+class SweepMap:
+    """A sweep file run for the report: the sweep, its table's rows, its success map.
+
+    Attributes
+    ----------
+    sweep : afc_hil.sweeps.spec.Sweep
+    rows : sequence of mapping
+        The sweep table's rows (``controller``, the axes, ``seed``, ``rule_<name>``, ...).
+    figure : Path or None
+        Its success map (None: the sweep's axes allow none).
+    """
+
+    sweep: object
+    rows: Sequence[Mapping[str, object]]
+    figure: Path | None
+
+
+def seeds_kept(rows: Sequence[Mapping[str, object]], rule: str) -> tuple[int, int]:
+    """``(k, n)``: of the ``n`` rows (seeds) of a cell, ``k`` whose rule holds (a failed point does not)."""
+    return sum(1 for r in rows if r.get(f"rule_{rule}") is True), len(rows)
+
+
+def map_limits(levels: Mapping[float, tuple[int, int]]) -> tuple[float | None, float | None, float | None]:
+    """Where a design's balance ends on a one-axis map, from each level's ``(k, n)``.
+
+    Returns
+    -------
+    (every seed kept up to, largest level with every seed kept, first level with a seed lost)
+        Each None where there is no such level.
+    """
+    order = sorted(levels)
+    lost = [x for x in order if levels[x][0] < levels[x][1]]
+    first_lost = lost[0] if lost else None
+    up_to = [x for x in order if first_lost is None or x < first_lost]
+    full = [x for x in order if levels[x][0] == levels[x][1]]
+    return (up_to[-1] if up_to else None), (full[-1] if full else None), first_lost
+
+
+def _map_rows(m: SweepMap) -> list[list[str]]:
+    axis = m.sweep.axes[0]
+    rows = []
+    for controller, cell_map in sorted(cells(m.rows, (axis.name,)).items()):
+        levels = {key[0]: seeds_kept(runs, m.sweep.success) for key, runs in cell_map.items()}
+        up_to, full, first_lost = map_limits(levels)
+        shown = lambda x: "—" if x is None else f"{x:g}"  # noqa: E731
+        lost = "none" if first_lost is None else f"{first_lost:g} ({levels[first_lost][0]}/{levels[first_lost][1]})"
+        rows.append([controller, shown(up_to), shown(full), lost])
+    return rows
+
+
+def maps_section(doc: Doc, maps: Sequence[SweepMap], out_dir: Path) -> None:
+    """The sweep files' success maps (``afc_hil.sweeps``) and, for a one-axis map, per controller
+    where it keeps balance under every seed."""
+    if not maps:
+        return
+    doc.heading("Robustness maps", 2)
+    doc.para("Sweep files run by the sweeps engine (docs/sweeps.md); each point's table is in "
+             "sweeps/<name>/points.csv. A design keeps balance at a level when the sweep's success rule holds "
+             "under every seed; 'k/n' counts the seeds under which it held.")
+    for m in maps:
+        s = m.sweep
+        doc.heading(f"Map: {s.name}", 3)
+        doc.para(f"{s.description}: {len(m.rows)} points, {s.conditions} conditions, {s.disturbance}; "
+                 f"success rule {s.success}: {next(r.text for r in s.rules if r.name == s.success)}.")
+        if m.figure is not None:
+            doc.image(str(m.figure.relative_to(out_dir)), f"Success map of {s.name}: the fraction of seeds under "
+                      f"which each design's {s.success} holds")
+        if len(s.axes) == 1 and m.rows:
+            unit = f" ({s.axes[0].unit})" if s.axes[0].unit else ""
+            doc.table(["controller", f"every seed kept up to{unit}", f"largest level with every seed kept{unit}",
+                       f"first level with a seed lost{unit} (k/n kept)"], _map_rows(m))
 
 
 # ----------------------------------------------------------------------------- plants
