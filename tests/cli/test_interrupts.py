@@ -7,40 +7,15 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
 
 from afc_hil.sessions.mcap_log import read_session_status
+from tests.process_groups import group, interrupt_group, wait_until
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 BOUND_S = 10.0  # generous: Ctrl-C is meant to stop it within 2 s (the measured figure is printed)
-
-
-def _group(pgid: int) -> list[int]:
-    """Live processes (zombies aside) of process group ``pgid``, from /proc."""
-    found = []
-    for entry in os.listdir("/proc"):
-        if not entry.isdigit():
-            continue
-        try:
-            with open(f"/proc/{entry}/stat") as f:
-                fields = f.read().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        if int(fields[2]) == pgid and fields[0] != "Z":
-            found.append(int(entry))
-    return found
-
-
-def _wait_until(condition, timeout_s: float) -> bool:
-    deadline = time.monotonic() + timeout_s
-    while not condition():
-        if time.monotonic() > deadline:
-            return False
-        time.sleep(0.02)
-    return True
 
 
 def _cli(*args: str, cwd: Path) -> subprocess.Popen:
@@ -58,21 +33,14 @@ def test_ctrl_c_stops_reproduce_at_once_leaving_no_process_and_no_partial_file(t
     (experiments / "p97_rip_iafc.toml").write_text((EXPERIMENTS / "p97_rip_iafc.toml").read_text())
     out = tmp_path / "report"
     proc = _cli("reproduce", "--out", str(out), "--experiments", str(experiments), "--workers", "2", cwd=tmp_path)
-    try:  # runs have started once a worker is writing a figure (under its temporary name)
-        assert _wait_until(lambda: any(p.name.startswith(".") for p in (out / "figures").glob("*")), 300)
-        assert len(_group(proc.pid)) >= 3  # the CLI, its fork server, two workers
-        sent = time.monotonic()
-        os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole group
-        _, err = proc.communicate(timeout=60)
-        stopped_s = time.monotonic() - sent
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
+    # runs have started once a worker is writing a figure (under its temporary name)
+    assert wait_until(lambda: any(p.name.startswith(".") for p in (out / "figures").glob("*")), 300)
+    assert len(group(proc.pid)) >= 3  # the CLI, its fork server, two workers
+    err, stopped_s = interrupt_group(proc, 60)
     print(f"reproduce stopped {stopped_s:.2f} s after Ctrl-C")
     assert proc.returncode == 130 and "interrupted" in err, err
     assert stopped_s < BOUND_S
-    assert _wait_until(lambda: not _group(proc.pid), 10), _group(proc.pid)  # no worker, no server left
+    assert wait_until(lambda: not group(proc.pid), 10), group(proc.pid)  # no worker, no server left
     leftovers = [name for name in _files(out) if Path(name).name.startswith(".")]
     assert leftovers == []
     assert all((out / name).stat().st_size > 0 for name in _files(out) if (out / name).is_file())
@@ -86,9 +54,9 @@ def test_a_killed_run_leaves_its_session_readable_no_writer_and_none_of_the_old_
     proc = _cli("run", str(EXPERIMENTS / "p97_rip_iafc.toml"), "--out", str(out), "--duration", "100000",
                 cwd=tmp_path)
     try:  # well into the run: its session has several chunks under the temporary name
-        assert _wait_until(lambda: sum(p.stat().st_size for p in out.glob(".session*")) > 200_000, 300)
+        assert wait_until(lambda: sum(p.stat().st_size for p in out.glob(".session*")) > 200_000, 300)
         assert _files(out) != sorted(["metrics.json", "figure.png", "session.mcap"])
-        members = _group(proc.pid)
+        members = group(proc.pid)
         assert len(members) >= 3  # the run, the writer server, the writer
         os.kill(proc.pid, signal.SIGKILL)  # the run only: its children must notice by themselves
         proc.wait()
@@ -96,7 +64,7 @@ def test_a_killed_run_leaves_its_session_readable_no_writer_and_none_of_the_old_
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
-    assert _wait_until(lambda: not _group(proc.pid), 10), _group(proc.pid)
+    assert wait_until(lambda: not group(proc.pid), 10), group(proc.pid)
     assert _files(out) == ["session.mcap"]  # no stale metrics or figure, no temporary
     data, status = read_session_status(out / "session.mcap")
     assert not status.complete and status.ticks > 1000  # up to its last chunk, without a footer

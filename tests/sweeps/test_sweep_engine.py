@@ -5,11 +5,8 @@ only the others; sessions kept on request."""
 from __future__ import annotations
 
 import json
-import os
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 from afc_hil.cli import main
@@ -20,6 +17,7 @@ from afc_hil.sweeps.executors import ExecutorOptions
 from afc_hil.sweeps.spec import load_sweep
 from afc_hil.sweeps.table import read_table
 
+from tests.process_groups import group, interrupt_group, wait_until
 from tests.sweeps.helpers import EXPERIMENTS, KEEPS_BALANCE, same, write_sweep
 
 BOUND_S = 10.0  # generous: Ctrl-C is meant to stop a sweep within 2 s (the measured figure is printed)
@@ -64,48 +62,18 @@ def _journal(out: Path) -> list[str]:
     return path.read_text().splitlines() if path.exists() else []
 
 
-def _wait_until(condition, timeout_s: float) -> bool:
-    deadline = time.monotonic() + timeout_s
-    while not condition():
-        if time.monotonic() > deadline:
-            return False
-        time.sleep(0.02)
-    return True
-
-
-def _group(pgid: int) -> list[int]:
-    found = []
-    for entry in filter(str.isdigit, os.listdir("/proc")):
-        try:
-            with open(f"/proc/{entry}/stat") as f:
-                fields = f.read().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        if int(fields[2]) == pgid and fields[0] != "Z":
-            found.append(int(entry))
-    return found
-
-
 def test_ctrl_c_keeps_the_finished_points_and_resume_runs_only_the_others(tmp_path):
     body = (f'duration_s = 2.0\nseeds = 3\n[[axes]]\npath = "plant.params.tip_mass"\nvalues = [0.08, 0.1, 0.12, 0.14]\n'
             f'[rules]\nkeeps_balance = "{KEEPS_BALANCE}"\n')
     sweep, out = write_sweep(tmp_path, body), tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "afc_hil.cli", "sweep", str(sweep), "--out", str(out), "--workers", "2"],
                             cwd=tmp_path, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        assert _wait_until(lambda: len(_journal(out)) >= 2, 300)
-        sent = time.monotonic()
-        os.killpg(proc.pid, signal.SIGINT)  # as a terminal's Ctrl-C: the whole group
-        _, err = proc.communicate(timeout=120)
-        stopped_s = time.monotonic() - sent
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
+    assert wait_until(lambda: len(_journal(out)) >= 2, 300)
+    err, stopped_s = interrupt_group(proc, 120)
     print(f"sweep stopped {stopped_s:.2f} s after Ctrl-C")
     assert proc.returncode == 130 and "--resume" in err, err
     assert stopped_s < BOUND_S
-    assert _wait_until(lambda: not _group(proc.pid), 10), _group(proc.pid)  # no worker left
+    assert wait_until(lambda: not group(proc.pid), 10), group(proc.pid)  # no worker left
     before = _journal(out)
     kept = read_table(out / "points.parquet").to_pylist()
     assert 2 <= len(kept) == len(before) < 12
