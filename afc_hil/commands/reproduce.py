@@ -28,6 +28,7 @@ def add_reproduce(sub: argparse._SubParsersAction) -> None:
 def reproduce_command(args: argparse.Namespace) -> int:
     from afc_hil.experiment.loading import ExperimentError
     from afc_hil.reproduction.report import EXPERIMENTS_DIR, reproduce
+    from afc_hil.sweeps.spec import SweepError
 
     if args.workers is not None and args.workers < 1:
         raise UserError(f"--workers must be >= 1, got {args.workers}")
@@ -39,7 +40,7 @@ def reproduce_command(args: argparse.Namespace) -> int:
         try:
             md, page = reproduce(args.out, lambda done, total: bar.update(task, completed=done, total=total),
                                  args.experiments or EXPERIMENTS_DIR, args.workers)
-        except (ExperimentError, FileNotFoundError) as exc:
+        except (ExperimentError, SweepError, FileNotFoundError) as exc:
             raise UserError(str(exc)) from exc
     console.print(f"wrote {page}\nwrote {md}")
     return 0

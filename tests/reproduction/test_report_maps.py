@@ -64,3 +64,15 @@ def test_reproduce_of_a_tiny_folder_has_its_sweeps_map(tmp_path):
     up_to, _, first_lost = map_limits({m: (k, 2) for m, k in kept.items()})
     assert cells[1] == ("—" if up_to is None else f"{up_to:g}")
     assert cells[3].startswith("none" if first_lost is None else f"{first_lost:g} ({kept[first_lost]}/2)")
+
+
+def test_a_malformed_sweep_file_of_the_folder_is_one_line_and_exit_2(tmp_path, capsys) -> None:
+    from afc_hil.cli import main
+
+    folder = tmp_path / "exps"
+    (folder / "sweeps").mkdir(parents=True)
+    (folder / "p97_tank_fl.toml").write_text((EXPERIMENTS_DIR / "p97_tank_fl.toml").read_text())
+    (folder / "sweeps" / "bad.toml").write_text("bogus_key = 1\n")
+    assert main(["reproduce", "--out", str(tmp_path / "out"), "--experiments", str(folder)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "bad.toml" in err[0] and "bogus_key" in err[0]
