@@ -107,11 +107,10 @@ def _child_processes(spec, link: LinkSpec, rig: RigConfig, controller: Controlle
     try:
         procs["rig"] = _start("rig", _node_argv("rig", spec, link, paths, rig_args), paths, stdin=True)
         address = _wait_ready("rig", procs["rig"], paths, stopping)
-        ctl_args = ["--channel", address["channel"]] if "channel" in address else []
+        channel = address.get("channel") or link.channel  # the rig's pty (slcan), else the shared bus name
+        ctl_args = ["--channel", channel] if channel else []
         ctl_args += ["--port", str(address["port"])] if "port" in address else []
         ctl_args += [] if rig.lockstep else ["--realtime"]
-        if link.transport == "socketcan" and link.channel:
-            ctl_args = ["--channel", link.channel]
         procs["controller"] = _start("controller", _node_argv("controller", spec, link, paths, ctl_args), paths)
         _wait_ready("controller", procs["controller"], paths, stopping)
         t0 = time.monotonic_ns() + int(START_DELAY_S * 1e9)
