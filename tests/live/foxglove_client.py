@@ -119,3 +119,22 @@ def raw_messages(*paths) -> dict[str, dict[float, list[dict]]]:
 def in_file(message: dict, at_t: list[dict]) -> bool:
     """True if one of the file's messages at the same t has the same fields and values."""
     return any(m == message for m in at_t)
+
+
+def watch_command(argv: list[str], port: int, cwd) -> tuple[Received, str]:
+    """Run ``python -m afc_hil.cli *argv`` (serving live on ``port``), collect what a client gets
+    until the server closes, and return it with the command's output; the command must exit 0."""
+    import subprocess
+    import sys
+
+    proc = subprocess.Popen([sys.executable, "-m", "afc_hil.cli", *argv], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, cwd=cwd)
+    try:
+        got = asyncio.run(collect(port))
+        output, _ = proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 0, output
+    return got, output

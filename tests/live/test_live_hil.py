@@ -3,16 +3,13 @@ channel of the merged session, and each message it receives is one the merged se
 
 from __future__ import annotations
 
-import asyncio
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from afc_hil.sessions.mcap_log import read_session
-from foxglove_client import collect, file_schemas, free_port, in_file, raw_messages
+from foxglove_client import file_schemas, free_port, in_file, raw_messages, watch_command
 
 ROOT = Path(__file__).resolve().parents[2]
 EXPERIMENT = ROOT / "experiments" / "p97_rip_iafc_known.toml"
@@ -22,17 +19,8 @@ EXPERIMENT = ROOT / "experiments" / "p97_rip_iafc_known.toml"
 def watched(tmp_path_factory):
     out = tmp_path_factory.mktemp("hil-live")
     port = free_port()
-    proc = subprocess.Popen([sys.executable, "-m", "afc_hil.cli", "hil", str(EXPERIMENT), "--duration", "2",
-                             "--live", str(port), "--out", str(out), "--max-overruns", "1000000"],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=ROOT)
-    try:
-        got = asyncio.run(collect(port))
-        output, _ = proc.communicate(timeout=300)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    assert proc.returncode == 0, output
+    got, output = watch_command(["hil", str(EXPERIMENT), "--duration", "2", "--live", str(port), "--out", str(out),
+                                 "--max-overruns", "1000000"], port, ROOT)
     return got, out, output
 
 

@@ -3,18 +3,15 @@ receives is what the MCAP file holds (channels, schemas, values of the same tick
 
 from __future__ import annotations
 
-import asyncio
 import json
 import math
 import socket
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 from afc_hil.cli import main
 from afc_hil.sessions.mcap_log import read_session
-from foxglove_client import collect, file_schemas, free_port, same
+from foxglove_client import file_schemas, free_port, same, watch_command
 
 ROOT = Path(__file__).resolve().parents[2]
 EXPERIMENT = ROOT / "experiments" / "p97_rip_iafc_known.toml"
@@ -25,17 +22,8 @@ DURATION_S, PACE = 3.0, 2.0
 def watched(tmp_path_factory):
     out = tmp_path_factory.mktemp("live")
     port = free_port()
-    proc = subprocess.Popen([sys.executable, "-m", "afc_hil.cli", "run", str(EXPERIMENT), "--duration", str(DURATION_S),
-                             "--live", str(port), "--pace", str(PACE), "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=ROOT)
-    try:
-        got = asyncio.run(collect(port))
-        output, _ = proc.communicate(timeout=300)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-    assert proc.returncode == 0, output
+    got, output = watch_command(["run", str(EXPERIMENT), "--duration", str(DURATION_S), "--live", str(port),
+                                 "--pace", str(PACE), "--out", str(out)], port, ROOT)
     return got, out / "session.mcap", output
 
 
