@@ -45,6 +45,7 @@ def hil_command(args: argparse.Namespace) -> int:
     from afc_hil.sessions.mcap_log import read_session
     from afc_hil.live.cosim import live_errors
     from afc_hil.live.hil_view import hil_live
+    from afc_hil.sessions.out_lock import OutputLock
 
     console = Console()
     spec, link = _spec(args), _link(args)
@@ -52,10 +53,11 @@ def hil_command(args: argparse.Namespace) -> int:
         exp = load_experiment(args.experiment)
         out = args.out or Path("runs") / f"{exp.name}-hil-{args.conditions}-{args.disturbance}"
         check_output_folder(out, "--out")
-        with prepared_run(exp, args.conditions, args.disturbance, args.duration, args.seed, args.backend) as (loop, meta):
+        with OutputLock(out, "--out") as lock, \
+                prepared_run(exp, args.conditions, args.disturbance, args.duration, args.seed, args.backend) as (loop, meta):
             check_fits_bus(loop, spec)
             loop.controller.reset()
-            FreshFolder(out, RUN_OUTPUTS).start({}, {})
+            FreshFolder(out, RUN_OUTPUTS, lock).start({}, {})
             paths = HilPaths(out)
             rig = RigConfig(lockstep=args.lockstep, watchdog_ticks=args.watchdog_ticks,
                             max_consecutive_overruns=args.max_overruns)

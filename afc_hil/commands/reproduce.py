@@ -29,12 +29,17 @@ def reproduce_command(args: argparse.Namespace) -> int:
     from afc_hil.experiment.loading import ExperimentError
     from afc_hil.reproduction.report import EXPERIMENTS_DIR, reproduce
     from afc_hil.sweeps.spec import SweepError
+    from afc_hil.sessions.out_lock import FolderInUseError, OutputLock
 
     if args.workers is not None and args.workers < 1:
         raise UserError(f"--workers must be >= 1, got {args.workers}")
     check_output_folder(args.out)
+    try:  # one command per folder, held to the last rename (docs/review.md, "Output folders")
+        lock = OutputLock(args.out).acquire()
+    except (FolderInUseError, OSError) as exc:
+        raise UserError(str(exc)) from None
     console = Console()
-    with Progress(TextColumn("reproducing"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+    with lock, Progress(TextColumn("reproducing"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                   console=console) as bar:
         task = bar.add_task("runs", total=None)
         try:

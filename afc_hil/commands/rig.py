@@ -119,6 +119,13 @@ def _node_errors():
     return (*bench_errors(), LinkError)
 
 
+def _session_lock(args):
+    """The node's lock on its session file's name (two nodes may share a folder, not a file)."""
+    from afc_hil.sessions.out_lock import OutputLock
+
+    return OutputLock(args.session.parent, "--session", args.session.name)
+
+
 def _finish(args, summary: dict) -> int:
     from afc_hil.rig.nodes import write_json
 
@@ -145,7 +152,8 @@ def rig_command(args: argparse.Namespace) -> int:
     config = RigConfig(lockstep=args.lockstep, watchdog_ticks=args.watchdog_ticks,
                        max_consecutive_overruns=args.max_overruns, cpu=None)
     try:
-        summary = run_rig(_spec(args), _link(args), config, args.session, _hooks(args, t0))
+        with _session_lock(args):
+            summary = run_rig(_spec(args), _link(args), config, args.session, _hooks(args, t0))
     except _node_errors() as exc:
         raise UserError(f"rig: {exc}") from exc
     return _finish(args, summary)
@@ -160,7 +168,8 @@ def controller_command(args: argparse.Namespace) -> int:
         raise UserError("controller: --channel is the rig's slcan pty (the rig prints it when its link is up)")
     config = ControllerConfig(rearm=args.rearm, realtime=args.realtime, cpu=0)
     try:
-        summary = run_controller(_spec(args), _link(args), config, args.session, _hooks(args, lambda: None))
+        with _session_lock(args):
+            summary = run_controller(_spec(args), _link(args), config, args.session, _hooks(args, lambda: None))
     except _node_errors() as exc:
         raise UserError(f"controller: {exc}") from exc
     return _finish(args, summary)

@@ -28,6 +28,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from afc_hil.experiment.loading import BACKENDS
 from afc_hil.cli import COMMANDS, UserError, check_output_folder
+from afc_hil.commands.faults import add_fault_option, cosim_faults
 
 CONDITIONS = ("ideal", "implementation")
 #: The files a run writes into its folder (an earlier run's are removed when a run starts).
@@ -46,6 +47,7 @@ def add_run(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--duration", type=float, default=None, help="experiment time in s (default: the file's)")
     p.add_argument("--backend", choices=BACKENDS, default=None, help="plant back end (default: the file's)")
     add_live_arguments(p)
+    add_fault_option(p)
     p.add_argument("--pace", type=float, default=None, metavar="P",
                    help="run at P experiment s per wall-clock s (default with --live: 1, real time; docs/live.md)")
     p.set_defaults(func=run)
@@ -65,7 +67,10 @@ def bench_errors() -> tuple[type[BaseException], ...]:
     from afc_hil.review.metrics import MetricsError
     from plant_emulators.plant import PlantError
 
-    errors: list[type[BaseException]] = [ExperimentError, RunError, PlantError, SessionFileError, MetricsError]
+    from afc_hil.sessions.out_lock import FolderInUseError
+
+    errors: list[type[BaseException]] = [ExperimentError, RunError, PlantError, SessionFileError, MetricsError,
+                                         FolderInUseError]
     try:
         from plant_emulators.fmu.backend import FmuFileError
 
@@ -91,8 +96,8 @@ class FreshFolder:
     Put it before the session writer: the master starts observers in order.
     """
 
-    def __init__(self, folder: Path, names: tuple[str, ...] = RUN_OUTPUTS) -> None:
-        self.folder, self.names = folder, names
+    def __init__(self, folder: Path, names: tuple[str, ...] = RUN_OUTPUTS, lock=None) -> None:
+        self.folder, self.names, self.lock = folder, names, lock  # lock: the run's OutputLock on folder
 
     def start(self, metadata, fields) -> None:
         from afc_hil.sessions.atomic import remove_partials
@@ -100,6 +105,8 @@ class FreshFolder:
 
         try:
             self.folder.mkdir(parents=True, exist_ok=True)
+            if self.lock is not None:
+                self.lock.acquire()  # before anything is removed: a folder in use is refused
             for name in self.names:
                 (self.folder / name).unlink(missing_ok=True)
             remove_partials(self.folder)
@@ -147,26 +154,30 @@ def run(args: argparse.Namespace) -> int:
     from afc_hil.experiment.runner import run_experiment
     from afc_hil.review.outputs import metrics_table
     from afc_hil.live.cosim import cosim_live, live_errors
+    from afc_hil.faults.record import annotate, fault_channel
+    from afc_hil.sessions.out_lock import OutputLock
 
     if args.duration is not None and not args.duration > 0:
         raise UserError(f"--duration must be > 0 s, got {args.duration}")
     start_server()  # the session writer server loads while the experiment does
     console = Console()
     try:
-        exp = load_experiment(args.experiment)
+        exp = cosim_faults(load_experiment(args.experiment), args.fault)
         exp.disturbance(args.disturbance, args.conditions)  # both known, and allowed together
         out = output_folder(args, exp)
         check_output_folder(out, "--out" if args.out is not None else "[logging] out_dir")
         session = out / "session.mcap"
-        with cosim_live(args.live, args.pace, console.print) as live:
-            observers = (FreshFolder(out), *live.before, McapSessionWriter(session), *live.after)
-            with progress_bar(console, f"{exp.name} ({args.conditions}, {args.disturbance})") as progress:
-                data = run_experiment(exp, conditions=args.conditions, disturbance=args.disturbance,
-                                      observers=observers, duration=args.duration,
-                                      seed=args.seed, backend=args.backend, progress=progress)
-        if live.summary():
-            console.print(live.summary())
-        metrics, metrics_path, figure_path = _write_outputs(data, out)
+        with OutputLock(out, "--out" if args.out is not None else "[logging] out_dir") as lock:  # held to the last rename
+            with cosim_live(args.live, args.pace, console.print) as live:
+                observers = (FreshFolder(out, lock=lock), *live.before, fault_channel(McapSessionWriter(session), exp.faults), *live.after)
+                with progress_bar(console, f"{exp.name} ({args.conditions}, {args.disturbance})") as progress:
+                    data = run_experiment(exp, conditions=args.conditions, disturbance=args.disturbance,
+                                          observers=observers, duration=args.duration,
+                                          seed=args.seed, backend=args.backend, progress=progress)
+                    annotate(data, exp.faults)  # the /faults channel (docs/faults.md)
+            if live.summary():
+                console.print(live.summary())
+            metrics, metrics_path, figure_path = _write_outputs(data, out)
     except (*bench_errors(), *live_errors()) as exc:
         raise UserError(str(exc)) from exc
     console.print(metrics_table(metrics, data.metadata, f"{exp.name}: {args.conditions}, {args.disturbance}"))

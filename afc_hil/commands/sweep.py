@@ -50,6 +50,7 @@ def sweep_command(args: argparse.Namespace) -> int:
     from afc_hil.sweeps.executors import ExecutorOptions
     from afc_hil.sweeps.figures import draw_figures
     from afc_hil.sweeps.spec import SweepError, load_sweep
+    from afc_hil.sessions.out_lock import FolderInUseError, OutputLock
 
     if args.workers is not None and args.workers < 1:
         raise UserError(f"--workers must be >= 1, got {args.workers}")
@@ -61,25 +62,30 @@ def sweep_command(args: argparse.Namespace) -> int:
     executor = "dask" if args.scheduler is not None else args.executor
     options = ExecutorOptions(args.workers, args.scheduler)
     console = Console(stderr=True)
-    with Progress(TextColumn(sweep.name), BarColumn(), MofNCompleteColumn(), RateColumn(), TextColumn("left"),
-                  TimeRemainingColumn(), console=console) as bar:
-        tasks: list = []
+    try:  # one command per folder, held to the last rename (docs/review.md, "Output folders")
+        lock = OutputLock(args.out).acquire()
+    except (FolderInUseError, OSError) as exc:
+        raise UserError(str(exc)) from None
+    with lock:
+        with Progress(TextColumn(sweep.name), BarColumn(), MofNCompleteColumn(), RateColumn(), TextColumn("left"),
+                      TimeRemainingColumn(), console=console) as bar:
+            tasks: list = []
 
-        def progress(done: int, total: int) -> None:
-            if not tasks:  # created at the resumed count, so the rate counts only points run now
-                tasks.append(bar.add_task("points", total=total, completed=done))
-            bar.update(tasks[0], completed=done, total=total)
+            def progress(done: int, total: int) -> None:
+                if not tasks:  # created at the resumed count, so the rate counts only points run now
+                    tasks.append(bar.add_task("points", total=total, completed=done))
+                bar.update(tasks[0], completed=done, total=total)
 
-        try:
-            outcome = run_sweep(sweep, args.out, executor, options, args.sessions, args.resume, progress)
-        except KeyboardInterrupt:
-            bar.stop()
-            console.print(f"interrupted: the finished points are in {args.out / 'points.parquet'}; "
-                          f"--resume runs the others")
-            raise
-        except OSError as exc:  # no scheduler at --scheduler, an output that cannot be written
-            raise UserError(f"sweep {args.sweep}: {exc}") from exc
-    figures = draw_figures(sweep, outcome.table.to_pylist(), args.out)
+            try:
+                outcome = run_sweep(sweep, args.out, executor, options, args.sessions, args.resume, progress)
+            except KeyboardInterrupt:
+                bar.stop()
+                console.print(f"interrupted: the finished points are in {args.out / 'points.parquet'}; "
+                              f"--resume runs the others")
+                raise
+            except OSError as exc:  # no scheduler at --scheduler, an output that cannot be written
+                raise UserError(f"sweep {args.sweep}: {exc}") from exc
+        figures = draw_figures(sweep, outcome.table.to_pylist(), args.out)
     print(f"{outcome.points} points ({outcome.ran} run now, {outcome.failed} failed)")
     for path in (outcome.parquet, outcome.csv, *figures):
         print(f"wrote {path}")

@@ -99,14 +99,18 @@ def metrics_table(metrics: dict, metadata: Mapping[str, str], title: str = "metr
 
 
 def write_outputs(data: SessionData, out_dir: Path) -> tuple[dict, Path, Path]:
-    """Compute the metrics, write ``metrics.json`` and ``figure.png`` into ``out_dir``.
+    """Compute the metrics, write ``metrics.json`` and ``figure.png`` into ``out_dir``, each
+    under a temporary name renamed into place when whole (:mod:`afc_hil.sessions.atomic`).
 
     Returns
     -------
     (metrics, metrics_path, figure_path)
     """
+    from afc_hil.sessions.atomic import atomic_path, atomic_write_text
+
     metrics = compute_metrics(data)
-    metrics_path = out_dir / "metrics.json"
-    metrics_path.write_text(metrics_json(metrics) + "\n")
-    figure_path = session_figure(data, out_dir / "figure.png")
+    metrics_path = atomic_write_text(out_dir / "metrics.json", metrics_json(metrics) + "\n")
+    figure_path = out_dir / "figure.png"
+    with atomic_path(figure_path) as temporary:
+        session_figure(data, temporary)
     return metrics, metrics_path, figure_path
