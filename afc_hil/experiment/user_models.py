@@ -212,8 +212,10 @@ def make_mapped_plant(plant, backend: str | None = None):
     and ``[plant.map]`` (its model description as read when the experiment was loaded).
 
     ``backend``: ``fmu2``/``fmu3`` (default: the FMU's own version); another raises SchemaError.
+    The FMU runs in a supervised child process (:mod:`afc_hil.experiment.supervised`): a crash
+    in its native code is a one-line :class:`~afc_hil.experiment.supervised.FmuCrashed`.
     """
-    from plant_emulators.plant import make_plant
+    from afc_hil.experiment.supervised import SupervisedFmuPlant
 
     checked = getattr(plant, "checked_fmu", None) or checked_fmu(plant)
     backend = backend or checked.backend
@@ -221,4 +223,4 @@ def make_mapped_plant(plant, backend: str | None = None):
         raise SchemaError(f"[plant] backend {backend!r} cannot run a user FMU ({plant.fmu.name}): "
                           f"it runs on {checked.backend}")
     _user_backend(checked.md, plant.fmu, backend)
-    return make_plant(plant.name, backend=backend, path=plant.fmu, names=checked.names, description=checked.md)
+    return SupervisedFmuPlant(plant.name, plant.fmu, checked.names, checked.md, int(backend[-1]))

@@ -13,6 +13,12 @@ calls go straight to the FMU's C functions with ctypes buffers allocated once. A
 error the instance is never asked to terminate (an FMU in the error state refuses, and that
 refusal would hide the first error): ``close()`` frees it, unloads the library and deletes
 the unpacked folder whatever happened.
+
+Crash supervision (a user's FMU is untrusted native code): ``on_call``, when given, is called
+with the FMI function's name (``"fmi2DoStep"``, ``"load"`` for the library's loading ...) just
+before each call into the FMU, so a supervisor in another process can name the call a crash
+happened in (:mod:`afc_hil.experiment.supervised`). Without it the calls are the bare ones (no
+cost per step for the bench's own FMUs).
 """
 
 from __future__ import annotations
@@ -20,7 +26,7 @@ from __future__ import annotations
 import ctypes
 import shutil
 import zipfile
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 import fmpy
@@ -75,6 +81,9 @@ class FmuPlant:
         Bench name -> FMU variable for a user's FMU (its inputs, outputs, renamed parameters).
     description : ModelDescription, optional
         ``path``'s model description if already read (a user's FMU).
+    on_call : callable, optional
+        ``on_call(function_name)`` before each call into the FMU's native code (crash
+        supervision); None (default): the calls are made bare.
 
     Raises
     ------
@@ -84,8 +93,10 @@ class FmuPlant:
     """
 
     def __init__(self, name: str, fmi_version: int | None = None, path: str | Path | None = None,
-                 names: NameMap | None = None, description: ModelDescription | None = None) -> None:
+                 names: NameMap | None = None, description: ModelDescription | None = None,
+                 on_call: Callable[[str], None] | None = None) -> None:
         self._instantiated = self._failed = False
+        self._on_call = on_call
         self._fmu = self._unzip_dir = None
         if names is None:
             self.fmi_version = fmi_version or 2
@@ -172,9 +183,11 @@ class FmuPlant:
                 self._instantiated = False
                 if not self._failed:
                     refused = self._terminate_status()
+                self._note(f"fmi{self.fmi_version}FreeInstance")
                 self._fmu.freeInstance()
         finally:
             if self._fmu is not None:
+                self._note("freeLibrary")
                 self._fmu.freeLibrary()
                 self._fmu = None
             if self._unzip_dir:
@@ -225,6 +238,7 @@ class FmuPlant:
 
     def _load(self):
         cls = FMU2Slave if self.fmi_version == 2 else FMU3Slave
+        self._note("load")
         try:
             return cls(guid=self._md.guid, unzipDirectory=self._unzip_dir,
                        modelIdentifier=self._md.coSimulation.modelIdentifier, instanceName=self.spec.name)
@@ -233,15 +247,15 @@ class FmuPlant:
 
     def _bind_functions(self) -> None:
         """Raw C functions for the per-step path, and buffers allocated once."""
-        dll = self._fmu.dll
         fmi2 = self.fmi_version == 2
-        self._set_real_fn = getattr(dll, "fmi2SetReal" if fmi2 else "fmi3SetFloat64")
-        self._get_real_fn = getattr(dll, "fmi2GetReal" if fmi2 else "fmi3GetFloat64")
-        self._set_int_fn = getattr(dll, "fmi2SetInteger" if fmi2 else "fmi3SetInt32")
-        self._do_step_fn = getattr(dll, "fmi2DoStep" if fmi2 else "fmi3DoStep")
-        self._reset_fn = getattr(dll, "fmi2Reset" if fmi2 else "fmi3Reset")
-        self._step_set_u, self._step_do, self._step_get = map(_bare, (self._set_real_fn, self._do_step_fn,
-                                                                      self._get_real_fn))
+        self._set_real_fn = self._raw("fmi2SetReal" if fmi2 else "fmi3SetFloat64")
+        self._get_real_fn = self._raw("fmi2GetReal" if fmi2 else "fmi3GetFloat64")
+        self._set_int_fn = self._raw("fmi2SetInteger" if fmi2 else "fmi3SetInt32")
+        self._do_step_fn = self._raw("fmi2DoStep" if fmi2 else "fmi3DoStep")
+        self._reset_fn = self._raw("fmi2Reset" if fmi2 else "fmi3Reset")
+        self._step_set_u, self._step_do, self._step_get = (
+            self._traced(_bare(getattr(self._fmu.dll, name)), name) for name in
+            (("fmi2SetReal", "fmi2DoStep", "fmi2GetReal") if fmi2 else ("fmi3SetFloat64", "fmi3DoStep", "fmi3GetFloat64")))
         inputs = [self.spec.variable(n).value_reference for n in self.spec.input_names]
         self._n_in = len(inputs)
         self._inputs_text = ", ".join(self.spec.input_names)
@@ -257,6 +271,7 @@ class FmuPlant:
             self._flag_ptrs = [ctypes.pointer(f) for f in self._flags] + [ctypes.pointer(self._last_time)]
 
     def _instantiate(self) -> None:
+        self._note(f"fmi{self.fmi_version}Instantiate")
         try:
             if self.fmi_version == 2:
                 self._callback = fmi2CallbackLoggerTYPE(lambda env, inst, status, cat, msg: self._log.add(cat, msg, True))
@@ -290,7 +305,24 @@ class FmuPlant:
         return None
 
     def _raw(self, function: str):
-        return getattr(self._fmu.dll, function)
+        return self._traced(getattr(self._fmu.dll, function), function)
+
+    def _traced(self, function, name: str):
+        """``function``, or with ``on_call(name)`` before each call when supervised."""
+        note = self._on_call
+        if note is None:
+            return function
+
+        def traced(*args):
+            note(name)
+            return function(*args)
+
+        return traced
+
+    def _note(self, name: str) -> None:
+        """Tell the supervisor (if any) which native call comes next."""
+        if self._on_call is not None:
+            self._on_call(name)
 
     # --- values --------------------------------------------------------------------------
     def _bind_instance(self) -> None:
@@ -375,15 +407,17 @@ def _extract(path: Path) -> str:
 
 @PLANT_BACKENDS.register("fmu2")
 def fmu2_plant(name: str, path: str | Path | None = None, names: NameMap | None = None,
-               description: ModelDescription | None = None) -> FmuPlant:
+               description: ModelDescription | None = None,
+               on_call: Callable[[str], None] | None = None) -> FmuPlant:
     """Plant ``name`` through its FMI 2.0 co-simulation FMU (default location, or ``path``;
     a user's FMU with ``names``)."""
-    return FmuPlant(name, 2, path, names, description)
+    return FmuPlant(name, 2, path, names, description, on_call)
 
 
 @PLANT_BACKENDS.register("fmu3")
 def fmu3_plant(name: str, path: str | Path | None = None, names: NameMap | None = None,
-               description: ModelDescription | None = None) -> FmuPlant:
+               description: ModelDescription | None = None,
+               on_call: Callable[[str], None] | None = None) -> FmuPlant:
     """Plant ``name`` through its FMI 3.0 co-simulation FMU (default location, or ``path``;
     a user's FMU with ``names``)."""
-    return FmuPlant(name, 3, path, names, description)
+    return FmuPlant(name, 3, path, names, description, on_call)
