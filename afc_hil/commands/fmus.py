@@ -1,7 +1,10 @@
 """``afc-hil fmus``: build the plant FMUs, or list an FMU's variables.
 
 ``afc-hil fmus build [--out DIR] [--plant NAME ...]`` builds every plant FMU (FMI 2.0 and
-3.0) and prints one line per FMU: ``built`` or ``up to date`` (skipped), and where it is.
+3.0) and prints one line per FMU: ``built`` or ``up to date`` (skipped), and where it is. Up
+to date means built from the current sources *and* still the file that build wrote (its
+SHA-256 is its stamp's): a replaced ``.fmu`` is rebuilt. A read-only folder whose FMUs are
+all up to date is fine; one that needs a build is one line, exit 2.
 
 ``afc-hil fmus inspect FMU`` prints the model's variables (name, causality, variability,
 type, unit, start) as a table, the names a ``[plant.map]`` needs (docs/user_models.md).
@@ -34,7 +37,7 @@ def add_fmus(sub: argparse._SubParsersAction) -> None:
 
 def run_build(args: argparse.Namespace) -> int:
     """Build the FMUs into ``args.out``; returns 0."""
-    from plant_emulators.fmu.build import FmuBuildError, build_fmu, plant_names
+    from plant_emulators.fmu.build import FmuBuildError, FmuCacheError, build_fmu, plant_names
     from plant_emulators.fmu.locate import default_fmu_dir
 
     out = args.out if args.out is not None else default_fmu_dir()
@@ -51,6 +54,8 @@ def run_build(args: argparse.Namespace) -> int:
             except FmuBuildError as exc:
                 failed.append(f"{name} (FMI {version}):\n{exc}")
                 continue
+            except FmuCacheError as exc:  # must be rebuilt, and the folder is read-only
+                raise UserError(str(exc)) from None
             except OSError as exc:  # the folder went away or refuses a file
                 raise UserError(f"--out {out}: cannot write {name}'s FMU there ({exc.strerror or exc})") from None
             state = "built     " if result.built else "up to date"
@@ -62,19 +67,17 @@ def run_build(args: argparse.Namespace) -> int:
 
 def _output_folder(out: Path) -> None:
     """Make ``out`` (and its parents) or refuse it in one line: an existing file, a path
-    under a file, a place that cannot be written."""
+    under a file, a place that cannot be created. An existing folder is not written to here:
+    a read-only one whose FMUs are up to date is fine (a build it needs is refused by
+    ``build_fmu``)."""
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: exists and is not a folder")
+    if out.is_dir():
+        return
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise UserError(f"--out {out}: cannot create the folder ({exc.strerror or exc})") from None
-    probe = out / ".afc-hil-write-probe"
-    try:
-        probe.touch()
-        probe.unlink()
-    except OSError as exc:
-        raise UserError(f"--out {out}: cannot write into it ({exc.strerror or exc})") from None
 
 
 def run_inspect(args: argparse.Namespace) -> int:

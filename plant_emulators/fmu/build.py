@@ -5,18 +5,27 @@ description from ``fmus/CartPole/variables.toml``, compiles the framework and th
 the system C compiler ``cc`` (headers from fmpy's ``c-code`` folder), and writes
 ``out_dir/fmi2/CartPole.fmu``: a zip with ``modelDescription.xml``, the shared library and
 ``sources/`` (everything needed to rebuild it elsewhere). A stamp file next to the archive
-holds a hash of every input; an FMU whose stamp matches is not rebuilt.
+holds a hash of every input and the SHA-256 of the archive built from them; an FMU is up to
+date (not rebuilt, and loaded) only if both match: a replaced ``.fmu`` under an intact stamp
+is rebuilt where the folder is writable, and refused in one line where it is not.
+
+The stamp is checked before anything is opened for writing, so an up-to-date read-only folder
+(a shared installation) serves runs. A build holds an ``flock`` on ``<out_dir>/.build.lock``
+(released by the kernel if the builder dies), stages its tree in its process's folder under
+the bench's temporary root (:mod:`.extract_root`; a killed build's folder is removed by the
+next bench process) and writes the archive as ``<Name>.fmu.<pid>.part`` renamed into place; a
+killed build's ``.part`` files are removed by the next build into that folder.
 """
 
 from __future__ import annotations
 
+import errno
 import fcntl
 import hashlib
 import os
 import shutil
 import subprocess
 import sys
-import tempfile
 import zipfile
 from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
@@ -28,6 +37,8 @@ import fmpy
 from .. import variables
 from ..variables import PlantSpec, read_table
 from . import codegen
+from .errors import FmuFileError
+from .extract_root import fresh_folder, process_start
 
 FMI_HEADERS_DIR = Path(fmpy.__file__).resolve().parent / "c-code"
 #: Compiler flags: no fused multiply-add (Python cannot do it), no -ffast-math.
@@ -44,6 +55,11 @@ _PLATFORM = {2: "linux64", 3: "x86_64-linux"}
 
 class FmuBuildError(RuntimeError):
     """An FMU could not be built (the compiler's messages are in the text)."""
+
+
+class FmuCacheError(FmuFileError):
+    """A bench FMU is not up to date (or was replaced) and its folder cannot be written to
+    rebuild it; the message names the file, what is wrong and what to do."""
 
 
 @dataclass(frozen=True)
@@ -118,62 +134,145 @@ def _stamp(fmu: Path) -> Path:
     return fmu.with_name(fmu.name + ".stamp")
 
 
-def is_up_to_date(name: str, out_dir: Path, fmi_version: int, source_dir: Path | None = None) -> bool:
-    """True if ``out_dir/fmi<v>/<name>.fmu`` exists and was built from the current sources."""
-    return _stamp_matches(fmu_file(out_dir, name, fmi_version), sources_digest(name, fmi_version, source_dir))
+def file_sha256(path: Path) -> str:
+    """SHA-256 of a file's bytes (hex), read in blocks."""
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
 
 
-def _stamp_matches(fmu: Path, digest: str) -> bool:
-    """True if ``fmu`` exists and its stamp holds ``digest``."""
+def stamp_text(digest: str, fmu_sha256: str) -> str:
+    """The stamp's two lines: ``sources_sha256 <digest>`` and ``fmu_sha256 <sha of the .fmu>``."""
+    return f"sources_sha256 {digest}\nfmu_sha256 {fmu_sha256}\n"
+
+
+def read_stamp(stamp: Path) -> dict[str, str]:
+    """The stamp's ``key value`` lines (an older one-line stamp gives no ``fmu_sha256``)."""
+    pairs = (line.split(None, 1) for line in stamp.read_text().splitlines() if line.strip())
+    return {p[0]: p[1].strip() for p in pairs if len(p) == 2}
+
+
+def stale_reason(fmu: Path, digest: str) -> str:
+    """Why ``fmu`` is not an up-to-date build of the sources hashed as ``digest`` ("" if it is):
+    missing, no stamp, built from other sources, or its bytes are not those its stamp recorded."""
     stamp = _stamp(fmu)
-    return fmu.is_file() and stamp.is_file() and stamp.read_text().strip() == digest
+    if not fmu.is_file():
+        return "not built yet"
+    if not stamp.is_file():
+        return f"no stamp {stamp.name} beside it"
+    try:
+        recorded = read_stamp(stamp)
+    except (OSError, UnicodeDecodeError) as exc:
+        return f"its stamp cannot be read ({exc})"
+    if recorded.get("sources_sha256") != digest:
+        return "built from other sources (its stamp differs)"
+    if "fmu_sha256" not in recorded:
+        return "its stamp records no sha256 of the file"
+    if file_sha256(fmu) != recorded["fmu_sha256"]:
+        return "the file is not the one built (its sha256 differs from its stamp's: it was replaced or changed)"
+    return ""
+
+
+def is_up_to_date(name: str, out_dir: Path, fmi_version: int, source_dir: Path | None = None) -> bool:
+    """True if ``out_dir/fmi<v>/<name>.fmu`` exists, was built from the current sources and is
+    the very file that build wrote (its sha256 is the stamp's)."""
+    return not stale_reason(fmu_file(out_dir, name, fmi_version), sources_digest(name, fmi_version, source_dir))
 
 
 @contextmanager
 def _locked(out_dir: Path) -> Iterator[None]:
-    """Serialize builds into one folder (several test sessions may build at once)."""
+    """Serialize builds into one folder (several test sessions may build at once): an ``flock``
+    on ``.build.lock``, which the kernel releases if the builder dies."""
     out_dir.mkdir(parents=True, exist_ok=True)
-    with open(out_dir / ".build.lock", "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(lock, fcntl.LOCK_UN)
+    fd = os.open(out_dir / ".build.lock", os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX)
+        yield
+    finally:
+        os.close(fd)  # releases the lock
+
+
+def _remove_stale_parts(folder: Path) -> None:
+    """Remove ``<Name>.fmu.<pid>.part`` archives whose builder is gone (a killed build)."""
+    if not folder.is_dir():
+        return
+    for part in folder.glob("*.fmu.*.part"):
+        pid = part.suffixes[-2].lstrip(".")
+        if pid.isdigit() and int(pid) != os.getpid() and process_start(int(pid)) is None:
+            part.unlink(missing_ok=True)
 
 
 def build_fmu(name: str, out_dir: Path, fmi_version: int = 2, force: bool = False,
               source_dir: Path | None = None) -> BuildResult:
-    """Build ``out_dir/fmi<fmi_version>/<name>.fmu`` unless it is up to date.
+    """Build ``out_dir/fmi<fmi_version>/<name>.fmu`` unless it is up to date (:func:`stale_reason`).
 
     ``source_dir`` holds ``framework/`` and ``<name>/`` (default: :func:`sources_root`, the
     repository's ``fmus/``);
-    ``force`` rebuilds even an up-to-date FMU.
+    ``force`` rebuilds even an up-to-date FMU. An up-to-date FMU is found without writing
+    anything (a read-only folder serves).
 
     Raises
     ------
     FmuBuildError
         If the compiler fails; the message holds its output.
+    FmuCacheError
+        If the FMU must be (re)built and ``out_dir`` cannot be written.
     KeyError
         If there is no ``fmus/<name>/variables.toml``.
     """
     out_dir = Path(out_dir)
     fmu = fmu_file(out_dir, name, fmi_version)
-    with _locked(out_dir):
-        digest = sources_digest(name, fmi_version, source_dir)  # once: the check and the stamp
-        if not force and _stamp_matches(fmu, digest):
-            return BuildResult(name, fmi_version, fmu, built=False)
-        spec = read_table(_model_dir(name, source_dir) / "variables.toml")
-        if spec.name != name:
-            raise FmuBuildError(f"{spec.source}: [model] name {spec.name!r} differs from its folder {name!r}")
-        fmu.parent.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryDirectory(prefix=f"afc-hil-{name}-") as tmp:
-            staged = _stage(spec, Path(tmp), fmi_version, digest, source_dir)
-            _compile(staged, spec.name, fmi_version)
-            partial = fmu.with_name(fmu.name + f".{os.getpid()}.part")
-            _zip(staged, partial)
-            os.replace(partial, fmu)
-        _stamp(fmu).write_text(digest + "\n")
+    digest = sources_digest(name, fmi_version, source_dir)  # once: the checks and the stamp
+    reason = "a rebuild was asked for" if force else stale_reason(fmu, digest)
+    if not reason:
+        return BuildResult(name, fmi_version, fmu, built=False)
+    try:
+        with _locked(out_dir):
+            reason = "a rebuild was asked for" if force else stale_reason(fmu, digest)  # built meanwhile?
+            if not reason:
+                return BuildResult(name, fmi_version, fmu, built=False)
+            _build_locked(name, fmu, fmi_version, digest, source_dir)
+    except (PermissionError, IsADirectoryError, NotADirectoryError) as exc:
+        raise _cannot_write(fmu, out_dir, reason, exc) from None
+    except OSError as exc:
+        if exc.errno not in (errno.EROFS, errno.EACCES, errno.EPERM):
+            raise
+        raise _cannot_write(fmu, out_dir, reason, exc) from None
     return BuildResult(name, fmi_version, fmu, built=True)
+
+
+def _cannot_write(fmu: Path, out_dir: Path, reason: str, exc: OSError) -> FmuCacheError:
+    return FmuCacheError(f"{fmu}: {reason}, and {out_dir} cannot be written to rebuild it "
+                         f"({exc.strerror or exc}); rebuild it with `afc-hil fmus build --out {out_dir}` "
+                         f"by someone who may write there, or point AFC_HIL_FMU_DIR at a writable folder")
+
+
+def _build_locked(name: str, fmu: Path, fmi_version: int, digest: str, source_dir: Path | None) -> None:
+    """Compile and zip ``name`` into ``fmu`` and write its stamp (the caller holds the lock)."""
+    spec = read_table(_model_dir(name, source_dir) / "variables.toml")
+    if spec.name != name:
+        raise FmuBuildError(f"{spec.source}: [model] name {spec.name!r} differs from its folder {name!r}")
+    fmu.parent.mkdir(parents=True, exist_ok=True)
+    _remove_stale_parts(fmu.parent)
+    tmp = Path(fresh_folder("build", prefix=f"{name}-"))
+    try:
+        staged = _stage(spec, tmp, fmi_version, digest, source_dir)
+        _compile(staged, spec.name, fmi_version)
+        partial = fmu.with_name(fmu.name + f".{os.getpid()}.part")
+        try:
+            _zip(staged, partial)
+            sha = file_sha256(partial)
+            os.replace(partial, fmu)
+        finally:
+            partial.unlink(missing_ok=True)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    stamp = _stamp(fmu)
+    stamp_partial = stamp.with_name(stamp.name + f".{os.getpid()}.part")
+    stamp_partial.write_text(stamp_text(digest, sha))
+    os.replace(stamp_partial, stamp)
 
 
 def build_all(out_dir: Path, names: Sequence[str] | None = None, fmi_versions: Sequence[int] = FMI_VERSIONS,

@@ -1,7 +1,10 @@
 """Where the built FMUs live, and finding (or building) one.
 
 The default folder is ``$AFC_HIL_FMU_DIR`` if set, else ``~/.cache/afc-hil/fmus``; inside
-it, ``fmi2/<Name>.fmu`` and ``fmi3/<Name>.fmu`` (design.md, "FMU names").
+it, ``fmi2/<Name>.fmu`` and ``fmi3/<Name>.fmu`` (design.md, "FMU names"), each with its stamp
+``<Name>.fmu.stamp`` (the sources' hash and the archive's SHA-256, :mod:`.build`). No FMU is
+returned whose bytes differ from its stamp's SHA-256: the bench loads only the native code it
+built.
 """
 
 from __future__ import annotations
@@ -9,7 +12,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from .build import build_fmu, fmu_file, plant_names
+from .build import build_fmu, file_sha256, fmu_file, plant_names, read_stamp
 from .errors import FmuFileError
 
 #: Environment variable that overrides the default FMU folder.
@@ -40,7 +43,9 @@ def fmu_path(name: str, fmi_version: int = 2, build_missing: bool = True, fmu_di
     Raises
     ------
     FmuFileError
-        If the file does not exist (and was not built).
+        If the file does not exist (and was not built), or is not the file its stamp recorded
+        (:class:`~plant_emulators.fmu.build.FmuCacheError` if it must be rebuilt and the
+        folder is read-only).
     """
     folder = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
     if build_missing and name in plant_names():
@@ -48,4 +53,15 @@ def fmu_path(name: str, fmi_version: int = 2, build_missing: bool = True, fmu_di
     path = fmu_file(folder, name, fmi_version)
     if not path.is_file():
         raise FmuFileError(f"{path}: no such FMU (build it with `afc-hil fmus build --out {folder}`)")
+    check_stamped_sha256(path)
     return path
+
+
+def check_stamped_sha256(path: Path) -> None:
+    """Refuse (FmuFileError) a ``.fmu`` whose stamp records a SHA-256 its bytes do not have
+    (a file without a stamp, e.g. a copied one, is not checked)."""
+    stamp = path.with_name(path.name + ".stamp")
+    recorded = read_stamp(stamp).get("fmu_sha256") if stamp.is_file() else None
+    if recorded and file_sha256(path) != recorded:
+        raise FmuFileError(f"{path}: the file is not the one built (its sha256 differs from its stamp's: "
+                           f"it was replaced or changed); rebuild it with `afc-hil fmus build --out {path.parents[1]}`")
