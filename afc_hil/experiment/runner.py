@@ -9,6 +9,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import tomllib
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
@@ -25,6 +26,8 @@ from plant_emulators.plant import Plant, make_plant
 from afc_hil.experiment.conditions import Condition
 from afc_hil.experiment.loading import Experiment, ExperimentError, make_controller
 from afc_hil.experiment.schema import SchemaError
+from afc_hil.loop.deadline import DEFAULT_TICK_DEADLINE_S, TickDeadline, TickWatchdog
+from afc_hil.loop.errors import RunError
 from afc_hil.loop.master import ActuatorPath, Loop, SensorPath, run_loop
 from afc_hil.loop.references import build_reference
 from afc_hil.loop.scenario import Scenario, ScenarioEvent
@@ -35,7 +38,8 @@ from afc_hil.sessions.data import Observer, Recorder, SessionData
 def run_experiment(exp: Experiment, conditions: str = "implementation", disturbance: str = "nominal",
                    observers: Sequence[Observer] = (), duration: float | None = None, seed: int | None = None,
                    backend: str | None = None, progress: Callable[[float], None] | None = None,
-                   plant: tuple[Plant, Path | None] | None = None) -> SessionData:
+                   plant: tuple[Plant, Path | None] | None = None,
+                   tick_deadline_s: float | None = None) -> SessionData:
     """Run ``exp`` and return what a :class:`Recorder` saw (the observers see the same ticks).
 
     Parameters
@@ -55,6 +59,11 @@ def run_experiment(exp: Experiment, conditions: str = "implementation", disturba
     plant : (Plant, Path or None), optional
         A plant to run on instead of a new one, with its ``.fmu``, as :func:`make_run_plant`
         gives them (a sweep worker's cached instance): the loop resets it, the caller closes it.
+    tick_deadline_s : float, optional
+        Wall-time seconds a tick may take (default: the file's ``[run] tick_deadline_s``, else
+        :data:`~afc_hil.loop.deadline.DEFAULT_TICK_DEADLINE_S`; ``inf``: none). A tick running
+        longer stops the run with a :class:`~afc_hil.loop.deadline.DeadlineExceeded` (as a
+        RunError naming the tick, the time, the side and the controller).
 
     Raises
     ------
@@ -67,10 +76,74 @@ def run_experiment(exp: Experiment, conditions: str = "implementation", disturba
         A bug (in the bench or in a user's controller) propagates as itself, with the tick, the
         time and the side in a note (``afc_hil.loop.errors``).
     """
+    deadline = tick_deadline(exp, tick_deadline_s)
     with prepared_run(exp, conditions, disturbance, duration, seed, backend, plant) as (loop, meta):
         recorder = Recorder()
-        run_loop(loop, (recorder, *observers), meta, progress)
+        culprit = f"controller {exp.controller_id!r} on plant {exp.plant!r}"
+        with TickWatchdog(loop.plant, loop.period_s, loop.n_ticks, deadline, culprit) as watchdog:
+            try:
+                run_loop(loop, armed_after_start((recorder, *observers), watchdog.arm), meta, progress)
+            except SystemExit as exc:  # a user's module ended the process: say why, never exit silently
+                raise RunError(exit_message(exc, exp, loop)) from None
         return recorder.data()
+
+
+def tick_deadline(exp: Experiment, override: float | None = None) -> TickDeadline:
+    """``override``, else the file's ``[run] tick_deadline_s``, else the default (1 s).
+
+    Raises
+    ------
+    ExperimentError
+        For a value that is not a number of seconds > 0 (``inf``: no deadline).
+    """
+    value, where = override, "tick_deadline_s"
+    if value is None:
+        table = getattr(exp, "run", None)
+        if table is None:
+            table = tomllib.loads(exp.text).get("run", {}) if "run" in exp.text else {}
+        value, where = table.get("tick_deadline_s", DEFAULT_TICK_DEADLINE_S), f"{exp.path}: [run] tick_deadline_s"
+    try:
+        return TickDeadline(value)
+    except ValueError as exc:
+        raise ExperimentError(f"{where}: {exc}") from None
+
+
+def armed_after_start(observers: Sequence[Observer], arm: Callable[[], None]) -> tuple[Observer, ...]:
+    """``observers`` with the last one's ``start`` followed by ``arm()`` (the ticks begin
+    then); its ``record_rows``/``record`` are its own bound methods (nothing added per tick)."""
+    *head, last = observers
+    return (*head, _ArmAfterStart(last, arm))
+
+
+class _ArmAfterStart:
+    """An observer as itself, plus a call once it has started (see :func:`armed_after_start`)."""
+
+    def __init__(self, observer: Observer, arm: Callable[[], None]) -> None:
+        self._observer, self._arm = observer, arm
+        for name in ("record_rows", "record"):
+            if hasattr(observer, name):
+                setattr(self, name, getattr(observer, name))
+
+    def start(self, metadata, fields) -> None:
+        self._observer.start(metadata, fields)
+        self._arm()
+
+    def finish(self) -> None:
+        self._observer.finish()
+
+
+def exit_message(exc: SystemExit, exp: Experiment, loop: Loop) -> str:
+    """One line for a ``sys.exit`` raised in a run: who called it (the module, the function and
+    line of the innermost frame), the tick and the time."""
+    tb = exc.__traceback__
+    while tb is not None and tb.tb_next is not None:
+        tb = tb.tb_next
+    code = tb.tb_frame.f_code if tb is not None else None
+    where = (f"{tb.tb_frame.f_globals.get('__name__', '?')}.{code.co_name}() ({Path(code.co_filename).name}, "
+             f"line {tb.tb_lineno})" if code is not None else "an unknown place")
+    k = int(round(loop.plant.time / loop.period_s))
+    return (f"run stopped at tick {k} (t = {k * loop.period_s:.6g} s): sys.exit({exc.code!r}) called in {where} "
+            f"(controller {exp.controller_id!r}); a controller must return a command or raise, not end the process")
 
 
 @contextmanager
@@ -100,6 +173,9 @@ def prepared_run(exp: Experiment, conditions: str = "implementation", disturbanc
         controller = make_controller(exp, conditions)
     except (SchemaError, ConfigError) as exc:
         raise ExperimentError(f"{exp.path}: {exc}") from None
+    except SystemExit as exc:
+        raise ExperimentError(f"{exp.path}: [controller] {exp.controller_id!r} called sys.exit({exc.code!r}) "
+                              "while it was made") from None
     owned = plant is None
     plant, fmu = make_run_plant(exp, backend) if owned else plant
     try:

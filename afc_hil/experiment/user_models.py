@@ -70,6 +70,9 @@ def _import_module(name: str, search_dir: Path | None):
             return importlib.import_module(name)
         except ImportError as exc:
             raise SchemaError(f"[controller] cannot import {name!r}: {exc}") from None
+        except SystemExit as exc:
+            raise SchemaError(f"[controller] importing {name!r} called sys.exit({exc.code!r}): "
+                              "a controller's module must not end the process") from None
     base = Path(search_dir, *name.split("."))
     file = base.with_suffix(".py") if base.with_suffix(".py").is_file() else base / "__init__.py"
     if not file.is_file():
@@ -81,6 +84,10 @@ def _import_module(name: str, search_dir: Path | None):
     sys.modules[name] = module  # dataclasses resolve their module's globals through sys.modules
     try:
         spec.loader.exec_module(module)
+    except SystemExit as exc:  # never a silent exit of the bench
+        del sys.modules[name]
+        raise SchemaError(f"[controller] importing {str(file)!r} called sys.exit({exc.code!r}): "
+                          "a controller's module must not end the process") from None
     except Exception as exc:
         del sys.modules[name]
         raise SchemaError(f"[controller] importing {str(file)!r} failed: {type(exc).__name__}: {exc}") from None

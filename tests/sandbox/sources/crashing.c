@@ -44,7 +44,7 @@ void toy_outputs(Toy *toy) {
 }
 
 int toy_step(Toy *toy, double h) {
-    if (CRASH != CRASH_INSTANTIATE && toy->time + h > 0.05 + 1e-9) crash();
+    if (CRASH && CRASH != CRASH_INSTANTIATE && toy->time + h > 0.05 + 1e-9) crash();
     toy->real[vr_x1] -= h * toy->real[vr_x1];
     toy_outputs(toy);
     return 0;

@@ -1,0 +1,1 @@
+"""Controllers that misbehave on purpose (test_misbehaving_controllers.py)."""

@@ -1,0 +1,104 @@
+"""A user's FMU that crashes (signal 11 in doStep or instantiate, abort(), exit(0), a truncated
+library) ends the run with one line naming the FMU and the FMI call, exit 2, and the session
+written so far reads back (afc_hil.experiment.supervised)."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from afc_hil.sessions.mcap_log import read_session
+
+BENCH = Path(__file__).resolve().parent.parent / "bench"
+#: mode -> (the call named, how the process ended, the ticks recorded before the crash or None)
+CASES = {
+    "segv": ("DoStep", r"killed by signal 11 \(SIGSEGV\)", 6),
+    "abort": ("DoStep", r"killed by signal 6 \(SIGABRT\)", 6),
+    "exit": ("DoStep", "exited with status 0 inside the FMU", 6),
+    "instantiate": ("Instantiate", r"killed by signal 11 \(SIGSEGV\)", None),
+    "truncated": ("load", r"killed by signal 7 \(SIGBUS\)|cannot load the FMU's binary", None),
+}
+
+
+def experiment(tmp_path: Path, fmu: Path) -> Path:
+    """A 0.2 s run of ``fmu`` (the crash comes in the doStep ending after 0.05 s, tick 5)."""
+    path = tmp_path / "crash.toml"
+    path.write_text(f'''
+name = "crash"
+paper_figure = "none"
+duration_s = 0.2
+seed = 1
+
+[plant]
+name = "Toy"
+fmu = "{fmu}"
+
+[plant.map]
+period_s = 0.01
+input = {{ u = "u1" }}
+outputs = {{ y = "y1", v = "y2" }}
+
+[controller]
+class = "user_controller_example:UserPd"
+python_path = "{BENCH}"
+
+[controller.params]
+kp = 1.0
+kd = 0.0
+sensor = "y"
+
+[reference]
+kind = "constant"
+value = 0.0
+''')
+    return path
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "afc_hil.cli", *args], capture_output=True, text=True, timeout=120)
+
+
+@pytest.mark.parametrize("version", (2, 3))
+@pytest.mark.parametrize("mode", sorted(CASES))
+def test_a_crashing_fmu_is_one_line_naming_it_and_the_call_and_the_session_reads_back(tmp_path, crashing_fmu,
+                                                                                      mode, version):
+    call, ending, ticks = CASES[mode]
+    fmu = crashing_fmu(mode, version)
+    out = tmp_path / "out"
+    done = run_cli("run", str(experiment(tmp_path, fmu)), "--conditions", "ideal", "--out", str(out))
+    assert done.returncode == 2, done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in done.stderr, done.stderr
+    line = lines[0]
+    assert fmu.name in line and re.search(ending, line), line
+    if "cannot load" not in line:  # the loader may refuse a truncated library before it maps it
+        assert f"crashed in {'' if call == 'load' else f'fmi{version}'}{call}" in line, line
+    if ticks is None:  # nothing ran: no session, no half-written file
+        assert not out.exists() or not any(out.iterdir())
+        return
+    assert "run stopped at tick 5 (t = 0.05 s) on the rig side" in line
+    data = read_session(out / "session.mcap")
+    t = data.channels["/plant/state"]["t"]
+    assert len(t) == ticks and t[-1] == pytest.approx(0.05)
+    assert data.channels["/plant/state"]["y"][1] == pytest.approx(0.99)  # x1 -= h x1 from 1
+    assert not (out / "metrics.json").exists()
+
+
+def test_a_crash_leaves_no_fmu_host_and_no_unpacked_folder(tmp_path, crashing_fmu, monkeypatch):
+    import tempfile
+
+    from afc_hil.experiment.loading import load_experiment
+    from afc_hil.experiment.runner import run_experiment
+    from afc_hil.loop.master import RunError
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    exp = load_experiment(experiment(tmp_path, crashing_fmu("segv", 2)))
+    before = set(tmp_path.iterdir())
+    with pytest.raises(RunError, match=r"crashed in fmi2DoStep"):
+        run_experiment(exp, "ideal")
+    assert set(tmp_path.iterdir()) == before  # the host's temporary folder is gone
+
