@@ -24,6 +24,7 @@ LEAVES = ("afc_hil.registry", "afc_hil.fuzzy", "afc_hil.can", "afc_hil.realtime"
 LAYERS = {
     "plant_emulators": 1,
     "afc_hil.controllers": 1,
+    "afc_hil.faults": 1.5,
     "afc_hil.sessions": 2,
     "afc_hil.loop": 3,
     "afc_hil.experiment": 4,

@@ -36,7 +36,7 @@ from afc_hil.loop.references import ReferenceError, build_reference
 
 BACKENDS = ("python", "fmu2", "fmu3")
 _TOP = ("name", "description", "paper_figure", "duration_s", "seed", "plant", "controller", "reference",
-        "conditions", "disturbances", "logging", "panels")
+        "conditions", "disturbances", "logging", "panels", "faults")
 
 
 class ExperimentError(ValueError):
@@ -119,6 +119,8 @@ class Experiment:
     plant_conditions: PlantConditions
     logging: Mapping[str, Any]
     panels: tuple[Panel, ...]
+    #: The run's faults (afc_hil.faults.FaultSpec): [[faults]], spliced into the chains above.
+    faults: tuple = ()
 
     @property
     def plant(self) -> str:
@@ -231,7 +233,9 @@ def _parse(path: Path, text: str, data: Mapping[str, Any]) -> Experiment:
         logging=MappingProxyType(_logging(get_table(data, "logging", "[top level]"))),
         panels=_panels(data, pc),
     )
-    return exp
+    from afc_hil.faults.experiment import with_file_faults  # docs/faults.md
+
+    return with_file_faults(exp, data)
 
 
 def _plant(data: Mapping[str, Any], path: Path) -> PlantConfig:

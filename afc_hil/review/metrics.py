@@ -369,6 +369,9 @@ def compute_metrics(data: SessionData) -> dict[str, float]:
     metrics["all_finite"] = all_finite(data)
     if extra:
         metrics.update(extra.extras(data, window.t_start))
+    from afc_hil.review.fault_metrics import fault_metrics  # {} for a run with no faults
+
+    metrics.update(fault_metrics(data))
     return metrics
 
 

@@ -1,0 +1,276 @@
+"""``--fault KIND:TARGET:key=value,...`` for ``afc-hil run`` / ``hil`` / ``rig``, and
+``afc-hil faults CAMPAIGN.toml --out DIR``: a fault campaign on the sweeps engine (docs/faults.md).
+
+A campaign file::
+
+    name = "p97_rip_sensor"
+    experiments = ["../experiments/p97_rip_lqr.toml"]    # relative to the campaign file
+    conditions = "implementation"
+    duration_s = 6.0
+    seeds = 2
+    success = "keeps_balance"
+    [rules]
+    keeps_balance = "balanced == true"
+    [[faults]]                   # one sweep each: its strength parameter is the sweep's axis
+    kind = "sensor_offset"
+    target = "pend_angle"
+    start_s = 2.0
+    strengths = [0.0, 0.05, 0.1]
+
+is translated into one sweep per fault (``DIR/<i>-<kind>-<target>/``: the experiment files with
+the fault appended, a sweep file whose axis is the stage's strength field), run by the sweeps
+engine (so ``--resume``, ``--workers`` and the table work as for ``afc-hil sweep``), then joined
+into ``DIR/points.parquet``/``points.csv`` with ``fault``/``strength`` columns and drawn as
+``DIR/survival_map.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import tomllib
+from pathlib import Path
+
+from afc_hil.cli import COMMANDS, UserError, check_output_folder
+
+_CAMPAIGN_KEYS = ("name", "description", "experiments", "conditions", "disturbance", "duration_s", "seeds",
+                  "success", "rules", "faults")
+
+
+def add_fault_option(p: argparse.ArgumentParser) -> None:
+    """``--fault KIND:TARGET:key=value,...`` (repeatable)."""
+    p.add_argument("--fault", action="append", default=[], metavar="KIND:TARGET:key=value,...",
+                   help="inject a fault (repeatable), e.g. sensor_stuck:pend_angle:start_s=2,duration_s=0.5 "
+                        "(docs/faults.md)")
+
+
+def cli_faults(exp, options: list[str], where: str = "--fault"):
+    """``exp`` with the ``--fault`` options' faults; a bad one is a one-line UserError."""
+    from afc_hil.faults import FaultError
+    from afc_hil.faults.experiment import with_cli_faults
+
+    try:
+        return with_cli_faults(exp, options)
+    except FaultError as exc:
+        raise UserError(str(exc)) from None
+
+
+def cosim_faults(exp, options: list[str]):
+    """:func:`cli_faults`, refusing bus and process faults (they need the rig: ``afc-hil hil``)."""
+    exp = cli_faults(exp, options)
+    rig_only = [f.label() for f in exp.faults if f.family in ("bus", "process")]
+    if rig_only:
+        raise UserError(f"fault(s) {', '.join(rig_only)} act on the bus or a node: run them with 'afc-hil hil'")
+    return exp
+
+
+@COMMANDS.register("faults")
+def add_faults(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("faults", help="run a fault campaign: faults x strengths x controllers x seeds")
+    p.add_argument("campaign", type=Path, help="campaign file (TOML, docs/faults.md)")
+    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("--workers", type=int, default=None, help="worker processes (default: one per core)")
+    p.add_argument("--resume", action="store_true", help="keep the finished points in --out and run only the others")
+    p.set_defaults(func=faults_command)
+
+
+def faults_command(args: argparse.Namespace) -> int:
+    from afc_hil.sweeps.engine import run_sweep
+    from afc_hil.sweeps.executors import ExecutorOptions
+    from afc_hil.sweeps.spec import SweepError, load_sweep
+
+    check_output_folder(args.out)
+    campaign = _load(args.campaign)
+    rows = []
+    for i, fault in enumerate(campaign["faults"]):
+        folder = args.out / f"{i + 1}-{fault['kind']}-{fault['target']}"
+        sweep_file = _translate(campaign, fault, args.campaign.parent, folder)
+        try:
+            sweep = load_sweep(sweep_file)
+        except SweepError as exc:
+            raise UserError(f"{args.campaign}: [[faults]] #{i + 1}: {exc}") from exc
+        outcome = run_sweep(sweep, folder, "processes", ExecutorOptions(args.workers, None), "none", args.resume)
+        label = f"{fault['kind']}:{fault['target']}"
+        strength = _strength_name(fault)
+        for row in outcome.table.to_pylist():
+            rows.append({"fault": label, "strength": row.get(strength, 0.0), **row})
+        print(f"{label}: {outcome.points} points ({outcome.ran} run now, {outcome.failed} failed)")
+    parquet, csv = _write(rows, args.out, campaign["success"])
+    figure = survival_map(rows, f"rule_{campaign['success']}", args.out / "survival_map.png", campaign["name"])
+    for path in (parquet, csv, figure):
+        print(f"wrote {path}")
+    return 0
+
+
+def _load(path: Path) -> dict:
+    from afc_hil.faults import FAULTS, FaultError, make_fault
+
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise UserError(f"{path}: cannot read it ({exc})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise UserError(f"{path}: not valid TOML: {exc}") from None
+    for key in data:
+        if key not in _CAMPAIGN_KEYS:
+            raise UserError(f"{path}: unknown key {key!r} (known: {', '.join(_CAMPAIGN_KEYS)})")
+    for key in ("name", "experiments", "faults", "rules", "success"):
+        if key not in data:
+            raise UserError(f"{path}: missing key {key!r}")
+    if data["success"] not in data["rules"]:
+        raise UserError(f"{path}: success rule {data['success']!r} is not in [rules]")
+    for i, fault in enumerate(data["faults"]):
+        where = f"{path}: [[faults]] #{i + 1}"
+        try:
+            fixed = {k: v for k, v in fault.items() if k not in ("kind", "target", "start_s", "duration_s", "strengths")}
+            make_fault(fault.get("kind"), fault.get("target"), fault.get("start_s", 0.0),
+                       fault.get("duration_s", math.inf), fixed, where)
+            kind = FAULTS.get(fault["kind"])
+        except FaultError as exc:
+            raise UserError(str(exc)) from None
+        if kind.family not in ("sensor", "actuator"):
+            raise UserError(f"{where}: {fault['kind']!r} is a {kind.family} fault; campaigns run sensor and actuator "
+                            "faults (bus faults: 'afc-hil hil --fault', docs/faults.md)")
+        strengths = fault.get("strengths", [])
+        if kind.strength is None and strengths:
+            raise UserError(f"{where}: {fault['kind']!r} has no strength parameter; leave 'strengths' out")
+        if not isinstance(strengths, list) or not all(isinstance(s, (int, float)) and not isinstance(s, bool)
+                                                      for s in strengths):
+            raise UserError(f"{where}: 'strengths' must be a list of numbers, got {strengths!r}")
+    return data
+
+
+def _strength_name(fault: dict) -> str:
+    from afc_hil.faults import FAULTS
+
+    return FAULTS.get(fault["kind"]).strength or "strength"
+
+
+def _toml(value) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float) and math.isinf(value):
+        return "inf" if value > 0 else "-inf"
+    if isinstance(value, (int, float)):
+        return repr(value)
+    if isinstance(value, list):
+        return "[" + ", ".join(_toml(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{ " + ", ".join(f"{k} = {_toml(v)}" for k, v in value.items()) + " }"
+    return json.dumps(str(value))
+
+
+def _translate(campaign: dict, fault: dict, base: Path, folder: Path) -> Path:
+    """Write the fault's experiment copies and sweep file under ``folder``; return the sweep file."""
+    from afc_hil.experiment.loading import ExperimentError, load_experiment
+
+    (folder / "experiments").mkdir(parents=True, exist_ok=True)
+    table = {k: v for k, v in fault.items() if k != "strengths"}
+    strengths = fault.get("strengths") or [0.0]
+    strength = _strength_name(fault)
+    files = []
+    for name in campaign["experiments"]:
+        source = (base / name).resolve()
+        try:
+            exp = load_experiment(source)
+        except ExperimentError as exc:
+            raise UserError(str(exc)) from None
+        text = exp.text + "\n\n[[faults]]  # added by afc-hil faults\n" + "".join(
+            f"{k} = {_toml(v)}\n" for k, v in table.items())
+        target = folder / "experiments" / source.name
+        target.write_text(text, encoding="utf-8")
+        files.append(target)
+    conditions = campaign.get("conditions", "implementation")
+    lines = [f"name = {_toml(campaign['name'] + '-' + fault['kind'])}",
+             f"experiments = {_toml([str(f) for f in files])}",
+             f"conditions = {_toml(conditions)}",
+             f"disturbance = {_toml(campaign.get('disturbance', 'nominal'))}",
+             f"seeds = {_toml(campaign.get('seeds', 1))}",
+             f"success = {_toml(campaign['success'])}"]
+    if "duration_s" in campaign:
+        lines.append(f"duration_s = {_toml(campaign['duration_s'])}")
+    if FAULTS_STRENGTH(fault):
+        lines += ["", "[[axes]]", f"path = {_toml(_axis_path(fault, files[0], conditions, strength))}",
+                  f"name = {_toml(strength)}", f"values = {_toml([float(s) for s in strengths])}"]
+    lines += ["", "[rules]", *(f"{k} = {_toml(v)}" for k, v in campaign["rules"].items())]
+    path = folder / "sweep.toml"
+    path.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    return path
+
+
+def FAULTS_STRENGTH(fault: dict) -> bool:  # noqa: N802 (reads as a predicate on the table)
+    from afc_hil.faults import FAULTS
+
+    return FAULTS.get(fault["kind"]).strength is not None
+
+
+def _axis_path(fault: dict, experiment: Path, conditions: str, strength: str) -> str:
+    """The sweep path of the fault stage's strength field (the stage's place in its chain)."""
+    from afc_hil.experiment.loading import load_experiment
+    from afc_hil.faults import FAULTS
+
+    cond = load_experiment(experiment).condition(conditions)
+    if FAULTS.get(fault["kind"]).family == "sensor":
+        return f"conditions.{conditions}.sensors.{fault['target']}.0.{strength}"
+    chain = cond.actuator if fault["target"] == "actuator" else cond.actuators[fault["target"]]
+    where = "actuator" if fault["target"] == "actuator" else f"actuators.{fault['target']}"
+    return f"conditions.{conditions}.{where}.{len(chain) - 1}.{strength}"
+
+
+def _write(rows: list[dict], out: Path, success: str) -> tuple[Path, Path]:
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+    import pyarrow.parquet as pq
+
+    columns = sorted({k for r in rows for k in r}, key=lambda k: (k not in ("fault", "strength"), k))
+    table = pa.table({c: [_cell(r.get(c)) for r in rows] for c in columns})
+    parquet, csv = out / "points.parquet", out / "points.csv"
+    pq.write_table(table, parquet)
+    pacsv.write_csv(table, csv)
+    return parquet, csv
+
+
+def _cell(value):
+    return None if value is None else (value if isinstance(value, (bool, int, float)) else str(value))
+
+
+def survival_map(rows: list[dict], rule: str, path: Path, title: str) -> Path:
+    """Per controller, the fraction of seeds whose success rule holds, per fault (rows) and
+    strength (columns, in increasing order): the report's figure style."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from afc_hil.sessions.atomic import atomic_path
+
+    controllers = sorted({r["controller"] for r in rows})
+    faults = list(dict.fromkeys(r["fault"] for r in rows))
+    levels = {f: sorted({r["strength"] for r in rows if r["fault"] == f}) for f in faults}
+    width = max(len(v) for v in levels.values())
+    fig, axes = plt.subplots(1, len(controllers), figsize=(3.2 * len(controllers) + 1, 0.5 * len(faults) + 1.6),
+                             squeeze=False, constrained_layout=True)
+    for ax, controller in zip(axes[0], controllers):
+        grid = [[math.nan] * width for _ in faults]
+        for i, f in enumerate(faults):
+            for j, s in enumerate(levels[f]):
+                got = [r[rule] for r in rows if r["controller"] == controller and r["fault"] == f and r["strength"] == s
+                       and r.get(rule) is not None]
+                grid[i][j] = sum(map(bool, got)) / len(got) if got else math.nan
+        image = ax.imshow(grid, vmin=0.0, vmax=1.0, cmap="RdYlGn", aspect="auto")
+        for i, f in enumerate(faults):
+            for j, s in enumerate(levels[f]):
+                ax.text(j, i, f"{s:g}", ha="center", va="center", fontsize=7)
+        ax.set_title(controller, fontsize=9)
+        ax.set_yticks(range(len(faults)), faults if ax is axes[0][0] else [""] * len(faults))
+        ax.set_xticks(range(width), [str(j + 1) for j in range(width)])
+        ax.set_xlabel("strength level (value in the cell)")
+    fig.colorbar(image, ax=axes[0].tolist(), label=f"fraction of seeds: {rule}")
+    fig.suptitle(f"{title}: survival map")
+    try:
+        with atomic_path(path) as temporary:
+            fig.savefig(temporary, dpi=110, format="png")
+    finally:
+        plt.close(fig)
+    return path
