@@ -50,6 +50,9 @@ def add_run(sub: argparse._SubParsersAction) -> None:
     add_fault_option(p)
     p.add_argument("--pace", type=float, default=None, metavar="P",
                    help="run at P experiment s per wall-clock s (default with --live: 1, real time; docs/live.md)")
+    p.add_argument("--tick-deadline", type=float, default=None, metavar="S",
+                   help="wall-time s a tick may take, inf for none (default: the file's [run] tick_deadline_s, "
+                        "else 1; docs/user_models.md)")
     p.set_defaults(func=run)
 
 
@@ -173,7 +176,8 @@ def run(args: argparse.Namespace) -> int:
                 with progress_bar(console, f"{exp.name} ({args.conditions}, {args.disturbance})") as progress:
                     data = run_experiment(exp, conditions=args.conditions, disturbance=args.disturbance,
                                           observers=observers, duration=args.duration,
-                                          seed=args.seed, backend=args.backend, progress=progress)
+                                          seed=args.seed, backend=args.backend, progress=progress,
+                                          tick_deadline_s=args.tick_deadline)
                     annotate(data, exp.faults)  # the /faults channel (docs/faults.md)
             if live.summary():
                 console.print(live.summary())

@@ -1,0 +1,307 @@
+"""The bench's own reliability, measured (issue 11): each figure from a real run; prints JSON.
+
+    .venv/bin/python benchmarks/reliability.py [--frames 1000000] [--transport-frames 2000]
+        [--kills 20] [--hil-kills 20] [--files 1000] [--seed 1] [--only fuzz,kills,hil,files,sigint]
+
+Fields (targets in brackets):
+
+* ``fuzzed_frames``, ``fuzzed_frames_applied``, ``decoder_crashes`` [10⁶, 0, 0]: frames sent at
+  the rig's decoder (the rig node's :class:`~afc_hil.can.codec.PlantCodec`, node ``RIG``), in
+  process, interleaved with the valid commands of a running controller: valid ``Command``
+  frames with one field broken (bits flipped, a byte replaced, the length, the id, the frame
+  flags; a signal out of range, unused bits set or a stale alive counter *with the CRC made
+  right again*; a replay), and random frames (random id, length, payload; half of them on the
+  ``Command`` id). *Applied*: accepted by the codec as a ``Command`` answering the current
+  tick, which is what the rig would apply; *decoded* (also given): accepted at all. A crash is
+  any exception other than the codec's ``FrameError``. ``transport_*``: a smaller number of the
+  mutated frames sent over a real slcan pty to the rig's adapter and link.
+* ``controller_kills``, ``safe_within_3_ticks`` [20, 20]: ``afc-hil hil`` in real time, the
+  controller node SIGKILLed at a random time; from the rig's session, the tick the safe state
+  began minus the last tick with a valid command.
+* ``hil_kills``, ``sessions_readable``, ``max_lost_s`` [20, 20, ≤ 1 s]: ``afc-hil hil`` itself
+  SIGKILLed at a random time; both node sessions read back; lost: the kill's time minus the
+  rig's last recorded tick (its ``woke_ns``, the same monotonic clock).
+* the mutated experiment files' fields, from ``benchmarks/reliability_files.py``'s
+  ``malformed_experiment_files`` (null with a reason if that file is missing);
+* ``sigint_stop_s``, ``partial_files`` [≤ 2 s, 0]: Ctrl-C (SIGINT to the process group, as a
+  terminal sends it) in ``reproduce``, ``sweep`` and ``hil``: the slowest exit, and the files
+  left temp-named or unreadable in their output folders.
+
+The generators are functions the CI tests (tests/reliability/) call with a fixed seed and small
+counts; they never assert wall-clock times.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from collections import Counter
+from dataclasses import dataclass
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+EXPERIMENTS = ROOT / "experiments"
+#: The experiment of the rig runs: the pendulum's known-parameter indirect AFC (tests/rig).
+RIG_EXPERIMENT = EXPERIMENTS / "p97_rip_iafc_known.toml"
+PLANT = "RotaryPendulum"
+WATCHDOG_TICKS = 3
+
+
+# --- the decoder, fuzzed --------------------------------------------------------------------------
+@dataclass
+class FuzzCounts:
+    """What the fuzzed frames did at the rig's decoder."""
+
+    frames: int = 0
+    applied: int = 0
+    decoded: int = 0
+    crashes: int = 0
+    valid_sent: int = 0
+    valid_rejected: int = 0
+    kinds: Counter = None
+    reasons: Counter = None
+    crash_examples: list = None
+
+    def __post_init__(self) -> None:
+        self.kinds, self.reasons, self.crash_examples = Counter(), Counter(), []
+
+
+class FrameFuzzer:
+    """Frames for the rig's decoder: mutations of a valid ``Command`` and random frames.
+
+    Parameters
+    ----------
+    rng : random.Random
+    command_id : int
+        The ``Command`` frame's id; ``length`` its data length; ``other_ids`` the DBC's other ids.
+    """
+
+    def __init__(self, rng: random.Random, command_id: int, length: int, other_ids: tuple[int, ...],
+                 layout) -> None:
+        self.rng, self.command_id, self.length, self.other_ids, self.layout = rng, command_id, length, other_ids, layout
+        self.kinds = (self.bit_flips, self.byte_replaced, self.length_changed, self.id_changed, self.flags_set,
+                      self.tick_out_of_range, self.unused_bits, self.alive_wrong, self.replay, self.random_frame)
+        self.history: list[bytes] = []
+
+    def mutate(self, valid):
+        """One fuzzed frame (kind, can.Message) derived from the valid message ``valid``, never equal to it."""
+        kind = self.rng.choice(self.kinds)
+        return kind.__name__, kind(valid)
+
+    # each kind: a can.Message
+    def _msg(self, data, arbitration_id=None, **flags):
+        import can
+
+        is_fd = flags.pop("is_fd", False) or len(data) > 8
+        return can.Message(arbitration_id=self.command_id if arbitration_id is None else arbitration_id,
+                           data=bytes(data), is_extended_id=flags.pop("is_extended_id", False), is_fd=is_fd,
+                           check=False, **flags)
+
+    def bit_flips(self, valid):
+        data = bytearray(valid.data)
+        for bit in self.rng.sample(range(8 * len(data)), self.rng.randint(1, 3)):
+            data[bit // 8] ^= 1 << (bit % 8)
+        return self._msg(data)
+
+    def byte_replaced(self, valid):
+        data = bytearray(valid.data)
+        i = self.rng.randrange(len(data))
+        data[i] = (data[i] + self.rng.randint(1, 255)) % 256
+        return self._msg(data)
+
+    def length_changed(self, valid):
+        n = self.rng.choice([k for k in (*range(0, 9), 12, 16, 20, 24, 32, 48, 64) if k != len(valid.data)])
+        data = (bytes(valid.data) + bytes(self.rng.getrandbits(8) for _ in range(64)))[:n]
+        return self._msg(data)
+
+    def id_changed(self, valid):
+        choices = [i for i in (*self.other_ids, self.command_id ^ (1 << self.rng.randrange(11)),
+                               self.rng.randrange(0x800)) if i != self.command_id]
+        return self._msg(valid.data, arbitration_id=self.rng.choice(choices))
+
+    def flags_set(self, valid):
+        flag = self.rng.choice(("is_extended_id", "is_remote_frame", "is_error_frame", "is_fd"))
+        return self._msg(valid.data, **{flag: True})
+
+    def _with_crc(self, payload_word: int):
+        from afc_hil.can.crc import crc8_j1850
+
+        payload = payload_word.to_bytes(self.length - 1, "little")
+        return self._msg(payload + bytes((crc8_j1850(payload),)))
+
+    def _word(self, valid) -> int:
+        return int.from_bytes(bytes(valid.data[:-1]), "little")
+
+    def _field(self, name: str):
+        return next(f for f in self.layout.fields if f.name == name)
+
+    def tick_out_of_range(self, valid):
+        f = self._field("tick")
+        word = self._word(valid) & ~(f.mask << f.start)
+        return self._with_crc(word | (self.rng.randint(f.maximum + 1, f.mask) << f.start))
+
+    def unused_bits(self, valid):
+        bits = [b for b in range(8 * (self.length - 1)) if self.layout.unused_mask >> b & 1]
+        word = self._word(valid)
+        for bit in self.rng.sample(bits, self.rng.randint(1, len(bits))):
+            word |= 1 << bit
+        return self._with_crc(word)
+
+    def alive_wrong(self, valid):
+        f = self._field("alive")
+        alive = (self._word(valid) >> f.start) & f.mask
+        wrong = self.rng.choice([a for a in range(16) if a != alive])
+        return self._with_crc(self._word(valid) & ~(f.mask << f.start) | (wrong << f.start))
+
+    def replay(self, valid):
+        old = [h for h in self.history[-64:] if h != bytes(valid.data)]
+        return self._msg(self.rng.choice(old)) if old else self.bit_flips(valid)
+
+    def random_frame(self, valid):
+        n = self.rng.randint(0, 8)
+        arbitration_id = self.command_id if self.rng.random() < 0.5 else self.rng.randrange(0x800)
+        data = bytes(self.rng.getrandbits(8) for _ in range(n))
+        if arbitration_id == self.command_id and data == bytes(valid.data):
+            data = bytes((data[0] ^ 1,)) + data[1:]
+        return self._msg(data, arbitration_id=arbitration_id)
+
+
+def _codecs(plant: str = PLANT):
+    from afc_hil.can.codec import PlantCodec
+    from afc_hil.profiles import profile
+
+    dbc = profile(plant).bus_frames
+    return PlantCodec(dbc, node="RIG"), PlantCodec(dbc, node="CONTROLLER")
+
+
+def fuzz_decoder(n_frames: int, seed: int, plant: str = PLANT, per_tick: int = 4) -> FuzzCounts:
+    """Send ``n_frames`` fuzzed frames at the rig's decoder, in process, ``per_tick`` of them
+    around each valid command of a controller running through the ticks (before or after it)."""
+    from afc_hil.can.errors import FrameError
+
+    rig, controller = _codecs(plant)
+    layout = controller.layouts["Command"]
+    fuzzer = FrameFuzzer(random.Random(seed), layout.frame_id, layout.length,
+                         tuple(lay.frame_id for lay in rig.layouts.values() if lay.name != "Command"), layout)
+    rng = random.Random(seed + 1)
+    counts = FuzzCounts()
+    k = 0
+    while counts.frames < n_frames:
+        tick = k % 16
+        valid = controller.encode("Command", dict(dac_code=rng.randrange(65536), tick=tick, rearm=0))
+        fuzzed = [fuzzer.mutate(valid) for _ in range(min(per_tick, n_frames - counts.frames))]
+        split = rng.randint(0, len(fuzzed))
+        for kind, msg in fuzzed[:split]:
+            _offer(rig, msg, kind, tick, counts, FrameError)
+        counts.valid_sent += 1
+        try:
+            rig.decode(valid)
+        except FrameError:
+            counts.valid_rejected += 1  # a fuzzed frame before it moved the alive reference on
+        for kind, msg in fuzzed[split:]:
+            _offer(rig, msg, kind, tick, counts, FrameError)
+        fuzzer.history.append(bytes(valid.data))
+        del fuzzer.history[:-64]
+        k += 1
+    return counts
+
+
+def _offer(rig, msg, kind: str, tick: int, counts: FuzzCounts, frame_error) -> None:
+    counts.frames += 1
+    counts.kinds[kind] += 1
+    try:
+        name, values = rig.decode(msg)
+    except frame_error as exc:
+        counts.reasons[exc.reason] += 1
+        return
+    except Exception as exc:  # the decoder itself failed
+        counts.crashes += 1
+        if len(counts.crash_examples) < 5:
+            counts.crash_examples.append(f"{kind}: {type(exc).__name__}: {exc}")
+        return
+    counts.decoded += 1
+    counts.reasons[f"decoded:{kind}"] += 1
+    if name == "Command" and values.get("tick") == tick:
+        counts.applied += 1
+        counts.reasons[f"applied:{kind}"] += 1
+
+
+def fuzz_over_slcan(n_frames: int, seed: int, plant: str = PLANT) -> dict:
+    """The mutated frames that a classical CAN bus can carry, sent by python-can's slcan interface
+    to the rig's emulated adapter on a pty and taken by the rig's link (its ``poll_commands``)."""
+    import can
+
+    from afc_hil.can.transports import BusConfig
+    from afc_hil.rig.can_link import CanControllerLink, CanLinks
+
+    rig = CanLinks("slcan").rig(plant, BusConfig())
+    host = can.Bus(interface="slcan", channel=rig.bus.slave_path if hasattr(rig.bus, "slave_path") else rig.bus.channel,
+                   bitrate=500000, sleep_after_open=0)
+    controller = CanControllerLink.__new__(CanControllerLink)  # only its codec, to make valid commands
+    _, controller.codec = _codecs(plant)
+    layout = controller.codec.layouts["Command"]
+    fuzzer = FrameFuzzer(random.Random(seed), layout.frame_id, layout.length,
+                         tuple(lay.frame_id for lay in controller.codec.layouts.values() if lay.name != "Command"),
+                         layout)
+    sent = applied = crashes = unsendable = valid_taken = 0
+    try:
+        rig.wait_peer(10.0)
+        k = 0
+        while sent < n_frames:
+            tick = k % 16
+            valid = controller.codec.encode("Command", dict(dac_code=k % 65536, tick=tick, rearm=0))
+            batch = [fuzzer.mutate(valid)[1] for _ in range(3)] + [valid]
+            for msg in batch:
+                try:
+                    host.send(msg)
+                except (can.CanError, ValueError, TypeError):
+                    unsendable += msg is not valid
+                    continue
+                sent += msg is not valid
+            deadline = time.monotonic() + 0.5
+            taken = []
+            while time.monotonic() < deadline:
+                try:
+                    taken += rig.poll_commands()
+                except Exception:
+                    crashes += 1
+                    break
+                if any(c.value == valid.data[0] | valid.data[1] << 8 for c in taken):
+                    break
+                time.sleep(0.001)
+            for c in taken:
+                is_valid = c.value == (valid.data[0] | valid.data[1] << 8) and c.tick == tick
+                valid_taken += is_valid
+                applied += (not is_valid) and c.tick == tick
+            fuzzer.history.append(bytes(valid.data))
+            k += 1
+    finally:
+        host.shutdown()
+        rig.close()
+    return {"transport": "slcan", "transport_frames": sent, "transport_frames_applied": applied,
+            "transport_decoder_crashes": crashes, "transport_frames_unsendable": unsendable,
+            "transport_valid_commands_taken": valid_taken}
+
+
+def fuzz_fields(n_frames: int, transport_frames: int, seed: int) -> dict:
+    counts = fuzz_decoder(n_frames, seed)
+    fields = {"fuzzed_frames": counts.frames, "fuzzed_frames_applied": counts.applied,
+              "decoder_crashes": counts.crashes, "fuzzed_frames_decoded": counts.decoded,
+              "fuzz_kinds": dict(counts.kinds), "fuzz_outcomes": dict(counts.reasons),
+              "valid_commands_sent": counts.valid_sent, "valid_commands_rejected": counts.valid_rejected}
+    if counts.crash_examples:
+        fields["decoder_crash_examples"] = counts.crash_examples
+    if transport_frames:
+        try:
+            fields.update(fuzz_over_slcan(transport_frames, seed))
+        except Exception as exc:
+            fields["transport_error"] = f"{type(exc).__name__}: {exc}"
+    return fields
