@@ -68,7 +68,7 @@ def test_delay_duplicate_reorder_and_stop(request):
     arrived = _ticks(rig, ctl, 4)
     assert arrived[1] == [] and rig.rejected >= 1       # held back, then out of order: the alive check
     rig, ctl, _ = _links([make_fault("bus_stop", "controller", 1 * DT, 2 * DT)], request.node.name + "s")
-    assert _ticks(rig, ctl, 4) == [[1000], [], [], [1003]]
+    assert _ticks(rig, ctl, 5) == [[1000], [], [], [], [1004]]   # the first after: alive check
 
 
 def test_a_babbling_node_floods_the_rig_and_is_rejected(request):
