@@ -57,6 +57,7 @@ class RelaySender:
     def __init__(self, node: str, port: int) -> None:
         self.node, self.address = node, (HOST, port)
         self._socket = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self._socket.bind((HOST, 0))  # else the first sendto binds it to 0.0.0.0: reachable from any interface
         self._socket.setblocking(False)
         self.sent = self.dropped = self._seq = 0
 
