@@ -9,8 +9,8 @@ Fields (targets in brackets):
   the rig's decoder (the rig node's :class:`~afc_hil.can.codec.PlantCodec`, node ``RIG``), in
   process, interleaved with the valid commands of a running controller: valid ``Command``
   frames with one field broken (bits flipped, a byte replaced, the length, the id, the frame
-  flags; a signal out of range, unused bits set or a stale alive counter *with the CRC made
-  right again*; a replay), and random frames (random id, length, payload; half of them on the
+  flags; three bits flipped, beyond the CRC-8's Hamming distance of 3; a signal out of range,
+  unused bits set or a stale alive counter *with the CRC made right again*; a replay), and random frames (random id, length, payload; half of them on the
   ``Command`` id). *Applied*: accepted by the codec as a ``Command`` answering the current
   tick, which is what the rig would apply; *decoded* (also given): accepted at all. A crash is
   any exception other than the codec's ``FrameError``. ``transport_*``: a smaller number of the
@@ -87,7 +87,7 @@ class FrameFuzzer:
     def __init__(self, rng: random.Random, command_id: int, length: int, other_ids: tuple[int, ...],
                  layout) -> None:
         self.rng, self.command_id, self.length, self.other_ids, self.layout = rng, command_id, length, other_ids, layout
-        self.kinds = (self.bit_flips, self.byte_replaced, self.length_changed, self.id_changed, self.flags_set,
+        self.kinds = (self.bit_flips, self.three_bit_flips, self.byte_replaced, self.length_changed, self.id_changed, self.flags_set,
                       self.tick_out_of_range, self.unused_bits, self.alive_wrong, self.replay, self.random_frame)
         self.history: list[bytes] = []
 
@@ -105,11 +105,16 @@ class FrameFuzzer:
                            data=bytes(data), is_extended_id=flags.pop("is_extended_id", False), is_fd=is_fd,
                            check=False, **flags)
 
-    def bit_flips(self, valid):
+    def bit_flips(self, valid, n_bits: int | None = None):
+        """1 or 2 bits flipped: within the CRC-8's Hamming distance (3 at this length), always caught."""
         data = bytearray(valid.data)
-        for bit in self.rng.sample(range(8 * len(data)), self.rng.randint(1, 3)):
+        for bit in self.rng.sample(range(8 * len(data)), n_bits or self.rng.randint(1, 2)):
             data[bit // 8] ^= 1 << (bit % 8)
         return self._msg(data)
+
+    def three_bit_flips(self, valid):
+        """3 bits flipped: about 0.5 % of these patterns keep the CRC-8 right (its Hamming distance is 3)."""
+        return self.bit_flips(valid, 3)
 
     def byte_replaced(self, valid):
         data = bytearray(valid.data)
@@ -305,3 +310,272 @@ def fuzz_fields(n_frames: int, transport_frames: int, seed: int) -> dict:
         except Exception as exc:
             fields["transport_error"] = f"{type(exc).__name__}: {exc}"
     return fields
+
+
+# --- processes killed and interrupted -------------------------------------------------------------
+def _cli(args: list[str], cwd: Path) -> subprocess.Popen:
+    return subprocess.Popen([sys.executable, "-m", "afc_hil.cli", *args], cwd=cwd, start_new_session=True,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def _wait_until(condition, timeout_s: float) -> bool:
+    deadline = time.monotonic() + timeout_s
+    while not condition():
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.02)
+    return True
+
+
+def _group(pgid: int) -> list[int]:
+    """Live members of process group ``pgid`` (from /proc, zombies aside)."""
+    found = []
+    for entry in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            with open(f"/proc/{entry}/stat") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[2]) == pgid and fields[0] != "Z":
+            found.append(int(entry))
+    return found
+
+
+def _children(pid: int) -> dict[int, str]:
+    """Direct children of ``pid``: their command lines."""
+    found = {}
+    for entry in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            stat = Path(f"/proc/{entry}/stat").read_text()
+            cmdline = Path(f"/proc/{entry}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+        except OSError:
+            continue
+        if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+            found[int(entry)] = cmdline
+    return found
+
+
+def _reap(proc: subprocess.Popen, timeout_s: float = 60.0) -> str:
+    """Wait for ``proc`` (SIGKILL its group after ``timeout_s``); its stderr's last line."""
+    try:
+        _, err = proc.communicate(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        _, err = proc.communicate()
+    _wait_until(lambda: not _group(proc.pid), 10)
+    lines = [line for line in (err or "").splitlines() if line.strip()]
+    return lines[-1] if lines else ""
+
+
+def _hil(out: Path, duration_s: float, *extra: str) -> subprocess.Popen:
+    return _cli(["hil", str(RIG_EXPERIMENT), "--duration", f"{duration_s:g}", "--out", str(out),
+                 "--max-overruns", "1000", *extra], ROOT)
+
+
+def _running(proc: subprocess.Popen, out: Path, timeout_s: float = 180.0) -> bool:
+    """Both nodes ready (the first tick follows half a second later)."""
+    return _wait_until(lambda: proc.poll() is not None or (out / "nodes" / "controller.ready.json").exists(),
+                       timeout_s) and proc.poll() is None
+
+
+def controller_kill(out: Path, rng: random.Random, duration_s: float = 6.0) -> dict:
+    """One real-time ``afc-hil hil`` whose controller node is SIGKILLed at a random time: the
+    ticks from the last valid command to the safe state, from the rig's session."""
+    import numpy as np
+
+    from afc_hil.sessions.mcap_log import read_session
+
+    proc = _hil(out, duration_s)
+    try:
+        if not _running(proc, out):
+            return {"error": f"hil did not start: {_reap(proc)}"}
+        time.sleep(0.5 + rng.uniform(0.5, duration_s - 2.5))
+        pids = [pid for pid, cmd in _children(proc.pid).items() if " controller " in f" {cmd} "]
+        if len(pids) != 1:
+            return {"error": f"controller node not found among {_children(proc.pid)}"}
+        os.kill(pids[0], signal.SIGKILL)
+        last_line = _reap(proc)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    rig = read_session(out / "nodes" / "rig.mcap").channel("/rig/actuator")
+    arrived, tripped = np.asarray(rig["command_arrived"]), np.asarray(rig["watchdog_tripped"])
+    last = int(np.nonzero(arrived)[0][-1])
+    if tripped[last]:  # safe already before the kill (e.g. commands late at the start): not a measure
+        first = int(np.nonzero(tripped)[0][0])
+        return {"exit": proc.returncode, "last_valid_tick": last, "tripped_before_kill": True,
+                "tripped_at_tick": first, "commands_missing_before_trip": int(np.sum(arrived[:first + 1] == 0)),
+                "message": last_line}
+    after = np.nonzero(tripped[last + 1:])[0]
+    safe_after = int(after[0]) + 1 if len(after) else None
+    return {"exit": proc.returncode, "last_valid_tick": last, "safe_after_ticks": safe_after,
+            "safe_within_3_ticks": safe_after is not None and safe_after <= WATCHDOG_TICKS
+            and bool(np.all(tripped[last + safe_after:] == 1)), "message": last_line}
+
+
+def hil_kill(out: Path, rng: random.Random, duration_s: float = 6.0) -> dict:
+    """One ``afc-hil hil`` SIGKILLed at a random time: both node sessions read back, and the
+    experiment time lost (the kill's monotonic time minus the rig's last recorded tick)."""
+    from afc_hil.sessions.mcap_log import read_session
+
+    proc = _hil(out, duration_s)
+    try:
+        if not _running(proc, out):
+            return {"error": f"hil did not start: {_reap(proc)}"}
+        time.sleep(0.5 + rng.uniform(0.5, duration_s - 1.5))
+        killed_ns = time.monotonic_ns()
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+        _wait_until(lambda: not _group(proc.pid), 15)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    left = _group(proc.pid)
+    if left:
+        os.killpg(proc.pid, signal.SIGKILL)
+    result = {"processes_left": len(left)}
+    try:
+        rig = read_session(out / "nodes" / "rig.mcap")
+        read_session(out / "nodes" / "controller.mcap")
+        woke = rig.channel("/timing")["woke_ns"]
+        raw = (killed_ns - int(woke[-1])) / 1e9  # < 0: the rig recorded ticks after the kill
+        result.update(readable=True, lost_s=max(raw, 0.0), lost_s_raw=raw, ticks=len(woke))
+    except Exception as exc:
+        result.update(readable=False, error=f"{type(exc).__name__}: {exc}")
+    result["partial_files"] = partial_files(out)
+    return result
+
+
+def partial_files(folder: Path) -> list[str]:
+    """Files under ``folder`` left temp-named, empty, or unreadable (an .mcap session, a .json)."""
+    from afc_hil.sessions.atomic import is_partial
+    from afc_hil.sessions.mcap_log import read_session
+
+    bad = []
+    for path in sorted(p for p in Path(folder).rglob("*") if p.is_file()):
+        name = str(path.relative_to(folder))
+        if is_partial(path.name) or path.stat().st_size == 0:
+            bad.append(name)
+            continue
+        try:
+            if path.suffix == ".mcap":
+                read_session(path)
+            elif path.suffix == ".json" and not path.name.endswith(".ready.json"):
+                json.loads(path.read_text())
+        except Exception:
+            bad.append(name)
+    return bad
+
+
+def kill_fields(n_controller: int, n_hil: int, seed: int, workdir: Path, duration_s: float = 6.0) -> dict:
+    rng = random.Random(seed)
+    fields: dict = {}
+    if n_controller:  # a run already safe before the kill is reported and another one run (2n at most)
+        runs: list[dict] = []
+        while sum("safe_after_ticks" in r for r in runs) < n_controller and len(runs) < 2 * n_controller:
+            runs.append(controller_kill(workdir / f"ctl-{len(runs)}", rng, duration_s))
+        measured = [r for r in runs if "safe_after_ticks" in r]
+        fields.update(controller_kills=len(measured), safe_within_3_ticks=sum(bool(r["safe_within_3_ticks"])
+                                                                                for r in measured),
+                      controller_kill_attempts=len(runs),
+                      tripped_before_kill=sum(bool(r.get("tripped_before_kill")) for r in runs),
+                      controller_kill_runs=runs)
+    if n_hil:
+        runs = [hil_kill(workdir / f"hil-{i}", rng, duration_s) for i in range(n_hil)]
+        lost = [r["lost_s"] for r in runs if "lost_s" in r]
+        fields.update(hil_kills=n_hil, sessions_readable=sum(bool(r.get("readable")) for r in runs),
+                      max_lost_s=round(max(lost), 3) if lost else None, hil_kill_runs=runs)
+    return fields
+
+
+def sigint_run(name: str, args: list[str], out: Path, started, cwd: Path, timeout_s: float = 300.0) -> dict:
+    """Start ``afc-hil <args>``, wait for ``started()``, Ctrl-C the group: time to exit, files left half-written."""
+    proc = _cli(args, cwd)
+    try:
+        if not _wait_until(lambda: proc.poll() is not None or started(), timeout_s) or proc.poll() is not None:
+            return {"command": name, "error": f"did not get going: {_reap(proc, 5)}"}
+        sent = time.monotonic()
+        os.killpg(proc.pid, signal.SIGINT)
+        last_line = _reap(proc, 60)
+        stopped_s = time.monotonic() - sent
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    return {"command": name, "exit": proc.returncode, "stop_s": round(stopped_s, 3), "message": last_line,
+            "processes_left": len(_group(proc.pid)), "partial_files": partial_files(out) if out.exists() else []}
+
+
+def sigint_fields(workdir: Path) -> dict:
+    experiments = workdir / "experiments"
+    experiments.mkdir(parents=True, exist_ok=True)
+    (experiments / "p97_rip_iafc.toml").write_text((EXPERIMENTS / "p97_rip_iafc.toml").read_text())
+    report = workdir / "report"
+    sweep = workdir / "sweep.toml"
+    sweep.write_text(f'name = "t"\nexperiments = ["{EXPERIMENTS / "p97_rip_lqr.toml"}"]\nduration_s = 2.0\nseeds = 3\n'
+                     '[[axes]]\npath = "plant.params.tip_mass"\nvalues = [0.08, 0.1, 0.12, 0.14]\n')
+    sweep_out, hil_out = workdir / "sweep", workdir / "hil"
+    runs = [
+        sigint_run("reproduce", ["reproduce", "--out", str(report), "--experiments", str(experiments), "--workers", "2"],
+                   report, lambda: any(p.name.startswith(".") for p in (report / "figures").glob("*")), workdir),
+        sigint_run("sweep", ["sweep", str(sweep), "--out", str(sweep_out), "--workers", "2"], sweep_out,
+                   lambda: (sweep_out / "points.jsonl").exists() and len((sweep_out / "points.jsonl").read_text().splitlines()) >= 2,
+                   workdir),
+        sigint_run("hil", ["hil", str(RIG_EXPERIMENT), "--duration", "30", "--out", str(hil_out), "--max-overruns", "1000"],
+                   hil_out, lambda: (hil_out / "nodes" / "controller.ready.json").exists() and _sleep(2.0), ROOT),
+    ]
+    stops = [r["stop_s"] for r in runs if "stop_s" in r]
+    return {"sigint_stop_s": max(stops) if stops else None,
+            "partial_files": sum(len(r.get("partial_files", [])) for r in runs), "sigint_runs": runs}
+
+
+def _sleep(seconds: float) -> bool:
+    time.sleep(seconds)
+    return True
+
+
+# --- mutated experiment files ----------------------------------------------------------------------
+def file_fields(n_files: int, seed: int, workdir: Path) -> dict:
+    """``reliability_files.malformed_experiment_files`` (benchmarks/reliability_files.py)."""
+    names = ("malformed_experiment_files", "tracebacks", "hangs", "writes_outside_out")
+    try:
+        from reliability_files import malformed_experiment_files
+    except ImportError as exc:
+        return {**{name: None for name in names}, "malformed_files_reason": f"benchmarks/reliability_files.py: {exc}"}
+    return malformed_experiment_files(n_files, seed, workdir)
+
+
+SECTIONS = ("fuzz", "kills", "files", "sigint")
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--frames", type=int, default=1_000_000, help="fuzzed frames at the decoder, in process")
+    p.add_argument("--transport-frames", type=int, default=2000, help="fuzzed frames over slcan")
+    p.add_argument("--kills", type=int, default=20, help="controller nodes SIGKILLed")
+    p.add_argument("--hil-kills", type=int, default=20, help="afc-hil hil SIGKILLed")
+    p.add_argument("--files", type=int, default=1000, help="mutated experiment files")
+    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--only", default=",".join(SECTIONS), help=f"comma-separated sections of {', '.join(SECTIONS)}")
+    args = p.parse_args(argv)
+    only = set(args.only.split(","))
+    fields: dict = {"seed": args.seed}
+    with tempfile.TemporaryDirectory(prefix="afc-hil-reliability-") as tmp:
+        work = Path(tmp)
+        if "fuzz" in only:
+            fields.update(fuzz_fields(args.frames, args.transport_frames, args.seed))
+        if "kills" in only:
+            fields.update(kill_fields(args.kills, args.hil_kills, args.seed, work / "kills"))
+        if "files" in only:
+            (work / "files").mkdir()
+            fields.update(file_fields(args.files, args.seed, work / "files"))
+        if "sigint" in only:
+            fields.update(sigint_fields(work / "sigint"))
+    print(json.dumps(fields, indent=1, default=str))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,87 @@
+"""The reliability benchmark's generators (benchmarks/reliability.py) with a fixed seed and small
+counts: the rig's decoder never crashes and applies no corrupted frame; a killed controller
+leaves the rig safe within 3 ticks; a killed ``afc-hil hil`` leaves both node sessions
+readable, no process and no half-written file; Ctrl-C in ``hil`` leaves none either.
+No wall-clock figure is asserted (the benchmark prints them)."""
+
+from __future__ import annotations
+
+import random
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+import reliability  # noqa: E402
+
+#: The kinds that break a frame in a way the codec must always catch (the CRC-8 every 1- and
+#: 2-bit error, the length, the id, the flags, a range, the unused bits). The others get
+#: through now and then, and the benchmark counts them: three flipped bits (beyond the CRC's
+#: Hamming distance of 3), and well-formed frames a foreign sender could send (a wrong alive
+#: counter with a right CRC, a replay).
+CORRUPTING = ("bit_flips", "byte_replaced", "length_changed", "id_changed", "flags_set", "tick_out_of_range",
+              "unused_bits", "random_frame")
+
+
+def test_twenty_thousand_fuzzed_frames_crash_nothing_and_no_corrupted_frame_is_applied():
+    counts = reliability.fuzz_decoder(20_000, seed=11)
+    assert counts.frames == 20_000 and counts.crashes == 0, counts.crash_examples
+    assert set(counts.kinds) == {kind.__name__ for kind in reliability.FrameFuzzer(
+        random.Random(0), 0, 5, (), None).kinds}  # every kind was sent
+    assert all(counts.kinds[k] > 1000 for k in counts.kinds)
+    assert [k for k in CORRUPTING if counts.reasons[f"decoded:{k}"]] == []
+    assert counts.applied <= counts.decoded < counts.frames // 50
+    # each check did its share: ids, lengths, the CRC, ranges, the alive counter
+    for reason in ("unknown_id", "bad_length", "bad_crc", "out_of_range", "stale_alive"):
+        assert counts.reasons[reason] > 100, counts.reasons
+    assert counts.valid_sent > 0 and counts.valid_rejected < counts.valid_sent
+
+
+def test_the_same_seed_gives_the_same_frames_and_outcomes():
+    a, b = reliability.fuzz_decoder(2000, seed=3), reliability.fuzz_decoder(2000, seed=3)
+    assert (a.kinds, a.reasons, a.applied) == (b.kinds, b.reasons, b.applied)
+
+
+def test_fuzzed_frames_over_a_real_slcan_pty_crash_nothing_and_valid_commands_still_arrive():
+    fields = reliability.fuzz_over_slcan(60, seed=5)
+    assert fields["transport_frames"] == 60 and fields["transport_decoder_crashes"] == 0
+    assert fields["transport_valid_commands_taken"] > 0
+
+
+@pytest.mark.slow
+def test_two_controller_kills_leave_the_rig_safe_within_three_ticks(tmp_path):
+    fields = reliability.kill_fields(2, 0, seed=2, workdir=tmp_path)
+    measured = [r for r in fields["controller_kill_runs"] if "safe_after_ticks" in r]
+    assert measured, fields["controller_kill_runs"]  # at least one run was healthy when killed
+    for run in measured:
+        assert run["exit"] == 3 and "controller" in run["message"], run
+        assert run["safe_within_3_ticks"], run
+    assert fields["safe_within_3_ticks"] == fields["controller_kills"] == len(measured)
+
+
+@pytest.mark.slow
+def test_two_hil_kills_leave_both_node_sessions_readable_and_nothing_half_written(tmp_path):
+    fields = reliability.kill_fields(0, 2, seed=4, workdir=tmp_path)
+    assert fields["sessions_readable"] == 2, fields["hil_kill_runs"]
+    for run in fields["hil_kill_runs"]:
+        assert run["processes_left"] == 0 and run["partial_files"] == [] and run["ticks"] > 0, run
+
+
+@pytest.mark.slow
+def test_ctrl_c_in_hil_stops_it_leaving_no_process_and_no_half_written_file(tmp_path):
+    out = tmp_path / "hil"
+    run = reliability.sigint_run(
+        "hil", ["hil", str(reliability.RIG_EXPERIMENT), "--duration", "30", "--out", str(out), "--max-overruns", "1000"],
+        out, lambda: (out / "nodes" / "controller.ready.json").exists() and reliability._sleep(1.0), reliability.ROOT)
+    assert run["exit"] == 130, run
+    assert run["processes_left"] == 0 and run["partial_files"] == [], run
+
+
+def test_partial_files_finds_temporaries_empty_and_unreadable_files(tmp_path):
+    (tmp_path / ".session.partial-1-ab.mcap").write_bytes(b"x")
+    (tmp_path / "empty.json").write_text("")
+    (tmp_path / "bad.json").write_text("{")
+    (tmp_path / "bad.mcap").write_bytes(b"not a session")
+    (tmp_path / "good.json").write_text("{}")
+    assert reliability.partial_files(tmp_path) == [".session.partial-1-ab.mcap", "bad.json", "bad.mcap", "empty.json"]
