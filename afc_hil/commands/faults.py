@@ -85,6 +85,9 @@ def faults_command(args: argparse.Namespace) -> int:
     rows = []
     for i, fault in enumerate(campaign["faults"]):
         folder = args.out / f"{i + 1}-{fault['kind']}-{fault['target']}"
+        if _family(fault) == "bus":
+            rows += _rig_points(campaign, fault, args.campaign.parent, folder, args.resume)
+            continue
         sweep_file = _translate(campaign, fault, args.campaign.parent, folder)
         try:
             sweep = load_sweep(sweep_file)
@@ -123,17 +126,20 @@ def _load(path: Path) -> dict:
     for i, fault in enumerate(data["faults"]):
         where = f"{path}: [[faults]] #{i + 1}"
         try:
-            fixed = {k: v for k, v in fault.items() if k not in ("kind", "target", "start_s", "duration_s", "strengths")}
+            fixed = {k: v for k, v in fault.items()
+                     if k not in ("kind", "target", "start_s", "duration_s", "strengths", "strength")}
             make_fault(fault.get("kind"), fault.get("target"), fault.get("start_s", 0.0),
                        fault.get("duration_s", math.inf), fixed, where)
             kind = FAULTS.get(fault["kind"])
         except FaultError as exc:
             raise UserError(str(exc)) from None
-        if kind.family not in ("sensor", "actuator"):
-            raise UserError(f"{where}: {fault['kind']!r} is a {kind.family} fault; campaigns run sensor and actuator "
-                            "faults (bus faults: 'afc-hil hil --fault', docs/faults.md)")
+        if kind.family == "process":
+            raise UserError(f"{where}: {fault['kind']!r} is a process fault; campaigns run sensor, actuator and bus faults")
         strengths = fault.get("strengths", [])
-        if kind.strength is None and strengths:
+        if "strength" in fault and fault["strength"] not in kind.parameters():
+            raise UserError(f"{where}: 'strength' {fault['strength']!r} is not a parameter of {fault['kind']!r} "
+                            f"(known: {', '.join(kind.parameters()) or 'none'})")
+        if kind.strength is None and "strength" not in fault and strengths:
             raise UserError(f"{where}: {fault['kind']!r} has no strength parameter; leave 'strengths' out")
         if not isinstance(strengths, list) or not all(isinstance(s, (int, float)) and not isinstance(s, bool)
                                                       for s in strengths):
@@ -141,10 +147,76 @@ def _load(path: Path) -> dict:
     return data
 
 
-def _strength_name(fault: dict) -> str:
+def _family(fault: dict) -> str:
     from afc_hil.faults import FAULTS
 
-    return FAULTS.get(fault["kind"]).strength or "strength"
+    return FAULTS.get(fault["kind"]).family
+
+
+def _rig_points(campaign: dict, fault: dict, base: Path, folder: Path, resume: bool) -> list[dict]:
+    """A bus fault's points: each an ``afc-hil hil --lockstep --transport virtual`` run in this
+    process (the two nodes as threads, no wall clock), its metrics read from its folder; with
+    ``resume`` a point whose ``metrics.json`` exists is not run again."""
+    from afc_hil.experiment.loading import ExperimentError, load_experiment
+    from afc_hil.sweeps.points import replicate_seeds
+    from afc_hil.sweeps.rules import parse_rule
+
+    rules = [parse_rule(name, text) for name, text in campaign["rules"].items()]
+    strength = _strength_name(fault)
+    fixed = {k: v for k, v in fault.items() if k not in ("kind", "target", "strengths", "strength")}
+    label = f"{fault['kind']}:{fault['target']}"
+    rows = []
+    for name in campaign["experiments"]:
+        try:
+            exp = load_experiment((base / name).resolve())
+        except ExperimentError as exc:
+            raise UserError(str(exc)) from None
+        seeds = campaign.get("seeds", 1)
+        for value in fault.get("strengths") or [None]:
+            for seed in (replicate_seeds(exp.seed, seeds) if isinstance(seeds, int) else seeds):
+                params = {**fixed, **({strength: value} if value is not None else {})}
+                option = f"{fault['kind']}:{fault['target']}:" + ",".join(f"{k}={v}" for k, v in params.items())
+                out = folder / "points" / f"{exp.name}-{strength}{value}-seed{seed}"
+                metrics, error = _hil_point(exp.path, campaign, option, seed, out, resume)
+                env = {strength: value, "seed": seed, **metrics}
+                row = {"fault": label, "strength": value if value is not None else 0.0, "experiment": exp.name,
+                       "controller": exp.controller_id, "conditions": campaign.get("conditions", "implementation"),
+                       "seed": seed, "error": error, **metrics}
+                row.update({f"rule_{r.name}": (r.verdict(env) if not error else None) for r in rules})
+                rows.append(row)
+        print(f"{label} on {exp.name}: {len(fault.get('strengths') or [None])} strengths done")
+    return rows
+
+
+def _hil_point(experiment: Path, campaign: dict, option: str, seed: int, out: Path, resume: bool):
+    """Run one rig point (or take its finished metrics); returns (metrics, error)."""
+    import contextlib
+    import io
+
+    from afc_hil.cli import main
+    from afc_hil.review.metrics import metrics_from_json
+
+    done = out / "metrics.json"
+    if not (resume and done.exists()):
+        argv = ["hil", str(experiment), "--lockstep", "--transport", "virtual", "--out", str(out), "--seed", str(seed),
+                "--conditions", campaign.get("conditions", "implementation"),
+                "--disturbance", campaign.get("disturbance", "nominal"), "--fault", option]
+        if "duration_s" in campaign:
+            argv += ["--duration", str(campaign["duration_s"])]
+        log = io.StringIO()
+        with contextlib.redirect_stdout(log), contextlib.redirect_stderr(log):
+            code = main(argv)
+        if code != 0:
+            lines = [line for line in log.getvalue().splitlines() if line.strip()]
+            return {}, f"exit {code}: {lines[-1] if lines else ''}"
+    return metrics_from_json(done.read_text()), ""
+
+
+def _strength_name(fault: dict) -> str:
+    """The parameter the campaign varies: the table's ``strength``, else the kind's own."""
+    from afc_hil.faults import FAULTS
+
+    return fault.get("strength") or FAULTS.get(fault["kind"]).strength or "strength"
 
 
 def _toml(value) -> str:
@@ -166,7 +238,7 @@ def _translate(campaign: dict, fault: dict, base: Path, folder: Path) -> Path:
     from afc_hil.experiment.loading import ExperimentError, load_experiment
 
     (folder / "experiments").mkdir(parents=True, exist_ok=True)
-    table = {k: v for k, v in fault.items() if k != "strengths"}
+    table = {k: v for k, v in fault.items() if k not in ("strengths", "strength")}
     strengths = fault.get("strengths") or [0.0]
     strength = _strength_name(fault)
     files = []
@@ -190,19 +262,13 @@ def _translate(campaign: dict, fault: dict, base: Path, folder: Path) -> Path:
              f"success = {_toml(campaign['success'])}"]
     if "duration_s" in campaign:
         lines.append(f"duration_s = {_toml(campaign['duration_s'])}")
-    if FAULTS_STRENGTH(fault):
+    if fault.get("strengths"):
         lines += ["", "[[axes]]", f"path = {_toml(_axis_path(fault, files[0], conditions, strength))}",
                   f"name = {_toml(strength)}", f"values = {_toml([float(s) for s in strengths])}"]
     lines += ["", "[rules]", *(f"{k} = {_toml(v)}" for k, v in campaign["rules"].items())]
     path = folder / "sweep.toml"
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return path
-
-
-def FAULTS_STRENGTH(fault: dict) -> bool:  # noqa: N802 (reads as a predicate on the table)
-    from afc_hil.faults import FAULTS
-
-    return FAULTS.get(fault["kind"]).strength is not None
 
 
 def _axis_path(fault: dict, experiment: Path, conditions: str, strength: str) -> str:
@@ -249,7 +315,7 @@ def survival_map(rows: list[dict], rule: str, path: Path, title: str) -> Path:
     faults = list(dict.fromkeys(r["fault"] for r in rows))
     levels = {f: sorted({r["strength"] for r in rows if r["fault"] == f}) for f in faults}
     width = max(len(v) for v in levels.values())
-    fig, axes = plt.subplots(1, len(controllers), figsize=(3.2 * len(controllers) + 1, 0.5 * len(faults) + 1.6),
+    fig, axes = plt.subplots(1, len(controllers), figsize=(3.4 * len(controllers) + 2.4, 0.5 * len(faults) + 1.6),
                              squeeze=False, constrained_layout=True)
     for ax, controller in zip(axes[0], controllers):
         grid = [[math.nan] * width for _ in faults]
@@ -266,7 +332,7 @@ def survival_map(rows: list[dict], rule: str, path: Path, title: str) -> Path:
         ax.set_yticks(range(len(faults)), faults if ax is axes[0][0] else [""] * len(faults))
         ax.set_xticks(range(width), [str(j + 1) for j in range(width)])
         ax.set_xlabel("strength level (value in the cell)")
-    fig.colorbar(image, ax=axes[0].tolist(), label=f"fraction of seeds: {rule}")
+    fig.colorbar(image, ax=axes[0].tolist(), label=f"fraction of seeds: {rule.removeprefix('rule_')}")
     fig.suptitle(f"{title}: survival map")
     try:
         with atomic_path(path) as temporary:
@@ -274,3 +340,46 @@ def survival_map(rows: list[dict], rule: str, path: Path, title: str) -> Path:
     finally:
         plt.close(fig)
     return path
+
+
+def rig_faults(exp, options: list[str], spec, out: Path):
+    """``afc-hil hil`` / ``rig``: ``exp`` with the ``--fault`` faults, and the node spec the nodes
+    load: the experiment file itself, or (with ``--fault``) a copy with the faults appended as
+    ``[[faults]]``, written as ``out/experiment_with_faults.toml`` (the nodes read only files)."""
+    import dataclasses
+
+    from afc_hil.faults.rig import experiment_copy_text
+
+    with_cli = cli_faults(exp, options)
+    if not options:
+        return with_cli, spec
+    added = with_cli.faults[len(exp.faults):]
+    out.mkdir(parents=True, exist_ok=True)
+    copy = out / "experiment_with_faults.toml"
+    copy.write_text(experiment_copy_text(exp.text, added), encoding="utf-8")
+    return with_cli, dataclasses.replace(spec, experiment=copy)
+
+
+def record_rig_faults(data, session: Path, faults) -> None:
+    """Add the ``/faults`` channel and ``faults`` metadata to a merged rig session (rewritten in
+    place, under a temporary name); no faults: nothing is touched."""
+    from afc_hil.faults.record import annotate
+    from afc_hil.sessions.mcap_log import READ_STATUS_KEY, McapSessionWriter
+
+    if not faults:
+        return
+    annotate(data, faults)
+    writer = McapSessionWriter(session)  # written under a temporary name, renamed when done
+    names = {n: tuple(f for f in c if f != "t") for n, c in data.channels.items()}
+    writer.start({k: v for k, v in data.metadata.items() if k != READ_STATUS_KEY}, names)
+    try:
+        for name, fields in names.items():  # channel by channel, as the merge writes them
+            channel = data.channels[name]
+            for k, t in enumerate(channel["t"].tolist()):
+                writer.record(t, {name: {f: _scalar(channel[f][k]) for f in fields}})
+    finally:
+        writer.finish()
+
+
+def _scalar(value):
+    return value if isinstance(value, str) else float(value)

@@ -16,6 +16,7 @@ from pathlib import Path
 from rich.console import Console
 
 from afc_hil.cli import COMMANDS, UserError
+from afc_hil.commands.faults import add_fault_option, record_rig_faults, rig_faults
 from afc_hil.commands.rig import add_spec_arguments
 from afc_hil.commands.run import RUN_OUTPUTS, FreshFolder, _write_outputs, add_live_arguments, bench_errors, check_output_folder
 
@@ -29,6 +30,7 @@ def add_hil(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--max-overruns", type=int, default=5, help="consecutive overruns after the grace period that halt")
     p.add_argument("--watchdog-ticks", type=int, default=3)
     add_live_arguments(p)
+    add_fault_option(p)
     p.set_defaults(func=hil_command)
 
 
@@ -53,6 +55,7 @@ def hil_command(args: argparse.Namespace) -> int:
         exp = load_experiment(args.experiment)
         out = args.out or Path("runs") / f"{exp.name}-hil-{args.conditions}-{args.disturbance}"
         check_output_folder(out, "--out")
+        exp, spec = rig_faults(exp, args.fault, spec, out)
         with OutputLock(out, "--out") as lock, \
                 prepared_run(exp, args.conditions, args.disturbance, args.duration, args.seed, args.backend) as (loop, meta):
             check_fits_bus(loop, spec)
@@ -84,6 +87,7 @@ def hil_command(args: argparse.Namespace) -> int:
             if failure is not None:
                 raise SystemExit(_fail(console, failure))
             data = read_session(session)
+            record_rig_faults(data, session, exp.faults)  # the /faults channel (docs/faults.md)
             metrics, metrics_path, figure_path = _write_outputs(data, out)
     except (*bench_errors(), *live_errors(), LinkError) as exc:
         raise UserError(str(exc)) from exc

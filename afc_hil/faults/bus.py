@@ -260,8 +260,10 @@ class FaultyBus:
         self._rx: list[tuple[int, can.Message]] = []
         self._tx: list[tuple[int, can.Message]] = []
         self._state: dict[int, str] = {}
-        #: (tick, frame name, what) of every frame the faults changed (for tests and the record).
+        #: (tick, fault kind) of every frame the faults acted on (for tests and the record).
         self.injected: list[tuple[int, str]] = []
+        #: Received frames a fault dropped or held back so far (:func:`afc_hil.faults.rig.lockstep_losses`).
+        self.swallowed = 0
 
     def _arm(self, spec: FaultSpec, frame_ids) -> _Armed:
         kind = FAULTS.get(spec.kind).cls(**spec.params)
@@ -314,7 +316,11 @@ class FaultyBus:
             msg = self.bus.recv(timeout=timeout)
             if msg is None:
                 return None
-            self._rx.extend(self._through(msg, "rx"))
+            out = self._through(msg, "rx")
+            self._rx.extend(out)
+            if not any(at <= self.k for at, _ in out):
+                self.swallowed += 1
+                return None  # the frame is gone (or late): say so now, do not wait for another
 
     def _babble(self) -> list[tuple[int, can.Message]]:
         out = []

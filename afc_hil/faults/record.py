@@ -45,11 +45,10 @@ def message(event: str, fault: FaultSpec) -> dict[str, object]:
 
 
 def events(faults: Sequence[FaultSpec], period_s: float, n_ticks: int) -> list[tuple[int, dict[str, object]]]:
-    """(tick, message) of every start and end within ``n_ticks``, in tick order (chain faults only)."""
+    """(tick, message) of every start and end within ``n_ticks``, in tick order (a bus fault's
+    window is on the same ticks: the rig's k-th Sensors frame opens tick k)."""
     out = []
     for fault in faults:
-        if fault.family not in ("sensor", "actuator"):
-            continue
         for event, tick in (("start", first_tick(fault.start_s, period_s)), ("end", first_tick(fault.end_s, period_s))):
             if tick < n_ticks:
                 out.append((int(tick), message(event, fault)))

@@ -159,6 +159,30 @@ def faults_from_json(text: str) -> tuple[FaultSpec, ...]:
                  for d in json.loads(text))
 
 
+def toml_value(value: object) -> str:
+    """A TOML literal of a number, inf, bool, string, list or inline table."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float) and math.isinf(value):
+        return "inf" if value > 0 else "-inf"
+    if isinstance(value, (int, float)):
+        return repr(value)
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    if isinstance(value, Mapping):
+        return "{ " + ", ".join(f"{k} = {toml_value(v)}" for k, v in value.items()) + " }"
+    return json.dumps(str(value))
+
+
+def toml_tables(faults: Sequence[FaultSpec]) -> str:
+    """``faults`` as ``[[faults]]`` tables (TOML text); parsing it gives the same specs."""
+    out = []
+    for f in faults:
+        items = {"kind": f.kind, "target": f.target, "start_s": f.start_s, "duration_s": f.duration_s, **f.params}
+        out.append("[[faults]]\n" + "".join(f"{k} = {toml_value(v)}\n" for k, v in items.items()))
+    return "\n".join(out)
+
+
 def _value(raw: str) -> object:
     for convert in (int, float):
         try:

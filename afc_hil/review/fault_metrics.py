@@ -5,8 +5,8 @@ Computed only for a session whose metadata names faults (``faults``, JSON): a ru
 faults gets none of them, so its metrics are what they were.
 
 * ``fault_start_s``: the earliest fault's start (s);
-* ``time_to_detect_s``: from it to the first watchdog trip (``/rig/actuator``
-  ``watchdog_tripped``) or rejected frame (``/can/rx`` ``decode`` = ``rejected: ...``) at or
+* ``time_to_detect_s``: from it to the first watchdog trip (the tick ``/rig/actuator``
+  ``watchdog_tripped`` goes to 1) or rejected frame (``/can/rx`` ``decode`` = ``rejected: ...``) at or
   after it; NaN if the bench saw nothing (a co-simulated sensor fault: there is no bus);
 * ``safe_state_s``: time with the watchdog tripped, ticks × dt (0 without a rig);
 * ``recovery_time_s``: from the last fault's end to the first tick from which |e| stays within
@@ -50,7 +50,8 @@ def _detect(data, start: float) -> float:
     if "/rig/actuator" in data.channels:
         rig = data.channels["/rig/actuator"]
         tripped = np.asarray(rig["watchdog_tripped"], dtype=float) > 0
-        hit = np.flatnonzero(tripped & (rig["t"] >= start))
+        trips = tripped & ~np.concatenate(([False], tripped[:-1]))  # a trip: the tick it goes safe
+        hit = np.flatnonzero(trips & (rig["t"] >= start))
         if hit.size:
             times.append(float(rig["t"][hit[0]]))
     if "/can/rx" in data.channels:

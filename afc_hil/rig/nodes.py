@@ -11,6 +11,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from afc_hil.faults.rig import arm_rig_link
 from afc_hil.loop.controller_side import ControllerSide
 from afc_hil.loop.rig import RigSide
 from afc_hil.rig.controller_node import ControllerConfig, ControllerNode
@@ -86,6 +87,7 @@ def run_rig(spec: RunSpec, link_spec: LinkSpec, config: RigConfig, session: Path
         safe = ControllerSide.of(loop).safe_command
         link = link_spec.rig(loop, meta["plant"])
         try:
+            arm_rig_link(link, meta, loop.period_s)  # the run's bus faults (docs/faults.md)
             hooks.ready(link_address(link))
             t0 = hooks.t0()
             if hasattr(link, "wait_peer"):

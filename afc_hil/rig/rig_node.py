@@ -24,6 +24,7 @@ import threading
 import time
 from dataclasses import dataclass, field
 
+from afc_hil.faults.rig import lockstep_losses
 from afc_hil.loop.rig import RigSide
 from afc_hil.realtime import DropNewestQueue, Pacer, PacerConfig, collect_if_idle, realtime_setup
 from afc_hil.rig.link import MODE_HALTED, MODE_RUN, MODE_SAFE, LinkError, ReceivedCommand, RigStatus
@@ -100,6 +101,7 @@ class RigNode:
         self.realtime_report = None
         self._stop = threading.Event()
         self._late_commands = 0
+        self._losses = lockstep_losses(link) if config.lockstep else None  # bus faults only (docs/faults.md)
 
     def stop(self) -> None:
         """Ask the loop to end after the current tick (a signal handler may call it)."""
@@ -161,6 +163,7 @@ class RigNode:
         want = k % self.link.tick_modulus
         if self.config.lockstep:
             deadline = time.monotonic() + self.config.lockstep_timeout_s
+            lost = self._losses() if self._losses is not None else None
         else:
             deadline_ns = self.pacer.deadline_ns(k) + int(self.config.command_window * self.rig.period_s * 1e9)
             deadline = deadline_ns / 1e9
@@ -175,6 +178,8 @@ class RigNode:
                 if command.tick == want:
                     return command
                 self._late_commands += 1
+            if self._losses is not None and self._losses() != lost:
+                return None  # lockstep under a bus fault: this tick's command was lost on the bus
 
     @property
     def queue_drops(self) -> int:
