@@ -383,3 +383,17 @@ def record_rig_faults(data, session: Path, faults) -> None:
 
 def _scalar(value):
     return value if isinstance(value, str) else float(value)
+
+
+def node_spec(spec, options: list[str], folder: Path):
+    """``afc-hil rig --fault``: the node's spec loading a copy of the file with the faults (in
+    ``folder``, the session's); no ``--fault``: ``spec`` itself."""
+    from afc_hil.experiment.loading import ExperimentError, load_experiment
+
+    if not options:
+        return spec
+    try:
+        exp = load_experiment(spec.experiment)
+    except ExperimentError as exc:
+        raise UserError(str(exc)) from None
+    return rig_faults(exp, options, spec, folder)[1]

@@ -16,6 +16,7 @@ import time
 from pathlib import Path
 
 from afc_hil.cli import COMMANDS, UserError
+from afc_hil.commands.faults import add_fault_option, node_spec
 from afc_hil.commands.run import CONDITIONS
 
 _PR_SET_PDEATHSIG = 1
@@ -56,6 +57,7 @@ def add_rig(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--start-delay", type=float, default=3.0, help="without --t0-from-stdin: start this many s after start-up")
     p.add_argument("--watchdog-ticks", type=int, default=3)
     p.add_argument("--max-overruns", type=int, default=5, help="consecutive overruns after the grace period that halt")
+    add_fault_option(p)
     p.set_defaults(func=rig_command)
 
 
@@ -153,7 +155,8 @@ def rig_command(args: argparse.Namespace) -> int:
                        max_consecutive_overruns=args.max_overruns, cpu=None)
     try:
         with _session_lock(args):
-            summary = run_rig(_spec(args), _link(args), config, args.session, _hooks(args, t0))
+            summary = run_rig(node_spec(_spec(args), args.fault, args.session.parent), _link(args), config, args.session,
+                          _hooks(args, t0))
     except _node_errors() as exc:
         raise UserError(f"rig: {exc}") from exc
     return _finish(args, summary)
