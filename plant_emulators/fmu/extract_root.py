@@ -21,9 +21,12 @@ from __future__ import annotations
 import atexit
 import os
 import shutil
+import stat
 import tempfile
 from functools import lru_cache
 from pathlib import Path
+
+from .errors import FmuFileError
 
 __all__ = ["KINDS", "bench_temp_root", "fresh_folder", "process_folder", "process_start", "remove_stale"]
 
@@ -32,9 +35,21 @@ KINDS = ("fmu", "build")
 
 
 def bench_temp_root() -> Path:
-    """``<temp>/afc-hil-<uid>``, created (mode 0700) if missing."""
+    """``<temp>/afc-hil-<uid>``, created (mode 0700) if missing.
+
+    Raises
+    ------
+    FmuFileError
+        If that name is taken by a symlink, a file, or a folder another user owns or others may
+        write (in a shared ``/tmp`` someone could have made it first).
+    """
     root = Path(tempfile.gettempdir()) / f"afc-hil-{os.getuid()}"
     root.mkdir(mode=0o700, exist_ok=True)
+    st = root.lstat()
+    if stat.S_ISLNK(st.st_mode) or not stat.S_ISDIR(st.st_mode) or st.st_uid != os.getuid() \
+            or st.st_mode & 0o022:
+        raise FmuFileError(f"{root}: the bench's temporary folder is not a folder of yours that only you may "
+                           f"write (owner uid {st.st_uid}, mode {stat.filemode(st.st_mode)}); remove it or set TMPDIR")
     return root
 
 

@@ -207,3 +207,18 @@ def test_a_reused_pid_is_not_taken_for_the_dead_process(tmp_path):
     impostor = tmp_path / f"fmu-{pid}-1"  # this pid, another start time: a dead process's folder
     impostor.mkdir()
     assert remove_stale(tmp_path) == [impostor] and me.is_dir()
+
+
+def test_a_temporary_root_someone_else_made_is_refused_in_one_line(tmp_path, monkeypatch):
+    import tempfile
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    (tmp_path / "elsewhere").mkdir()
+    (tmp_path / f"afc-hil-{os.getuid()}").symlink_to(tmp_path / "elsewhere")
+    with pytest.raises(FmuFileError, match="not a folder of yours"):
+        bench_temp_root()
+    (tmp_path / f"afc-hil-{os.getuid()}").unlink()
+    (tmp_path / f"afc-hil-{os.getuid()}").mkdir(mode=0o777)
+    os.chmod(tmp_path / f"afc-hil-{os.getuid()}", 0o777)
+    with pytest.raises(FmuFileError, match="only you may write"):
+        bench_temp_root()
