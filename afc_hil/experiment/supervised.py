@@ -109,11 +109,12 @@ class SupervisedFmuPlant:
         self._time, self._outputs, self._deferred = 0.0, None, None
         self._busy = False  # a request sent and not answered (interrupted): the host is killed
         self._host = self._tmp = None
+        self._closed = False
+        self._open_args = (name, self.fmi_version, str(self.path),
+                           {k: dict(getattr(names, k)) for k in ("inputs", "outputs", "parameters")})
         self._tmp = tempfile.mkdtemp(prefix="afc-hil-fmu-host-")
         try:
-            self._start_host()
-            maps = {k: dict(getattr(names, k)) for k in ("inputs", "outputs", "parameters")}
-            self._call("open", (name, self.fmi_version, str(self.path), maps), "loading the plant")
+            self._open()
         except BaseException:
             self.close()
             raise
@@ -155,6 +156,7 @@ class SupervisedFmuPlant:
     def close(self) -> None:
         """Free the FMU in the host and stop it (killed if it does not answer or was
         interrupted mid-call); remove its temporary folder. Twice is harmless."""
+        self._closed = True
         host, self._host = self._host, None
         try:
             if host is not None:
@@ -197,9 +199,25 @@ class SupervisedFmuPlant:
                 os.close(fd)
         self._host = (process, Connection(req_w, readable=False), Connection(ans_r, writable=False))
 
+    def _open(self) -> None:
+        self._start_host()
+        self._call("open", self._open_args, "loading the plant")
+
+    def _revive(self) -> None:
+        """A new host for a plant whose host crashed or was interrupted mid-call (the next reset
+        of a plant a sweep worker keeps); the state of the old one is lost."""
+        if self._host is not None:
+            self._stop(self._host)
+            self._host = None
+        self._open()
+
     def _call(self, op: str, args: tuple, during: str):
-        if self._host is None:
-            raise PlantError(f"{self._who} is closed (its process stopped earlier)")
+        if self._closed:
+            raise PlantError(f"{self._who} is closed")
+        if op != "open" and (self._host is None or self._busy):
+            if op != "reset":
+                raise PlantError(f"{self._who}: its process stopped earlier (reset the plant to start a new one)")
+            self._revive()
         process, requests, answers = self._host
         self._busy = True
         try:
@@ -220,8 +238,7 @@ class SupervisedFmuPlant:
             process.kill()
             code = process.wait()
         call, t = self._marker.last()
-        self._host = None
-        self._busy = False
+        self._host, self._busy, self._outputs, self._deferred = None, False, None, None
         return FmuCrashed(f"{self._who} crashed in {call} (t = {t:.6g} s, {during}): {_ending(code)}")
 
     def _stop(self, host) -> None:

@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 
 from afc_hil.sessions.mcap_log import read_session
+from plant_emulators.plant import PlantError
 
 BENCH = Path(__file__).resolve().parent.parent / "bench"
 #: mode -> (the call named, how the process ended, the ticks recorded before the crash or None)
@@ -101,4 +102,25 @@ def test_a_crash_leaves_no_fmu_host_and_no_unpacked_folder(tmp_path, crashing_fm
     with pytest.raises(RunError, match=r"crashed in fmi2DoStep"):
         run_experiment(exp, "ideal")
     assert set(tmp_path.iterdir()) == before  # the host's temporary folder is gone
+
+
+
+def test_after_a_crash_a_reset_starts_a_new_host_and_the_plant_runs_again(crashing_fmu):
+    from plant_emulators.fmu.description import read_description
+    from plant_emulators.fmu.name_map import NameMap
+
+    from afc_hil.experiment.supervised import FmuCrashed, SupervisedFmuPlant
+
+    fmu = crashing_fmu("abort", 3)
+    names = NameMap(inputs={"u": "u1"}, outputs={"y": "y1", "v": "y2"})
+    with SupervisedFmuPlant("Toy", fmu, names, read_description(fmu)) as plant:
+        for attempt in range(2):
+            plant.reset()
+            for _ in range(5):
+                plant.step(0.0, 0.01)
+            assert plant.outputs()[0] == pytest.approx(0.99 ** 5)
+            with pytest.raises(FmuCrashed, match=r"crashed in fmi3DoStep \(t = 0.05 s, step\): killed by signal 6"):
+                plant.step(0.0, 0.01)
+            with pytest.raises(PlantError, match="its process stopped earlier"):  # until the next reset
+                plant.outputs() if attempt else plant.step(0.0, 0.01)
 

@@ -110,3 +110,13 @@ def test_a_slow_but_finishing_controller_under_the_deadline_runs_to_the_end(tmp_
     exp = load_experiment(experiment("sleep_s = 0.02\nat_tick = 0"))
     data = run_experiment(exp, "ideal", duration=0.1, tick_deadline_s=5.0)
     assert len(data.channels["/control"]["t"]) == 10
+
+
+def test_run_tick_deadline_option_stops_a_stalled_controller_in_one_line_exit_2(tmp_path, experiment):
+    path = experiment("sleep_s = 30.0\nat_tick = 2")
+    done = run_cli("run", str(path), "--conditions", "ideal", "--out", str(tmp_path / "out"), "--tick-deadline", "0.3")
+    assert done.returncode == 2, done.stderr
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "tick 2 took more than 0.3 s of wall time" in lines[0], done.stderr
+    assert "on the controller side" in lines[0]
+    assert len(read_session(tmp_path / "out" / "session.mcap").channels["/control"]["t"]) == 2
