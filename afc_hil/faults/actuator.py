@@ -6,6 +6,7 @@ Defaults are [proposed].
 from __future__ import annotations
 
 import math
+import typing
 from dataclasses import dataclass
 
 from plant_emulators.instruments import register_instrument
@@ -68,6 +69,8 @@ class ActuatorDeadZone(WindowedStage):
     max_width : float
         Largest half-width (input units); inf [proposed].
     """
+
+    unbounded: typing.ClassVar[tuple[str, ...]] = ("duration_s", "max_width")
 
     growth_per_s: float = 0.5
     max_width: float = math.inf

@@ -29,6 +29,8 @@ ACTUATOR_TARGET = "actuator"
 def stage_config(fault: FaultSpec, chain: Sequence[Mapping[str, Any]]) -> Mapping[str, Any]:
     """The instrument configuration of ``fault``'s stage in ``chain`` (a sensor's or actuator's)."""
     config = {"kind": fault.kind, "start_s": fault.start_s, "duration_s": fault.duration_s, **fault.params}
+    # for ever (and any other infinite value) is the stage's default: an instrument's fields are finite
+    config = {k: v for k, v in config.items() if not (isinstance(v, float) and math.isinf(v))}
     for key, source_kind, source_key in _FROM_CHAIN.get(fault.kind, ()):
         found = [c[source_key] for c in chain if c.get("kind") in source_kind and source_key in c]
         if found:  # the tightest range; the (one) encoder's counts

@@ -10,6 +10,7 @@ it needs from it); inside, :meth:`WindowedStage.faulty` makes the value.
 from __future__ import annotations
 
 import math
+import typing
 from dataclasses import dataclass
 
 from plant_emulators.instruments import Instrument
@@ -26,6 +27,9 @@ class WindowedStage(Instrument):
     duration_s : float
         Length of the window (s); inf: for ever.
     """
+
+    #: inf is "for ever" (the instruments' bound on number fields does not apply to it).
+    unbounded: typing.ClassVar[tuple[str, ...]] = ("duration_s",)
 
     start_s: float = 0.0
     duration_s: float = math.inf
