@@ -79,7 +79,7 @@ def run_experiment(exp: Experiment, conditions: str = "implementation", disturba
     deadline = tick_deadline(exp, tick_deadline_s)
     with prepared_run(exp, conditions, disturbance, duration, seed, backend, plant) as (loop, meta):
         recorder = Recorder()
-        culprit = f"controller {exp.controller_id!r} on plant {exp.plant!r}"
+        culprit = f"run of controller {exp.controller_id!r} on plant {exp.plant!r}"
         with TickWatchdog(loop.plant, loop.period_s, loop.n_ticks, deadline, culprit) as watchdog:
             try:
                 run_loop(loop, armed_after_start((recorder, *observers), watchdog.arm), meta, progress)

@@ -10,7 +10,7 @@ master then names the tick, the time and the side). Native code that never retur
 interpreter cannot be interrupted this way (a user FMU is in its own process, see
 :mod:`afc_hil.experiment.supervised`, so its wait can).
 
-    with TickWatchdog(plant, dt, n_ticks, TickDeadline(1.0), "controller 'my.mod:Pd'") as dog:
+    with TickWatchdog(plant, dt, n_ticks, TickDeadline(1.0), "run of controller 'my.mod:Pd'") as dog:
         ...           # dog.arm() when the ticks begin (after the observers started)
 
 The first tick gets :attr:`TickDeadline.first_tick_s` (at least): it includes a controller's
@@ -79,7 +79,7 @@ class TickWatchdog:
         The run's ticks (the watchdog stops itself after the last one).
     deadline : TickDeadline
     culprit : str
-        Who runs in a tick (``"controller 'pkg.mod:Pd' on plant 'Toy'"``), for the message.
+        What runs the ticks (``"run of controller 'pkg.mod:Pd' on plant 'Toy'"``), for the message.
     """
 
     def __init__(self, plant, dt: float, n_ticks: int, deadline: TickDeadline, culprit: str) -> None:

@@ -3,7 +3,7 @@ tests/fmu_import/sources/, with StateSpace2's model description)::
 
     path = build_crashing_fmu("segv", 2, out_dir)    # signal 11 in the doStep after 0.05 s
 
-Modes (:data:`MODES`): ``segv``, ``abort``, ``exit`` (in doStep), ``instantiate`` (a segfault
+Modes (:data:`MODES`): ``segv``, ``abort``, ``exit``, ``hang`` (in doStep), ``instantiate`` (a segfault
 while instantiated), ``truncated`` (a working model whose library is cut to a tenth), ``working`` (no crash:
 x1' = −x1 by explicit Euler in each doStep).
 """
@@ -20,7 +20,7 @@ from toy_fmus import HEADERS, PLATFORM, SOURCES, model_description  # noqa: E402
 
 HERE = Path(__file__).resolve().parent / "sources"
 #: mode -> the CRASH macro of crashing.c (0: no crash).
-MODES = {"segv": 1, "abort": 2, "exit": 3, "instantiate": 4, "truncated": 0, "working": 0}
+MODES = {"segv": 1, "abort": 2, "exit": 3, "instantiate": 4, "hang": 5, "truncated": 0, "working": 0}
 MODEL = "StateSpace2"  # the model identifier the description names (the library's name)
 
 

@@ -4,6 +4,7 @@ written so far reads back (afc_hil.experiment.supervised)."""
 
 from __future__ import annotations
 
+import os
 import re
 import subprocess
 import sys
@@ -124,3 +125,34 @@ def test_after_a_crash_a_reset_starts_a_new_host_and_the_plant_runs_again(crashi
             with pytest.raises(PlantError, match="its process stopped earlier"):  # until the next reset
                 plant.outputs() if attempt else plant.step(0.0, 0.01)
 
+
+
+def test_an_fmu_that_never_returns_is_stopped_by_the_tick_deadline_and_its_host_killed(tmp_path, crashing_fmu):
+    from afc_hil.experiment.loading import load_experiment
+    from afc_hil.experiment.runner import run_experiment
+    from afc_hil.loop.deadline import DeadlineExceeded
+    from afc_hil.loop.master import RunError
+    from afc_hil.sessions.mcap_log import McapSessionWriter
+
+    exp = load_experiment(experiment(tmp_path, crashing_fmu("hang", 2)))
+    session = tmp_path / "session.mcap"
+    with pytest.raises(RunError) as info:
+        run_experiment(exp, "ideal", observers=(McapSessionWriter(session),), tick_deadline_s=0.5)
+    assert isinstance(info.value.__cause__, DeadlineExceeded)
+    assert str(info.value).startswith("run stopped at tick 5 (t = 0.05 s) on the rig side: DeadlineExceeded: tick 5")
+    assert hosts() == []  # the host spinning in doStep was killed
+    assert len(read_session(session).channels["/plant/state"]["t"]) == 6  # ticks 0 … 5
+
+
+def hosts() -> list[int]:
+    """This process's FMU hosts still alive (children running afc_hil.experiment.supervised)."""
+    found = []
+    for entry in filter(str.isdigit, os.listdir("/proc")):
+        try:
+            stat = Path(f"/proc/{entry}/stat").read_text().rsplit(")", 1)[1].split()
+            cmdline = Path(f"/proc/{entry}/cmdline").read_bytes()
+        except OSError:
+            continue
+        if int(stat[1]) == os.getpid() and stat[0] != "Z" and b"afc_hil.experiment.supervised" in cmdline:
+            found.append(int(entry))
+    return found

@@ -1,7 +1,7 @@
 /* StateSpace2's variables (tests/fmu_import/toy_fmus.py), a model that misbehaves on purpose:
  * compiled with -DCRASH=<mode>, it crashes in the first doStep ending after 0.05 s
  * (CRASH_SEGV: a write through a null pointer, signal 11; CRASH_ABORT: abort(), signal 6;
- * CRASH_EXIT: exit(0)) or, with CRASH_INSTANTIATE, while it is instantiated. Without the
+ * CRASH_EXIT: exit(0); CRASH_HANG: it never returns) or, with CRASH_INSTANTIATE, while it is instantiated. Without the
  * crash it integrates x' = -x (y1 = x1 = exp(-t)). */
 #include <stdlib.h>
 
@@ -11,6 +11,7 @@
 #define CRASH_ABORT 2
 #define CRASH_EXIT 3
 #define CRASH_INSTANTIATE 4
+#define CRASH_HANG 5
 
 enum { vr_u1 = 1, vr_u2, vr_y1, vr_y2, vr_x1, vr_x2, vr_k, vr_c, vr_fail_after };
 
@@ -18,7 +19,11 @@ enum { vr_u1 = 1, vr_u2, vr_y1, vr_y2, vr_x1, vr_x2, vr_k, vr_c, vr_fail_after }
 int *volatile crash_pointer = NULL;
 
 static void crash(void) {
-#if CRASH == CRASH_ABORT
+#if CRASH == CRASH_HANG
+    volatile int spin = 1;
+    while (spin) {
+    }
+#elif CRASH == CRASH_ABORT
     abort();
 #elif CRASH == CRASH_EXIT
     exit(0);
