@@ -97,7 +97,7 @@ def faults_command(args: argparse.Namespace) -> int:
         label = f"{fault['kind']}:{fault['target']}"
         strength = _strength_name(fault)
         for row in outcome.table.to_pylist():
-            rows.append({"fault": label, "strength": row.get(strength, 0.0), **row})
+            rows.append({"fault": label, "strength_param": strength, "strength": row.get(strength, 0.0), **row})
         print(f"{label}: {outcome.points} points ({outcome.ran} run now, {outcome.failed} failed)")
     parquet, csv = _write(rows, args.out, campaign["success"])
     figure = survival_map(rows, f"rule_{campaign['success']}", args.out / "survival_map.png", campaign["name"])
@@ -179,7 +179,8 @@ def _rig_points(campaign: dict, fault: dict, base: Path, folder: Path, resume: b
                 out = folder / "points" / f"{exp.name}-{strength}{value}-seed{seed}"
                 metrics, error = _hil_point(exp.path, campaign, option, seed, out, resume)
                 env = {strength: value, "seed": seed, **metrics}
-                row = {"fault": label, "strength": value if value is not None else 0.0, "experiment": exp.name,
+                row = {"fault": label, "strength_param": strength, "strength": value if value is not None else 0.0,
+                       "experiment": exp.name,
                        "controller": exp.controller_id, "conditions": campaign.get("conditions", "implementation"),
                        "seed": seed, "error": error, **metrics}
                 row.update({f"rule_{r.name}": (r.verdict(env) if not error else None) for r in rules})
@@ -289,7 +290,7 @@ def _write(rows: list[dict], out: Path, success: str) -> tuple[Path, Path]:
     import pyarrow.csv as pacsv
     import pyarrow.parquet as pq
 
-    columns = sorted({k for r in rows for k in r}, key=lambda k: (k not in ("fault", "strength"), k))
+    columns = sorted({k for r in rows for k in r}, key=lambda k: (k not in ("fault", "strength_param", "strength"), k))
     table = pa.table({c: [_cell(r.get(c)) for r in rows] for c in columns})
     parquet, csv = out / "points.parquet", out / "points.csv"
     pq.write_table(table, parquet)
@@ -329,7 +330,8 @@ def survival_map(rows: list[dict], rule: str, path: Path, title: str) -> Path:
             for j, s in enumerate(levels[f]):
                 ax.text(j, i, f"{s:g}", ha="center", va="center", fontsize=7)
         ax.set_title(controller, fontsize=9)
-        ax.set_yticks(range(len(faults)), faults if ax is axes[0][0] else [""] * len(faults))
+        names = [f"{f} ({next(r['strength_param'] for r in rows if r['fault'] == f)})" for f in faults]
+        ax.set_yticks(range(len(faults)), names if ax is axes[0][0] else [""] * len(faults))
         ax.set_xticks(range(width), [str(j + 1) for j in range(width)])
         ax.set_xlabel("strength level (value in the cell)")
     fig.colorbar(image, ax=axes[0].tolist(), label=f"fraction of seeds: {rule.removeprefix('rule_')}")

@@ -15,9 +15,10 @@ from afc_hil.sessions.rows import Message, values_at  # noqa: F401 (values_at: r
 #: The channels every session has (design.md); rig runs add /timing, /can/rx, /can/tx.
 CHANNELS = ("/plant/state", "/sensors", "/reference", "/control", "/controller/diagnostics")
 
-#: Channels with any number of messages per tick (every CAN frame of a rig run): not ticks,
-#: so never trimmed to the other channels' length when a truncated file is read.
-EVENT_CHANNELS = ("/can/rx", "/can/tx")
+#: Channels with any number of messages per tick (every CAN frame of a rig run; a fault's start
+#: and end, docs/faults.md): not ticks, so never trimmed to the other channels' length when a
+#: truncated file is read.
+EVENT_CHANNELS = ("/can/rx", "/can/tx", "/faults")
 
 
 @dataclass

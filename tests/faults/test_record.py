@@ -80,3 +80,15 @@ def test_a_bad_faults_table_in_a_file_is_one_line(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "[[faults]] #1 'sensor_offset': 'start_s' must be >= 0 s" in err
     assert str(path) in err
+
+
+def test_a_truncated_session_keeps_its_ticks_and_faults(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["run", EXPERIMENT, "--backend", "python", "--duration", "3", "--out", str(out),
+                 "--fault", "sensor_offset:pend_angle:start_s=0.2,duration_s=0.1"]) == 0
+    whole = (out / "session.mcap").read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(whole[: int(len(whole) * 0.7)])     # a killed run's file
+    data = read_session(cut)
+    assert list(data.channel("/faults")["event"]) == ["start", "end"]
+    assert len(data.channel("/control")["t"]) > 100     # /faults' two messages do not trim the ticks
