@@ -151,7 +151,7 @@ def _write_outputs(data, out: Path) -> tuple[dict, Path, Path]:
 
 
 def run(args: argparse.Namespace) -> int:
-    from afc_hil.experiment.loading import load_experiment
+    from afc_hil.experiment.loading import check_duration, load_experiment
     from afc_hil.sessions.mcap_log import McapSessionWriter
     from afc_hil.sessions.processes import start_server
     from afc_hil.experiment.runner import run_experiment
@@ -167,6 +167,8 @@ def run(args: argparse.Namespace) -> int:
     try:
         exp = cosim_faults(load_experiment(args.experiment), args.fault)
         exp.disturbance(args.disturbance, args.conditions)  # both known, and allowed together
+        if args.duration is not None:
+            check_duration(exp, args.duration)  # what a run holds (docs/experiments.md, "Bounds")
         out = output_folder(args, exp)
         check_output_folder(out, "--out" if args.out is not None else "[logging] out_dir")
         session = out / "session.mcap"

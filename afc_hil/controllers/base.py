@@ -80,7 +80,12 @@ def params_from_mapping(cls: type, values: Mapping[str, Any], where: str = "") -
             kwargs[key] = params_from_mapping(tp, value, dotted + ".")
         else:
             kwargs[key] = _coerce(value, tp, dotted)
-    return cls(**kwargs)
+    try:
+        return cls(**kwargs)
+    except ConfigError:
+        raise
+    except ValueError as exc:  # a Params __post_init__ refusing a value (a negative gain, ...)
+        raise ConfigError(f"{where}{exc}") from None
 
 
 def _coerce(value: Any, tp: Any, dotted: str) -> Any:
@@ -88,6 +93,8 @@ def _coerce(value: Any, tp: Any, dotted: str) -> Any:
     if tp is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(f"parameter {dotted!r} must be a number, got {value!r}")
+        if value != value:  # NaN: no gain, limit or constant of a controller is "not a number"
+            raise ConfigError(f"parameter {dotted!r} must be a number, got nan")
         return float(value)
     if tp in (int, bool, str) and not (isinstance(value, tp) and not (tp is int and isinstance(value, bool))):
         raise ConfigError(f"parameter {dotted!r} must be {tp.__name__}, got {value!r}")

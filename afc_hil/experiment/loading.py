@@ -20,10 +20,13 @@ from typing import Any
 
 from afc_hil.controllers.base import ConfigError, Controller
 from plant_emulators.instruments import InstrumentError, build_instrument
+from plant_emulators.models.base import STATE_BOUND
 
 from afc_hil.experiment.conditions import CONDITIONS, Condition, ConditionsError, Disturbance, PlantConditions, Sensor, frozen
 from afc_hil.experiment.schema import (
+    MAX_DEPTH,
     SchemaError,
+    check_document,
     check_keys,
     get_int,
     get_number,
@@ -31,12 +34,27 @@ from afc_hil.experiment.schema import (
     get_table,
     known_names,
     number_table,
+    shown,
 )
 from afc_hil.loop.references import ReferenceError, build_reference
 
 BACKENDS = ("python", "fmu2", "fmu3")
 _TOP = ("name", "description", "paper_figure", "duration_s", "seed", "plant", "controller", "reference",
         "conditions", "disturbances", "logging", "panels", "faults")
+
+
+#: The largest experiment file read (bytes): the bench's own are under 5 kB.
+MAX_FILE_BYTES = 1_000_000
+#: The most ticks one run may have in any of its conditions: a run keeps every tick in memory
+#: (the recorder's rows, then the session's columns), so 10⁷ ticks (10⁴ s at 1 ms) is the most
+#: a run holds on a workstation's memory; a longer duration is refused at load.
+MAX_TICKS = 10_000_000
+#: The most plant substeps per controller tick (period / substep), on both back ends: the
+#: bench's plants take 10 (1 ms in 10 ms) to 250 (the tank); 10⁴ keeps a tick's work bounded
+#: (the FMUs refuse more than 10⁹ in doStep, which the Python back end also does).
+MAX_SUBSTEPS_PER_TICK = 10_000
+#: An FMI Integer parameter (``seed``, ``model``, ...) is an Int32 in both FMI versions.
+INT32 = (-(2**31), 2**31 - 1)
 
 
 class ExperimentError(ValueError):
@@ -172,17 +190,16 @@ def load_experiment(path: str | Path, *, check_controller: bool = True) -> Exper
         One line: ``<path>: [<table>] <what is wrong>``.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ExperimentError(f"{path}: no such experiment file") from None
-    except OSError as exc:
-        raise ExperimentError(f"{path}: cannot read it ({exc.strerror})") from None
+    text = _read_text(path)
     try:
         data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
+    except RecursionError:
+        raise ExperimentError(f"{path}: not valid TOML here: arrays or tables nest deeper than the reader "
+                              f"can follow (an experiment file nests at most {MAX_DEPTH} deep)") from None
+    except ValueError as exc:  # TOMLDecodeError, and an integer of more than 4300 digits
         raise ExperimentError(f"{path}: not valid TOML: {exc}") from None
     try:
+        check_document(data)
         exp = _parse(path, text, data)
         if check_controller:
             for conditions in exp.conditions_available:
@@ -190,6 +207,22 @@ def load_experiment(path: str | Path, *, check_controller: bool = True) -> Exper
         return exp
     except (SchemaError, ConfigError, InstrumentError, ReferenceError, ConditionsError) as exc:
         raise ExperimentError(f"{path}: {exc}") from None
+
+
+def _read_text(path: Path) -> str:
+    """The file's text: UTF-8, at most :data:`MAX_FILE_BYTES`."""
+    try:
+        if path.stat().st_size > MAX_FILE_BYTES:
+            raise ExperimentError(f"{path}: {path.stat().st_size} bytes is too large for an experiment file "
+                                  f"(at most {MAX_FILE_BYTES})")
+        return path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ExperimentError(f"{path}: no such experiment file") from None
+    except OSError as exc:
+        raise ExperimentError(f"{path}: cannot read it ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise ExperimentError(f"{path}: not UTF-8 text (byte 0x{exc.object[exc.start]:02x} at offset {exc.start}); "
+                              "an experiment file is TOML in UTF-8") from None
 
 
 def make_controller(exp: Experiment, conditions: str) -> Controller:
@@ -206,6 +239,9 @@ def make_controller(exp: Experiment, conditions: str) -> Controller:
         return cls.from_config(exp.controller.values(conditions), exp.condition(conditions).period_s)
     except ConfigError as exc:
         raise SchemaError(f"[controller.params] {exc}") from None
+    except (ValueError, ArithmeticError) as exc:  # the design refusing its parameters (a Riccati solve, ...)
+        raise SchemaError(f"[controller.params] {exp.controller_id} cannot be made from these parameters in "
+                          f"{conditions!r}: {type(exc).__name__}: {exc}") from None
 
 
 # --- parsing --------------------------------------------------------------------------------------
@@ -215,12 +251,13 @@ def _parse(path: Path, text: str, data: Mapping[str, Any]) -> Experiment:
     reference = dict(get_table(data, "reference", "[top level]"))
     settling = get_number(reference, "settling_band", "[reference]", positive=True)
     reference.pop("settling_band", None)
+    _check_reference_numbers(reference)
     build_reference(reference)  # validates
     plant, base = _base_conditions(plant, path)
     pc = _with_overrides(base, data, plant)
     exp = Experiment(
         path=path, text=text,
-        name=get_str(data, "name", "[top level]"),
+        name=_name(data),
         description=get_str(data, "description", "[top level]", ""),
         paper_figure=get_str(data, "paper_figure", "[top level]"),
         duration=get_number(data, "duration_s", "[top level]", positive=True),
@@ -233,9 +270,74 @@ def _parse(path: Path, text: str, data: Mapping[str, Any]) -> Experiment:
         logging=MappingProxyType(_logging(get_table(data, "logging", "[top level]"))),
         panels=_panels(data, pc),
     )
+    _check_duration(exp.duration, pc, "[top level] 'duration_s'")
+    _check_substeps(exp)
     from afc_hil.faults.experiment import with_file_faults  # docs/faults.md
 
     return with_file_faults(exp, data)
+
+
+def _name(data: Mapping[str, Any]) -> str:
+    """``name``: a name, not a path (``afc-hil run`` makes it a folder ``runs/<name>-...``,
+    ``reproduce`` a figure's file name), so no path separator, no ``.``/``..``, no control
+    character, no leading or trailing space."""
+    name = get_str(data, "name", "[top level]")
+    if (not name.strip() or name != name.strip() or any(c in name for c in "/\\") or name in (".", "..")
+            or not name.isprintable()):
+        raise SchemaError(f"[top level] 'name' = {shown(name)} is not a plain name: it names the run's folders and "
+                          "files, so it may not be empty, hold '/' or '\\', be '.' or '..', or hold control characters")
+    return name
+
+
+def _check_duration(duration: float, pc: PlantConditions, what: str) -> None:
+    """``duration`` (s) fits :data:`MAX_TICKS` ticks in every condition of ``pc``."""
+    for cond in pc.conditions.values():
+        ticks = duration / cond.period_s
+        if ticks > MAX_TICKS:
+            raise SchemaError(f"{what} = {duration:.6g} s is {ticks:.3g} ticks of {cond.period_s:g} s in {cond.name!r}: "
+                              f"a run keeps every tick in memory and holds at most {MAX_TICKS:.0e} ticks "
+                              f"({MAX_TICKS * cond.period_s:.6g} s at this period)")
+
+
+def check_duration(exp: Experiment, duration: float, what: str = "--duration") -> None:
+    """Raise :class:`ExperimentError` if ``duration`` (s, e.g. ``--duration``) is not > 0 and
+    finite or is more ticks than a run holds (:data:`MAX_TICKS`) in a condition of ``exp``."""
+    if not (isinstance(duration, (int, float)) and 0 < duration < float("inf")):
+        raise ExperimentError(f"{exp.path}: {what} must be > 0 s and finite, got {duration!r}")
+    try:
+        _check_duration(duration, exp.plant_conditions, what)
+    except SchemaError as exc:
+        raise ExperimentError(f"{exp.path}: {exc}") from None
+
+
+def _check_substeps(exp: Experiment) -> None:
+    """In every condition, period / substep is at most :data:`MAX_SUBSTEPS_PER_TICK`."""
+    spec = _spec_or_none(exp.plant) if exp.plant_config.fmu is None else None
+    default = spec.parameter_defaults.get("substep") if spec is not None else None
+    for cond in exp.plant_conditions.conditions.values():
+        where = "[plant.params]" if "substep" in exp.plant_config.params else f"[conditions.{cond.name}.params]"
+        substep = exp.plant_config.params.get("substep", cond.plant_params.get("substep", default))
+        if substep is None or not substep > 0:
+            continue  # a user FMU without one; <= 0 the plant refuses itself, naming it
+        if cond.period_s / substep > MAX_SUBSTEPS_PER_TICK:
+            raise SchemaError(f"{where} 'substep' = {substep:g} s is {cond.period_s / substep:.3g} substeps per "
+                              f"{cond.period_s:g} s tick in {cond.name!r}: at most {MAX_SUBSTEPS_PER_TICK} "
+                              f"(a substep >= {cond.period_s / MAX_SUBSTEPS_PER_TICK:g} s)")
+
+
+def _check_reference_numbers(reference: Mapping[str, Any]) -> None:
+    """Every number in ``[reference]`` (values and times) within :data:`STATE_BOUND`: the
+    reference is compared with a plant output, and no plant state may go beyond it."""
+    stack: list[tuple[str, Any]] = [(k, v) for k, v in reference.items()]
+    while stack:
+        key, value = stack.pop()
+        if isinstance(value, Mapping):
+            stack += [(f"{key}.{k}", v) for k, v in value.items()]
+        elif isinstance(value, list):
+            stack += [(f"{key}[{i}]", v) for i, v in enumerate(value)]
+        elif isinstance(value, (int, float)) and not isinstance(value, bool) and abs(value) > STATE_BOUND:
+            raise SchemaError(f"[reference] {key!r} = {shown(value)} is beyond the bound of {STATE_BOUND:.0e} on any "
+                              "plant output and time (docs/experiments.md)")
 
 
 def _plant(data: Mapping[str, Any], path: Path) -> PlantConfig:
@@ -274,6 +376,23 @@ def _check_plant_names(cfg: PlantConfig) -> None:
     params = tuple(spec.parameter_defaults)
     known_names(list(cfg.params), params, "[plant.params]", "parameter")
     known_names([f"{n}_0" for n in cfg.initial], params, "[plant.initial]", "initial-value parameter")
+    check_plant_values(spec, cfg.params, "[plant.params]")
+    for name, value in cfg.initial.items():
+        if abs(value) > STATE_BOUND:
+            raise SchemaError(f"[plant.initial] {name!r} = {shown(value)} is beyond the bound of {STATE_BOUND:.0e} "
+                              "on any plant state (in its SI unit; docs/experiments.md)")
+
+
+def check_plant_values(spec, params: Mapping[str, float | int], where: str) -> None:
+    """An Integer parameter (``seed``, ``model``, ...) must be a whole number an Int32 holds:
+    the FMUs hold it in an Int32, and the Python twin must not run a value they would wrap."""
+    integers = {v.name for v in spec.variables if v.type == "Integer"}
+    for name, value in params.items():
+        if name not in integers:
+            continue
+        if not float(value).is_integer() or not INT32[0] <= value <= INT32[1]:
+            raise SchemaError(f"{where} {name!r} = {shown(value)} must be a whole number in [{INT32[0]}, {INT32[1]}] "
+                              "(an FMI Integer is an Int32)")
 
 
 def _spec_or_none(name: str):
@@ -329,7 +448,7 @@ def _with_overrides(base: PlantConditions, data: Mapping[str, Any], plant: Plant
         conds[name] = _condition_override(conds[name], over, f"[conditions.{name}]", plant)
     dists = dict(base.disturbances)
     for name, over in get_table(data, "disturbances", "[top level]").items():
-        dists[name], conds = _disturbance_override(name, dists.get(name), over, conds)
+        dists[name], conds = _disturbance_override(name, dists.get(name), over, conds, plant)
     return dataclasses.replace(base, conditions=MappingProxyType(conds), disturbances=MappingProxyType(dists))
 
 
@@ -360,17 +479,21 @@ def _condition_override(cond: Condition, over: Any, where: str, plant: PlantConf
         spec = _spec_or_none(plant.name)
         if spec is not None:
             known_names(list(params), tuple(spec.parameter_defaults), f"{where[:-1]}.params]", "parameter")
+            check_plant_values(spec, params, f"{where[:-1]}.params]")
     return dataclasses.replace(cond, period_s=period, plant_params=MappingProxyType(params),
                                sensors=tuple(sensors.values()), actuator=actuator,
                                actuators=MappingProxyType(actuators))
 
 
-def _disturbance_override(name: str, base: Disturbance | None, over: Any,
-                          conds: dict[str, Condition]) -> tuple[Disturbance, dict[str, Condition]]:
+def _disturbance_override(name: str, base: Disturbance | None, over: Any, conds: dict[str, Condition],
+                          plant: PlantConfig) -> tuple[Disturbance, dict[str, Condition]]:
     where = f"[disturbances.{name}]"
     check_keys(over, where, ("at_s", "params", "conditions"))
     params = dict(base.params) if base else {}
     params.update(number_table(get_table(over, "params", where), f"[disturbances.{name}.params]"))
+    spec = _spec_or_none(plant.name) if plant.fmu is None else None
+    if spec is not None:
+        check_plant_values(spec, params, f"[disturbances.{name}.params]")
     at = get_number(over, "at_s", where, base.at_s if base else 0.0, minimum=0.0)
     where_allowed = over.get("conditions")
     if base is None and where_allowed is None:
@@ -416,5 +539,5 @@ def _panels(data: Mapping[str, Any], pc: PlantConditions) -> tuple[Panel, ...]:
     return tuple(panels)
 
 
-__all__ = ["BACKENDS", "ControllerConfig", "Experiment", "ExperimentError", "Panel", "PlantConfig",
+__all__ = ["BACKENDS", "MAX_SUBSTEPS_PER_TICK", "MAX_TICKS", "check_duration", "ControllerConfig", "Experiment", "ExperimentError", "Panel", "PlantConfig",
            "load_experiment", "make_controller"]

@@ -38,6 +38,11 @@ import numpy as np
 
 from afc_hil.registry import Registry, UnknownNameError
 
+#: No number an instrument is configured with may be beyond ±VALUE_BOUND (in its unit: s, Hz,
+#: V, rad, m, counts): 1e9 is far beyond any lab's (a sample-and-hold period of 32 years, a noise
+#: of a GV), so a value beyond it is a mistake, refused where the instrument is made.
+VALUE_BOUND = 1e9
+
 #: Instruments by kind ("encoder", "photodiode_array", "adc", ...): dataclasses of Instrument.
 INSTRUMENTS: Registry[type["Instrument"]] = Registry("instrument")
 
@@ -64,10 +69,23 @@ class Instrument:
     """
 
     kind: typing.ClassVar[str] = ""
+    #: Number fields that may be ±inf or beyond :data:`VALUE_BOUND` (a saturation's limits).
+    unbounded: typing.ClassVar[tuple[str, ...]] = ()
 
     def __post_init__(self) -> None:
+        self._check_bounds()
         self.check()
         self.reset(np.random.default_rng(0))
+
+    def _check_bounds(self) -> None:
+        """Every number field finite and within ±:data:`VALUE_BOUND` (but :attr:`unbounded`)."""
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if f.name in self.unbounded or isinstance(value, bool) or not isinstance(value, (int, float)):
+                continue
+            self._require(math.isfinite(value) and abs(value) <= VALUE_BOUND,
+                          f"{f.name} = {value!r} must be a finite number within ±{VALUE_BOUND:.0e} "
+                          "(in its unit; docs/experiments.md)")
 
     def check(self) -> None:
         """Raise InstrumentError for a field value outside its range."""
@@ -193,6 +211,9 @@ def build_instrument(config: Mapping[str, Any], where: str = "") -> Instrument:
     prefix = f"{where}: " if where else ""
     if "kind" not in config:
         raise InstrumentError(f"{prefix}instrument has no 'kind' (known: {', '.join(INSTRUMENTS.names())})")
+    if not isinstance(config["kind"], str):
+        raise InstrumentError(f"{prefix}instrument 'kind' must be a string (known: {', '.join(INSTRUMENTS.names())}), "
+                              f"got a {type(config['kind']).__name__}")
     try:
         cls = INSTRUMENTS.get(config["kind"])
     except UnknownNameError as exc:

@@ -20,6 +20,7 @@ class Saturation(Instrument):
 
     lo: float = -math.inf
     hi: float = math.inf
+    unbounded = ("lo", "hi")  # either end may be infinite: no saturation on that side
 
     def check(self) -> None:
         self._require(self.lo < self.hi, f"lo must be < hi, got lo = {self.lo}, hi = {self.hi}")

@@ -9,6 +9,10 @@ from dataclasses import dataclass
 from .base import Instrument, register_instrument
 
 
+#: The longest delay (samples): its queue is held in memory; 10⁶ is 10⁴ s at 10 ms.
+MAX_DELAY_SAMPLES = 1_000_000
+
+
 @register_instrument("delay")
 @dataclass
 class SampleDelay(Instrument):
@@ -22,6 +26,7 @@ class SampleDelay(Instrument):
 
     def check(self) -> None:
         self._require(self.samples >= 0, f"samples must be >= 0, got {self.samples}")
+        self._require(self.samples <= MAX_DELAY_SAMPLES, f"samples must be at most {MAX_DELAY_SAMPLES}, got {self.samples}")
 
     def reset(self, rng) -> None:
         self._queue = deque([self.initial] * self.samples)

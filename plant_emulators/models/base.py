@@ -15,6 +15,16 @@ from collections.abc import Mapping, Sequence
 from ..plant import ParameterValues, PlantError, check_parameter_names, integer_value
 from ..variables import PlantSpec
 
+#: No state of a bench plant may leave [-STATE_BOUND, STATE_BOUND] (in its SI unit: rad, rad/s,
+#: m, m/s, gal): 1e9 is far beyond anything the four plants reach (1.6e8 turns of the pendulum,
+#: a million km of beam), so a state beyond it means the run diverged (e.g. a command of 1e300 V
+#: into the ideal plant); the step raises PlantError naming the state and the time.
+STATE_BOUND = 1e9
+#: The most substeps one step may take, as the FMUs' doStep (fmus/framework/framework.c).
+MAX_SUBSTEPS_PER_STEP = 1e9
+#: An FMI Integer parameter is an Int32.
+INT32 = (-(2**31), 2**31 - 1)
+
 
 class PythonPlant:
     """Base class of the Python emulators (the ``"python"`` back end).
@@ -72,9 +82,11 @@ class PythonPlant:
             raise PlantError(f"{self.spec.name}: communication step must be > 0 s, got {dt!r}")
         if not math.isfinite(u):
             raise PlantError(f"{self.spec.name}: input {self._input_name} is {u!r}")
+        h = self.p["substep"]
+        if dt / h > MAX_SUBSTEPS_PER_STEP:  # as check_step in fmus/framework/framework.c
+            raise PlantError(f"{self.spec.name}: step {dt!r} s would need more than 1e9 substeps of {h!r} s")
         self.u = float(u)
         t0 = self._time
-        h = self.p["substep"]
         n = max(1, math.ceil(dt / h - 1e-9))  # as fw_do_step in fmus/framework/framework.c
         f, begin, end = self.derivatives, self.begin_substep, self.end_substep
         for i in range(n):
@@ -84,9 +96,20 @@ class PythonPlant:
             self.x = rk4(f, ti, self.x, hi)
             end(ti + hi, hi)
         self._time = t0 + dt
+        self._check_state()
 
     def outputs(self) -> tuple[float, ...]:
         return self.output_values()
+
+    def _check_state(self) -> None:
+        """PlantError if a state is NaN or beyond :data:`STATE_BOUND` (the C framework checks
+        only finiteness; the bound is the Python back end's own)."""
+        bound = STATE_BOUND
+        for i, v in enumerate(self.x):
+            if not -bound <= v <= bound:
+                raise PlantError(f"{self.spec.name}: state x[{i}] = {v!r} is beyond the bound of {bound:.0e} at "
+                                 f"t = {self._time:.6g} s (the run diverged: the input or a parameter is beyond "
+                                 "what the plant takes)")
 
     def close(self) -> None:
         pass
@@ -125,6 +148,9 @@ class PythonPlant:
         out: dict[str, float | int] = {}
         for name, value in params.items():
             value = integer_value(self.spec.name, name, value) if name in self._integer else float(value)
+            if name in self._integer and not INT32[0] <= value <= INT32[1]:  # the FMUs' Int32
+                raise PlantError(f"{self.spec.name}: Integer parameter {name} = {value!r} is outside the Int32 range "
+                                 f"[{INT32[0]}, {INT32[1]}]")
             if not math.isfinite(value):  # as the FMUs' check_range: NaN and +-inf
                 raise PlantError(f"{self.spec.name}: parameter {name} = {value!r} is not a finite number")
             lo, hi = self._bounds.get(name, (None, None))

@@ -27,7 +27,7 @@ import numpy as np
 
 from afc_hil.controllers.base import ConfigError, Controller, Reference, register_controller
 
-from .derivative import WindowedDifference
+from .derivative import MAX_WINDOW_S, WindowedDifference
 from .fuzzy_controller import error_and_rate
 from .rule_base import BallBeamRuleBase
 
@@ -63,6 +63,9 @@ class BallBeamDAFCParams:
                 raise ConfigError(f"ballbeam_dafc: {name} must be finite and >= 0, got {value}")
         if not self.derivative_window > 0 or not self.centre_bound > 0:
             raise ConfigError("ballbeam_dafc: derivative_window and centre_bound must be > 0")
+        if self.derivative_window > MAX_WINDOW_S:
+            raise ConfigError(f"ballbeam_dafc: derivative_window must be at most {MAX_WINDOW_S:g} s, "
+                              f"got {self.derivative_window}")
 
 
 @register_controller("ballbeam_dafc")

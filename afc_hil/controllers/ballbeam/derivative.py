@@ -11,6 +11,10 @@ from __future__ import annotations
 from collections import deque
 
 
+#: The longest window (s) a Params accepts: the window's samples are held, and a ball's rate
+#: over more than 100 s is no derivative (the bench's is 0.2 s).
+MAX_WINDOW_S = 100.0
+
 class WindowedDifference:
     """ẏ[k] = (y[k] − y[k_old]) / ((k − k_old) T) with k − k_old ≤ n, the oldest kept sample.
 

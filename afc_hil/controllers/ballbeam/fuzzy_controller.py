@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 from afc_hil.controllers.base import ConfigError, Controller, Reference, register_controller
 
-from .derivative import WindowedDifference
+from .derivative import MAX_WINDOW_S, WindowedDifference
 from .rule_base import BallBeamRuleBase
 
 
@@ -38,8 +38,9 @@ class BallBeamFuzzyParams:
     derivative_window: float = 0.2  # [proposed, retuned: models.md C.7]
 
     def __post_init__(self) -> None:
-        if not (self.derivative_window > 0 and math.isfinite(self.derivative_window)):
-            raise ConfigError(f"ballbeam: derivative_window must be > 0 s, got {self.derivative_window}")
+        if not 0 < self.derivative_window <= MAX_WINDOW_S:
+            raise ConfigError(f"ballbeam: derivative_window must be > 0 s and at most {MAX_WINDOW_S:g} s, "
+                              f"got {self.derivative_window}")
 
 
 def error_and_rate(k: int, y_units: float, reference: Reference, rate: WindowedDifference) -> tuple[float, float]:
