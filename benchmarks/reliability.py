@@ -537,14 +537,14 @@ def _sleep(seconds: float) -> bool:
 
 
 # --- mutated experiment files ----------------------------------------------------------------------
-def file_fields(n_files: int, seed: int, workdir: Path) -> dict:
+def file_fields(n_files: int, seed: int, workdir: Path, jobs: int = 2) -> dict:
     """``reliability_files.malformed_experiment_files`` (benchmarks/reliability_files.py)."""
     names = ("malformed_experiment_files", "tracebacks", "hangs", "writes_outside_out")
     try:
         from reliability_files import malformed_experiment_files
     except ImportError as exc:
         return {**{name: None for name in names}, "malformed_files_reason": f"benchmarks/reliability_files.py: {exc}"}
-    return malformed_experiment_files(n_files, seed, workdir)
+    return malformed_experiment_files(n_files, seed, workdir, jobs=jobs)
 
 
 SECTIONS = ("fuzz", "kills", "files", "sigint")
@@ -557,6 +557,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--kills", type=int, default=20, help="controller nodes SIGKILLed")
     p.add_argument("--hil-kills", type=int, default=20, help="afc-hil hil SIGKILLed")
     p.add_argument("--files", type=int, default=1000, help="mutated experiment files")
+    p.add_argument("--file-jobs", type=int, default=2, help="mutated files run at once")
     p.add_argument("--seed", type=int, default=1)
     p.add_argument("--only", default=",".join(SECTIONS), help=f"comma-separated sections of {', '.join(SECTIONS)}")
     args = p.parse_args(argv)
@@ -570,7 +571,7 @@ def main(argv: list[str] | None = None) -> int:
             fields.update(kill_fields(args.kills, args.hil_kills, args.seed, work / "kills"))
         if "files" in only:
             (work / "files").mkdir()
-            fields.update(file_fields(args.files, args.seed, work / "files"))
+            fields.update(file_fields(args.files, args.seed, work / "files", args.file_jobs))
         if "sigint" in only:
             fields.update(sigint_fields(work / "sigint"))
     print(json.dumps(fields, indent=1, default=str))
