@@ -47,6 +47,8 @@ def add_fault_option(p: argparse.ArgumentParser) -> None:
 
 def cli_faults(exp, options: list[str], where: str = "--fault"):
     """``exp`` with the ``--fault`` options' faults; a bad one is a one-line UserError."""
+    if not options:
+        return exp
     from afc_hil.faults import FaultError
     from afc_hil.faults.experiment import with_cli_faults
 

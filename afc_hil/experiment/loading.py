@@ -272,9 +272,11 @@ def _parse(path: Path, text: str, data: Mapping[str, Any]) -> Experiment:
     )
     _check_duration(exp.duration, pc, "[top level] 'duration_s'")
     _check_substeps(exp)
-    from afc_hil.faults.experiment import with_file_faults  # docs/faults.md
+    if "faults" in data:  # docs/faults.md
+        from afc_hil.faults.experiment import with_file_faults
 
-    return with_file_faults(exp, data)
+        exp = with_file_faults(exp, data)
+    return exp
 
 
 def _name(data: Mapping[str, Any]) -> str:

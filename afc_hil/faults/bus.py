@@ -16,12 +16,14 @@ sends nothing).
 from __future__ import annotations
 
 import math
-from collections import deque
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import can
 import numpy as np
+
+if TYPE_CHECKING:  # python-can is imported where a frame is made (an experiment load does not need it)
+    import can
 
 from afc_hil.faults.kinds import FAULTS, register_fault
 from afc_hil.faults.spec import FaultSpec
@@ -203,6 +205,8 @@ class BusBabble(BusFault):
 
     def babble(self, k: int, since: int) -> list[can.Message]:
         """The frames of tick ``k`` (``since`` ticks into the window)."""
+        import can
+
         n = math.floor(self.rate_hz * self._dt * (since + 1)) - math.floor(self.rate_hz * self._dt * since)
         return [can.Message(arbitration_id=self.arbitration_id, is_extended_id=False,
                             data=bytes(self._rng.integers(0, 256, 8, dtype=np.uint8))) for _ in range(n)]
@@ -337,6 +341,8 @@ class FaultyBus:
 
 
 def _copy(msg: can.Message) -> can.Message:
+    import can
+
     return can.Message(arbitration_id=msg.arbitration_id, is_extended_id=msg.is_extended_id,
                        data=bytearray(msg.data), dlc=msg.dlc, timestamp=msg.timestamp)
 

@@ -91,19 +91,3 @@ def _targets(conditions, family: str) -> list[str]:
         else:
             names.update((ACTUATOR_TARGET, *cond.actuators))
     return sorted(names)
-
-
-def window_ticks(fault: FaultSpec, period_s: float) -> tuple[int, float]:
-    """The first tick in the window and the first after it (inf for ever), as the stage sees
-    them: the ticks k with start_s <= k·dt < end_s."""
-    first = math.ceil(fault.start_s / period_s - 1e-9)
-    while first * period_s < fault.start_s:
-        first += 1
-    if not math.isfinite(fault.end_s):
-        return first, math.inf
-    last = math.ceil(fault.end_s / period_s - 1e-9)
-    while last * period_s < fault.end_s:
-        last += 1
-    while last > 0 and (last - 1) * period_s >= fault.end_s:
-        last -= 1
-    return first, last

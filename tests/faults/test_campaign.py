@@ -44,7 +44,7 @@ def test_a_tiny_campaign_end_to_end(tmp_path, capsys):
         ("actuator_limited:actuator", 1.0), ("actuator_limited:actuator", 0.1), ("bus_drop:Command", 3)]
     assert all(r["error"] == "" and r["rule_ran"] is True and r["controller"] == "rip_lqr" for r in rows)
     full, weak, drop = rows
-    assert weak["max_abs_u"] < full["max_abs_u"]                 # the strength reached the run
+    assert weak["control_energy"] < full["control_energy"]       # the strength reached the run
     assert weak["time_to_detect_s"] is None                      # co-simulation: no bus to see it
     assert abs(drop["time_to_detect_s"] - 0.02) < 1e-9           # the third tick without a command
     assert abs(drop["safe_state_s"] - 0.18) < 1e-9               # from 0.12 s to the end: no re-arm
