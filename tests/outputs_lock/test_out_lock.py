@@ -92,3 +92,36 @@ def test_two_runs_into_one_folder_one_succeeds_the_other_is_refused_and_the_sess
     seed = [s for (pid, *_), s in zip(outcomes, (1, 2)) if pid == winner][0]
     assert data.metadata["seed"] == str(seed)
     assert (out / "metrics.json").read_text() != "from an earlier run"
+
+
+def _refused_in_one_line(capsys, what: Path) -> None:
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{what}: in use by another afc-hil run (pid {os.getpid()})" in err, err
+
+
+@pytest.mark.parametrize("command", ["run", "hil", "sweep", "reproduce"])
+def test_every_command_that_writes_a_folder_refuses_one_in_use(tmp_path, capsys, command):
+    out = tmp_path / "out"
+    experiment = str(EXPERIMENTS / "p97_rip_lqr.toml")
+    sweep = tmp_path / "s.toml"
+    sweep.write_text(f'name = "s"\nexperiments = ["{experiment}"]\nduration_s = 0.5\n'
+                     '[[axes]]\npath = "seed"\nvalues = [1, 2]\n')
+    argv = {"run": ["run", experiment, "--duration", "0.5"], "hil": ["hil", experiment, "--duration", "0.5"],
+            "sweep": ["sweep", str(sweep)], "reproduce": ["reproduce"]}[command]
+    from afc_hil.cli import main
+
+    with OutputLock(out).acquire():  # as another run would hold it (flock: per open file, so also here)
+        (out / "metrics.json").write_text("the other run's")
+        assert main([*argv, "--out", str(out)]) == 2
+        _refused_in_one_line(capsys, out)
+        assert sorted(p.name for p in out.iterdir()) == ["metrics.json"]  # nothing removed, nothing written
+
+
+def test_a_node_refuses_a_session_file_in_use(tmp_path, capsys):
+    from afc_hil.cli import main
+
+    session = tmp_path / "rig.mcap"
+    with OutputLock(tmp_path, "--session", session.name).acquire():
+        assert main(["rig", str(EXPERIMENTS / "p97_rip_lqr.toml"), "--duration", "0.5", "--transport", "virtual",
+                     "--session", str(session)]) == 2
+        _refused_in_one_line(capsys, session)
