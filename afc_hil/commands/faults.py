@@ -27,7 +27,6 @@ into ``DIR/points.parquet``/``points.csv`` with ``fault``/``strength`` columns a
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import tomllib
 from pathlib import Path
@@ -223,17 +222,9 @@ def _strength_name(fault: dict) -> str:
 
 
 def _toml(value) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, float) and math.isinf(value):
-        return "inf" if value > 0 else "-inf"
-    if isinstance(value, (int, float)):
-        return repr(value)
-    if isinstance(value, list):
-        return "[" + ", ".join(_toml(v) for v in value) + "]"
-    if isinstance(value, dict):
-        return "{ " + ", ".join(f"{k} = {_toml(v)}" for k, v in value.items()) + " }"
-    return json.dumps(str(value))
+    from afc_hil.faults.spec import toml_value
+
+    return toml_value(value)
 
 
 def _translate(campaign: dict, fault: dict, base: Path, folder: Path) -> Path:
