@@ -402,16 +402,18 @@ def controller_kill(out: Path, rng: random.Random, duration_s: float = 6.0) -> d
     rig = read_session(out / "nodes" / "rig.mcap").channel("/rig/actuator")
     arrived, tripped = np.asarray(rig["command_arrived"]), np.asarray(rig["watchdog_tripped"])
     last = int(np.nonzero(arrived)[0][-1])
+    safe_after_death = bool(np.all(tripped[last + WATCHDOG_TICKS:] == 1))  # whatever came before
     if tripped[last]:  # safe already before the kill (e.g. commands late at the start): not a measure
         first = int(np.nonzero(tripped)[0][0])
         return {"exit": proc.returncode, "last_valid_tick": last, "tripped_before_kill": True,
                 "tripped_at_tick": first, "commands_missing_before_trip": int(np.sum(arrived[:first + 1] == 0)),
-                "message": last_line}
+                "safe_after_death": safe_after_death, "message": last_line}
     after = np.nonzero(tripped[last + 1:])[0]
     safe_after = int(after[0]) + 1 if len(after) else None
     return {"exit": proc.returncode, "last_valid_tick": last, "safe_after_ticks": safe_after,
             "safe_within_3_ticks": safe_after is not None and safe_after <= WATCHDOG_TICKS
-            and bool(np.all(tripped[last + safe_after:] == 1)), "message": last_line}
+            and bool(np.all(tripped[last + safe_after:] == 1)), "safe_after_death": safe_after_death,
+            "message": last_line}
 
 
 def hil_kill(out: Path, rng: random.Random, duration_s: float = 6.0) -> dict:

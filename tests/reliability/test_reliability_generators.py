@@ -52,11 +52,13 @@ def test_fuzzed_frames_over_a_real_slcan_pty_crash_nothing_and_valid_commands_st
 @pytest.mark.slow
 def test_two_controller_kills_leave_the_rig_safe_within_three_ticks(tmp_path):
     fields = reliability.kill_fields(2, 0, seed=2, workdir=tmp_path)
-    measured = [r for r in fields["controller_kill_runs"] if "safe_after_ticks" in r]
-    assert measured, fields["controller_kill_runs"]  # at least one run was healthy when killed
-    for run in measured:
+    runs = fields["controller_kill_runs"]
+    for run in runs:  # safe from the 3rd tick after the last valid command on, to the end
         assert run["exit"] == 3 and "controller" in run["message"], run
-        assert run["safe_within_3_ticks"], run
+        assert run["safe_after_death"], run
+    # a run already safe before the kill (its first commands late) is not a measure of the trip
+    measured = [r for r in runs if "safe_after_ticks" in r]
+    assert all(r["safe_within_3_ticks"] for r in measured), measured
     assert fields["safe_within_3_ticks"] == fields["controller_kills"] == len(measured)
 
 
