@@ -88,6 +88,16 @@ class PythonPlant:
         self.u = float(u)
         t0 = self._time
         n = max(1, math.ceil(dt / h - 1e-9))  # as fw_do_step in fmus/framework/framework.c
+        try:
+            self._substeps(t0, dt, h, n)
+        except (ValueError, ArithmeticError) as exc:  # math.sqrt of a diverged state, an overflow
+            raise PlantError(f"{self.spec.name}: the integration failed in the step from t = {t0:.6g} s "
+                             f"({type(exc).__name__}: {exc}; the run diverged: the input or a parameter is "
+                             "beyond what the plant takes)") from None
+        self._time = t0 + dt
+        self._check_state()
+
+    def _substeps(self, t0: float, dt: float, h: float, n: int) -> None:
         f, begin, end = self.derivatives, self.begin_substep, self.end_substep
         for i in range(n):
             hi = h if i < n - 1 else dt - (n - 1) * h
@@ -95,8 +105,6 @@ class PythonPlant:
             begin(ti, hi)
             self.x = rk4(f, ti, self.x, hi)
             end(ti + hi, hi)
-        self._time = t0 + dt
-        self._check_state()
 
     def outputs(self) -> tuple[float, ...]:
         return self.output_values()

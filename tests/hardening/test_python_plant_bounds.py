@@ -17,6 +17,15 @@ def test_a_command_of_1e300_volts_ends_the_step_naming_the_state_and_time():
         plant.step(1e300, 0.001)
 
 
+@pytest.mark.parametrize("plant_name", ["BallBeam", "CartPole"])
+def test_a_diverging_python_plant_is_a_plant_error_not_a_math_error(plant_name):
+    plant = make_plant(plant_name, backend="python")
+    plant.reset()
+    with pytest.raises(PlantError, match=f"{plant_name}: (state x|the integration failed)"):
+        for _ in range(3):
+            plant.step(1e300, 0.01)
+
+
 def test_a_command_within_reason_is_not_touched():
     plant = make_plant("RotaryPendulum", backend="python")
     plant.reset()
