@@ -328,11 +328,14 @@ def _check_substeps(exp: Experiment) -> None:
 
 
 def _check_reference_numbers(reference: Mapping[str, Any]) -> None:
-    """Every number in ``[reference]`` (values and times) within :data:`STATE_BOUND`: the
-    reference is compared with a plant output, and no plant state may go beyond it."""
+    """Every number in ``[reference]`` (values and times) within :data:`STATE_BOUND` (the
+    reference is compared with a plant output, and no plant state may go beyond it), and every
+    ``kind`` (its own, its segments') a string."""
     stack: list[tuple[str, Any]] = [(k, v) for k, v in reference.items()]
     while stack:
         key, value = stack.pop()
+        if key.rsplit(".", 1)[-1] == "kind" and not isinstance(value, str):  # a name in the registry
+            raise SchemaError(f"[reference] {key!r} must be a string, got {shown(value)}")
         if isinstance(value, Mapping):
             stack += [(f"{key}.{k}", v) for k, v in value.items()]
         elif isinstance(value, list):

@@ -132,6 +132,12 @@ def test_a_reference_beyond_any_plant_output_is_refused(tmp_path, capsys, value)
     refused(tmp_path, capsys, path, "[reference]", "'value'", "beyond the bound of 1e+09")
 
 
+@pytest.mark.parametrize("where", [("reference", "kind"), ("reference", "segments", 0, "kind")])
+def test_a_table_where_a_reference_kind_goes_names_kind(tmp_path, capsys, where):
+    path = experiment(tmp_path, "p97_tank_iafc.toml", {where: {}})
+    refused(tmp_path, capsys, path, "[reference]", "kind", "must be a string")
+
+
 @pytest.mark.parametrize("value", [2**63, -(2**63)])
 def test_an_initial_value_beyond_the_state_bound_is_refused(tmp_path, capsys, value):
     path = experiment(tmp_path, "p97_rip_lqr.toml", {("plant", "initial", "base_rate"): value})
