@@ -1,16 +1,27 @@
 """The 4-bit alive counter of every frame: the sender's counter and the receiver's check.
 
-Rule (receiver side, per frame id): the first frame of an id is accepted with any
-value; after it, each frame's counter must be the previous accepted one plus 1 mod 16.
+The receiver's rule (per frame id) is an AUTOSAR-E2E-style counter check: with ``ref`` the last
+accepted value and ``delta = (alive - ref) mod 16``,
 
-* the same value again is ``repeated_alive`` (a frame sent twice, or a sender stuck);
-  the reference is kept;
-* any other value is ``stale_alive`` (frames lost, or an old frame replayed); the
-  frame is rejected but its value becomes the reference, so the receiver
-  resynchronizes by itself: the next frame in sequence is accepted again (a jump
-  costs exactly one frame);
-* :meth:`AliveCheck.resync` forgets the reference of one id (or of all), so that the
-  next frame is accepted as a first frame, e.g. after the peer restarted.
+* no reference yet (the first frame, or after :meth:`AliveCheck.resync`): accepted, it becomes
+  the reference;
+* ``1 <= delta <= max_delta``: accepted (``delta - 1`` frames were lost; the loss costs only the
+  lost frames), it becomes the reference;
+* ``delta == 0``: ``repeated_alive`` (a frame sent twice, a replay of the last frame, a sender
+  stuck); rejected, the reference is kept;
+* any other delta (behind the reference, or more than ``max_delta`` ahead): ``stale_alive``;
+  rejected, the reference is kept, and the value is remembered as a *candidate*.
+
+A new reference is adopted only from a confirmed in-sequence pair: a rejected frame whose value
+is the candidate's + 1 makes it the reference, and is itself still rejected (``stale_alive``);
+the next frame in the window is the first accepted. So a frame with a right CRC but a foreign
+counter never gets in, nor does the second of a foreign pair; a frame accepted against the old
+reference (the real sender still talking) drops the candidate. After a real break longer than
+``max_delta`` frames the receiver is back after two rejected frames.
+
+``max_delta`` is tied to the rig's watchdog (:data:`MAX_DELTA_ALIVE` = the watchdog's 3 ticks,
+afc_hil/rig/watchdog.py): up to ``max_delta - 1`` lost frames in a row, which the watchdog
+tolerates, cost nothing more; a longer loss has tripped the watchdog anyway.
 """
 
 from __future__ import annotations
@@ -20,6 +31,8 @@ from dataclasses import dataclass, field
 from afc_hil.can.errors import RepeatedAliveError, StaleAliveError
 
 ALIVE_MODULUS = 16
+#: The largest forward step accepted (1 = no frame lost); equals the rig's WATCHDOG_TICKS.
+MAX_DELTA_ALIVE = 3
 
 
 @dataclass
@@ -43,9 +56,25 @@ class AliveCounter:
 
 @dataclass
 class AliveCheck:
-    """Receiver side: check that each frame id's counter advances by exactly 1 mod 16."""
+    """Receiver side: the counter check of the module docstring, per frame id.
 
+    Attributes
+    ----------
+    max_delta : int
+        The largest accepted step ``(alive - reference) mod 16``, 1..14.
+    last : dict of int to int
+        The reference (last accepted value) per frame id.
+    candidate : dict of int to int
+        The last rejected out-of-window value per frame id (a new reference once confirmed).
+    """
+
+    max_delta: int = MAX_DELTA_ALIVE
     last: dict[int, int] = field(default_factory=dict)
+    candidate: dict[int, int] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not 1 <= self.max_delta <= ALIVE_MODULUS - 2:
+            raise ValueError(f"alive max_delta must be 1..{ALIVE_MODULUS - 2}, got {self.max_delta}")
 
     def check(self, frame_id: int, alive: int, frame: str) -> None:
         """Accept ``alive`` for ``frame_id`` or raise; see the module docstring for the rule.
@@ -53,23 +82,41 @@ class AliveCheck:
         Raises
         ------
         RepeatedAliveError
-            ``alive`` equals the previous accepted value.
+            ``alive`` equals the reference.
         StaleAliveError
-            ``alive`` is neither the previous value nor the previous value + 1 mod 16.
+            ``alive`` is behind the reference or more than ``max_delta`` ahead of it.
         """
-        previous = self.last.get(frame_id)
-        if previous is None or alive == (previous + 1) % ALIVE_MODULUS:
-            self.last[frame_id] = alive
+        ref = self.last.get(frame_id)
+        if ref is None:
+            self._adopt(frame_id, alive)
             return
-        if alive == previous:
+        delta = (alive - ref) % ALIVE_MODULUS
+        if 1 <= delta <= self.max_delta:
+            self._adopt(frame_id, alive)
+            return
+        if delta == 0:
             raise RepeatedAliveError(frame, f"alive counter {alive} repeats the previous frame's")
+        self._out_of_window(frame_id, alive, frame, ref)
+
+    def _adopt(self, frame_id: int, alive: int) -> None:
         self.last[frame_id] = alive
-        expected = (previous + 1) % ALIVE_MODULUS
-        raise StaleAliveError(frame, f"alive counter {alive}, expected {expected}")
+        self.candidate.pop(frame_id, None)
+
+    def _out_of_window(self, frame_id: int, alive: int, frame: str, ref: int) -> None:
+        window = f"{(ref + 1) % ALIVE_MODULUS}..{(ref + self.max_delta) % ALIVE_MODULUS}"
+        candidate = self.candidate.get(frame_id)
+        if candidate is not None and alive == (candidate + 1) % ALIVE_MODULUS:
+            self._adopt(frame_id, alive)
+            raise StaleAliveError(frame, f"alive counter {alive}, expected {window}; "
+                                         "in sequence with the previous one: the new reference")
+        self.candidate[frame_id] = alive
+        raise StaleAliveError(frame, f"alive counter {alive}, expected {window}")
 
     def resync(self, frame_id: int | None = None) -> None:
         """Forget the reference of ``frame_id`` (all ids if None): its next frame is a first frame."""
         if frame_id is None:
             self.last.clear()
+            self.candidate.clear()
         else:
             self.last.pop(frame_id, None)
+            self.candidate.pop(frame_id, None)

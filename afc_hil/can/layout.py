@@ -20,7 +20,7 @@ from operator import index
 
 import cantools.database
 
-from afc_hil.can.crc import crc8_j1850
+from afc_hil.can.crc import frame_crc
 from afc_hil.can.errors import BadCrcError, BadLengthError, OutOfRangeError
 
 ALIVE = "alive"
@@ -94,7 +94,7 @@ class FrameLayout:
                 )
             word |= (value & f.mask) << f.start
         payload = word.to_bytes(self.length - 1, "little")
-        return payload + bytes((crc8_j1850(payload),))
+        return payload + bytes((frame_crc(payload),))
 
     def unpack(self, data: bytes | bytearray) -> dict[str, int]:
         """Checked signal values of ``data`` (``alive`` included, ``crc`` not).
@@ -107,7 +107,7 @@ class FrameLayout:
         if len(data) != self.length:
             raise BadLengthError(self.name, f"{len(data)} data bytes, the DBC says {self.length}")
         payload = data[:-1]
-        crc = crc8_j1850(payload)
+        crc = frame_crc(payload)
         if crc != data[-1]:
             raise BadCrcError(self.name, f"CRC byte 0x{data[-1]:02X}, payload gives 0x{crc:02X}")
         word = int.from_bytes(payload, "little")

@@ -2,14 +2,18 @@
 
 The ``Sensors`` frame's signals (all but ``alive`` and ``crc``, in the DBC's bit order) carry the
 measurement's raw readings in sensor order; the ``Command`` frame carries the DAC code, the
-``alive`` value of the ``Sensors`` frame it answers (``tick``) and the re-arm flag. Tick 0's
+tick k mod 256 of the ``Sensors`` frame it answers (``tick``, 8 bits: a command replayed from
+16 ticks ago does not match the rig's tick) and the re-arm flag. Tick 0's
 calibration goes first, as ``Calibration`` frames (each float64 constant as two 32-bit words).
-Every frame passes the codec's checks (CRC-8, alive counter, length, id, ranges) before it is
-used; a rejected frame is counted and dropped, never applied.
+Every frame passes the codec's checks (CRC-8/AUTOSAR, alive counter, length, id, ranges) before
+it is used; a rejected frame is counted and dropped, never applied. The rig's codec accepts
+alive steps up to its watchdog limit (:meth:`CanRigLink.set_alive_window`).
 
-The controller rebuilds the tick index from the 4-bit alive counter: k advances by the
-counter's step (1 … 15) mod 16, so a lost frame moves k on by the number of frames lost (up
-to 15 in a row).
+The controller rebuilds the tick index from the 4-bit alive counter of the ``Sensors`` frames
+(the rig sends one per tick, so its alive value is k mod 16): the first one seen gives k = its
+alive value, and k then advances by the counter's step mod 16, so lost frames move k on by
+their number. After 16 or more ``Sensors`` frames lost in a row k is ambiguous by a multiple of
+16; the rig then finds no command for its tick (``late_commands``) and stays safe.
 
 Every frame sent and received is kept as ``(monotonic ns, id, data hex, decode result)`` in
 ``frames`` for the node's session (``/can/tx``, ``/can/rx``); the node takes them each tick
@@ -24,6 +28,7 @@ from dataclasses import dataclass
 
 import can
 
+from afc_hil.can.alive import ALIVE_MODULUS
 from afc_hil.can.codec import PlantCodec
 from afc_hil.can.errors import FrameError
 from afc_hil.can.transports import TRANSPORTS, BusConfig, open_bus
@@ -34,6 +39,8 @@ from afc_hil.rig.link import LINKS, LinkError, ReceivedCommand, RigStatus
 _FRAME_SIGNALS = ("alive", "crc")
 _WORDS = struct.Struct("<II")
 _FLOAT = struct.Struct("<d")
+#: The Command's ``tick`` range: k mod 256 (the DBC's 8-bit signal).
+TICK_MODULUS = 256
 
 
 def reading_signals(codec: PlantCodec) -> tuple[str, ...]:
@@ -109,12 +116,16 @@ class CanRigLink(_CanEnd):
     """The rig's end: sends ``Calibration``, ``Sensors`` and ``Status``, takes ``Command``. Never blocks."""
 
     node = "RIG"
-    #: A command's ``tick`` is the answered Sensors frame's alive counter: k mod 16.
-    tick_modulus = 16
+    #: A command's ``tick`` is the answered Sensors frame's tick: k mod 256.
+    tick_modulus = TICK_MODULUS
 
     def __init__(self, plant: str, bus: can.BusABC) -> None:
         super().__init__(plant, bus)
         self._sensors_alive: list[int] = []
+
+    def set_alive_window(self, max_delta: int) -> None:
+        """Accept alive steps of 1..``max_delta`` (the watchdog's limit, at most 14)."""
+        self.codec.alive_check.max_delta = max(1, min(max_delta, ALIVE_MODULUS - 2))
 
     def wait_peer(self, timeout_s: float) -> None:
         """Wait until the controller has joined (slcan: opened the adapter's channel)."""
@@ -210,7 +221,7 @@ class CanControllerLink(_CanEnd):
         name, s = decoded
         if name == "Sensors":
             alive = s["alive"]
-            self._k = 0 if self._alive < 0 else self._k + ((alive - self._alive) % 16 or 16)
+            self._k = alive if self._alive < 0 else self._k + ((alive - self._alive) % ALIVE_MODULUS or ALIVE_MODULUS)
             self._alive = alive
             return self._k, tuple(s[r] for r in self.readings)
         if name == "Calibration":
@@ -227,7 +238,7 @@ class CanControllerLink(_CanEnd):
         return self._alive
 
     def send_command(self, k: int, value: int, rearm: bool) -> None:
-        self._send("Command", dict(dac_code=value, tick=self._alive, rearm=int(rearm)))
+        self._send("Command", dict(dac_code=value, tick=self._k % TICK_MODULUS, rearm=int(rearm)))
 
 
 class CanLinks:

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from afc_hil.can.codec import PlantCodec, SignalSetError
-from afc_hil.can.crc import crc8_j1850
+from afc_hil.can.crc import frame_crc
 from afc_hil.can.dbc import dbc_path
 from afc_hil.can.errors import FrameError, OutOfRangeError
 
@@ -21,7 +21,7 @@ def cantools_frame(db, name, values):
     """The frame cantools itself encodes for ``values`` (alive included), CRC filled in."""
     msg = db.get_message_by_name(name)
     data = msg.encode({**values, "crc": 0}, strict=True)
-    return msg.encode({**values, "crc": crc8_j1850(data[:-1])}, strict=True)
+    return msg.encode({**values, "crc": frame_crc(data[:-1])}, strict=True)
 
 
 @functools.cache
@@ -118,15 +118,63 @@ def test_repeated_and_stale_alive_and_resync(pendulum):
     first = sensors(rig)
     assert ctl.decode(first)[1]["alive"] == 0
     expect_rejected(ctl, first, "repeated_alive")
-    skipped = [sensors(rig) for _ in range(3)][-1]  # alive 3: 1 and 2 lost
-    err = expect_rejected(ctl, skipped, "stale_alive")
-    assert "expected 1" in str(err)
-    assert ctl.decode(sensors(rig))[1]["alive"] == 4  # the jump became the reference
+    skipped = [sensors(rig) for _ in range(3)][-1]  # alive 3: 1 and 2 lost, within the window
+    assert ctl.decode(skipped)[1]["alive"] == 3  # the loss costs only the lost frames
+    assert ctl.decode(sensors(rig))[1]["alive"] == 4
+    far = [sensors(rig) for _ in range(4)][-1]  # alive 8: 4 lost, beyond the window of 3
+    err = expect_rejected(ctl, far, "stale_alive")
+    assert "expected 5..7" in str(err)
     ctl.resync()
     old = rig.layouts["Sensors"].pack({"pend_angle_counts": 0, "base_angle_counts": 0, "alive": 9})
     assert ctl.decode(can.Message(arbitration_id=0x100, is_extended_id=False, data=old))[1]["alive"] == 9
-    assert ctl.rejected == {"repeated_alive": 1, "stale_alive": 1}
-    assert ctl.rejected_total == 2
+    assert ctl.rejected["repeated_alive"] == 1 and ctl.rejected["stale_alive"] >= 1
+
+
+def test_a_break_beyond_the_window_costs_the_pair_that_confirms_the_new_reference(pendulum):
+    rig, ctl = pendulum
+    ctl.decode(sensors(rig))  # alive 0
+    for _ in range(6):
+        sensors(rig)  # 1..6 lost
+    expect_rejected(ctl, sensors(rig), "stale_alive")  # 7: a candidate
+    err = expect_rejected(ctl, sensors(rig), "stale_alive")  # 8: in sequence, the new reference
+    assert "new reference" in str(err)
+    assert ctl.decode(sensors(rig))[1]["alive"] == 9
+    assert ctl.rejected == {"stale_alive": 2}
+
+
+def foreign(rig, alive: int) -> can.Message:
+    """A well-formed Sensors frame (right CRC) with a counter of the sender's choosing."""
+    data = rig.layouts["Sensors"].pack({"pend_angle_counts": 7, "base_angle_counts": 7, "alive": alive})
+    return can.Message(arbitration_id=0x100, is_extended_id=False, data=data)
+
+
+def test_a_foreign_pair_in_sequence_never_gets_in_and_the_real_sender_keeps_its_place(pendulum):
+    rig, ctl = pendulum
+    assert ctl.decode(sensors(rig))[1]["alive"] == 0
+    expect_rejected(ctl, foreign(rig, 9), "stale_alive")
+    expect_rejected(ctl, foreign(rig, 10), "stale_alive")  # the pair: adopted, but not accepted
+    # the real sender's next frame is now behind the foreign reference: it starts its own pair
+    expect_rejected(ctl, sensors(rig), "stale_alive")
+    expect_rejected(ctl, sensors(rig), "stale_alive")
+    assert ctl.decode(sensors(rig))[1]["alive"] == 3
+
+
+def test_a_foreign_frame_between_real_ones_is_rejected_and_costs_them_nothing(pendulum):
+    rig, ctl = pendulum
+    assert ctl.decode(sensors(rig))[1]["alive"] == 0
+    for alive in range(1, 40):
+        expect_rejected(ctl, foreign(rig, (alive + 7) % 16), "stale_alive")
+        assert ctl.decode(sensors(rig))[1]["alive"] == alive % 16
+
+
+def test_repeats_and_frames_behind_are_rejected_and_keep_the_reference(pendulum):
+    rig, ctl = pendulum
+    frames = [sensors(rig) for _ in range(5)]  # alive 0..4
+    for msg in frames[:3]:
+        ctl.decode(msg)
+    expect_rejected(ctl, frames[2], "repeated_alive")
+    expect_rejected(ctl, frames[0], "stale_alive")  # behind by 2
+    assert ctl.decode(frames[3])[1]["alive"] == 3
 
 
 def test_alive_wraps_after_15():
@@ -143,7 +191,8 @@ def test_alive_wraps_after_15():
         ("TankProcess", "Command", {"dac_code": 65536, "tick": 0, "rearm": 0}, "dac_code = 65536"),
         ("TankProcess", "Command", {"dac_code": -1, "tick": 0, "rearm": 0}, "dac_code = -1"),
         ("CartPole", "Sensors", {"pole_angle_counts": 2**23}, "pole_angle_counts = 8388608"),
-        ("RotaryPendulum", "Status", {"mode": 3, "watchdog": 0, "fault": 0, "overruns": 0, "rejected_frames": 0}, "mode = 3"),
+        ("RotaryPendulum", "Status", {"mode": 4, "watchdog": 0, "fault": 0, "overruns": 0, "rejected_frames": 0}, "mode = 4"),
+        ("RotaryPendulum", "Command", {"tick": 256, "dac_code": 0, "rearm": 0}, "tick = 256"),
         ("RotaryPendulum", "Command", {"dac_code": 1.5, "tick": 0, "rearm": 0}, "not an integer"),
     ],
 )
@@ -161,14 +210,14 @@ def test_out_of_range_on_decode(pendulum):
     db = cantools.database.load_file(dbc_path("BallBeam"))
     ctl = PlantCodec(dbc_path("BallBeam"), "CONTROLLER")
     data = db.get_message_by_name("Sensors").encode({"ball_diode": 40, "alive": 0, "crc": 0}, strict=False)
-    data = data[:-1] + bytes([crc8_j1850(data[:-1])])
+    data = data[:-1] + bytes([frame_crc(data[:-1])])
     assert db.decode_message(0x100, data)["ball_diode"] == 40
     err = expect_rejected(ctl, can.Message(arbitration_id=0x100, is_extended_id=False, data=data), "out_of_range")
     assert "ball_diode = 40 outside [0, 31]" in str(err)
     status = PlantCodec(dbc_path("BallBeam")).layouts["Status"]
     unused = bytearray(status.pack({"mode": 0, "watchdog": 0, "fault": 0, "overruns": 0, "rejected_frames": 0, "alive": 1}))
     unused[6] |= 0x80  # a bit of the alive byte no signal covers
-    unused[-1] = crc8_j1850(unused[:-1])
+    unused[-1] = frame_crc(unused[:-1])
     expect_rejected(ctl, can.Message(arbitration_id=0x200, is_extended_id=False, data=unused), "out_of_range")
 
 

@@ -47,7 +47,8 @@ def test_command_and_status_signals():
     db = cantools.database.load_file(dbc_path("RotaryPendulum"))
     command = {s.name: (s.length, s.minimum, s.maximum) for s in db.get_message_by_name("Command").signals}
     assert command["dac_code"] == (16, 0, 65535) and command["rearm"] == (1, 0, 1)
+    assert command["tick"] == (8, 0, 255)  # the full byte: a command from 16 ticks ago does not match
     status = db.get_message_by_name("Status")
-    assert status.get_signal_by_name("mode").choices == {0: "run", 1: "safe", 2: "halted"}
+    assert status.get_signal_by_name("mode").choices == {0: "run", 1: "safe", 2: "halted", 3: "waiting"}
     assert status.get_signal_by_name("watchdog").choices == {0: "armed", 1: "tripped"}
     assert {s.name: s.length for s in status.signals}["overruns"] == 16

@@ -17,7 +17,7 @@ def crc8_bitwise(data: bytes) -> int:
     for byte in data:
         reg ^= byte
         for _ in range(8):
-            reg = ((reg << 1) ^ 0x1D) & 0xFF if reg & 0x80 else (reg << 1) & 0xFF
+            reg = ((reg << 1) ^ 0x2F) & 0xFF if reg & 0x80 else (reg << 1) & 0xFF
     return reg ^ 0xFF
 
 
@@ -28,6 +28,7 @@ class Oracle:
         self.db = db
         self.rx = {m.frame_id: m for m in db.messages if any(node in s.receivers for s in m.signals)}
         self.last_alive: dict[int, int] = {}
+        self.remembered: dict[int, int] = {}
 
     def valid(self, msg: can.Message) -> dict | None:
         """The frame's values if it is valid (alive rule applied), else None."""
@@ -44,13 +45,21 @@ class Oracle:
         return self._alive_ok(msg.arbitration_id, values)
 
     def _alive_ok(self, frame_id: int, values: dict) -> dict | None:
+        """The contract (docs/rig.md): steps 1..3 ahead pass; a repeat keeps the reference; any
+        other value is remembered, and the one right after a remembered value moves the
+        reference there (that frame still rejected)."""
         previous, alive = self.last_alive.get(frame_id), values["alive"]
-        if previous is not None and alive == previous:
-            return None
-        self.last_alive[frame_id] = alive
-        if previous is not None and alive != (previous + 1) % 16:
-            return None
-        return {k: v for k, v in values.items() if k != "crc"}
+        if previous is None or (alive - previous) % 16 in (1, 2, 3):
+            self.last_alive[frame_id] = alive
+            self.remembered.pop(frame_id, None)
+            return {k: v for k, v in values.items() if k != "crc"}
+        if alive != previous:
+            if self.remembered.get(frame_id) == (alive - 1) % 16:
+                self.last_alive[frame_id] = alive
+                self.remembered.pop(frame_id)
+            else:
+                self.remembered[frame_id] = alive
+        return None
 
 
 def valid_frames(sender: PlantCodec, receiver_node: str) -> st.SearchStrategy[can.Message]:
