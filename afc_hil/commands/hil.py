@@ -17,7 +17,7 @@ from rich.console import Console
 
 from afc_hil.cli import COMMANDS, UserError
 from afc_hil.commands.faults import add_fault_option, record_rig_faults, rig_faults
-from afc_hil.commands.rig import add_spec_arguments
+from afc_hil.commands.rig import add_rearm_option, add_spec_arguments, add_start_timeout_option, safe_state_warning
 from afc_hil.commands.run import RUN_OUTPUTS, FreshFolder, _write_outputs, add_live_arguments, bench_errors, check_output_folder
 
 
@@ -28,7 +28,10 @@ def add_hil(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--lockstep", action="store_true", help="no wall clock: the rig steps when the command has come")
     p.add_argument("--out", type=Path, default=None, help="output folder (default runs/<name>-hil-<conditions>-<disturbance>)")
     p.add_argument("--max-overruns", type=int, default=5, help="consecutive overruns after the grace period that halt")
-    p.add_argument("--watchdog-ticks", type=int, default=3)
+    p.add_argument("--watchdog-ticks", type=int, default=3,
+                   help="ticks without a valid command, once the first has armed it, before the safe state")
+    add_start_timeout_option(p)
+    add_rearm_option(p)
     add_live_arguments(p)
     add_fault_option(p)
     p.set_defaults(func=hil_command)
@@ -43,7 +46,7 @@ def hil_command(args: argparse.Namespace) -> int:
     from afc_hil.rig.merge import merge_sessions
     from afc_hil.rig.rig_node import RigConfig
     from afc_hil.rig.setup import check_fits_bus
-    from afc_hil.commands.rig import _link, _spec
+    from afc_hil.commands.rig import _link, _spec, check_start_timeout
     from afc_hil.sessions.mcap_log import read_session
     from afc_hil.live.cosim import live_errors
     from afc_hil.live.hil_view import hil_live
@@ -63,13 +66,13 @@ def hil_command(args: argparse.Namespace) -> int:
             FreshFolder(out, RUN_OUTPUTS, lock).start({}, {})
             paths = HilPaths(out)
             rig = RigConfig(lockstep=args.lockstep, watchdog_ticks=args.watchdog_ticks,
-                            max_consecutive_overruns=args.max_overruns)
+                            start_timeout_s=check_start_timeout(args), max_consecutive_overruns=args.max_overruns)
             console.print(f"{exp.name}: {args.conditions}, {args.disturbance} on the {args.transport} link"
                           f"{', lockstep' if args.lockstep else ', real time'} ({loop.n_ticks} ticks of {loop.period_s:g} s)")
             failure = None
             with hil_live(args.live, loop, console.print) as live:
                 try:
-                    summaries = run_nodes(spec, link, rig, ControllerConfig(), paths)
+                    summaries = run_nodes(spec, link, rig, ControllerConfig(rearm=args.rearm), paths)
                 except NodeFailed as exc:
                     failure, summaries = exc, {}
                 except KeyboardInterrupt:
@@ -89,6 +92,7 @@ def hil_command(args: argparse.Namespace) -> int:
             data = read_session(session)
             record_rig_faults(data, session, exp.faults)  # the /faults channel (docs/faults.md)
             metrics, metrics_path, figure_path = _write_outputs(data, out)
+            metrics = _with_safe_state(data, metrics, metrics_path)
     except (*bench_errors(), *live_errors(), LinkError) as exc:
         raise UserError(str(exc)) from exc
     from afc_hil.review.outputs import metrics_table
@@ -96,9 +100,26 @@ def hil_command(args: argparse.Namespace) -> int:
     console.print(metrics_table(metrics, data.metadata, f"{exp.name} (hil): {args.conditions}, {args.disturbance}"))
     for side, summary in summaries.items():
         console.print(f"{side}: {json.dumps(summary)}")
+    warning = safe_state_warning(summaries.get("rig", {}))
+    if warning:
+        console.print(f"[bold yellow]{warning}[/]", highlight=False)
     for path in (session, metrics_path, figure_path):
         console.print(f"wrote {path}")
     return 0
+
+
+def _with_safe_state(data, metrics: dict, metrics_path: Path) -> dict:
+    """The metrics with ``safe_state_s`` (the watchdog tripped, after arming; docs/faults.md's
+    metric, computed the same way) even for a run without faults; metrics.json rewritten."""
+    if "safe_state_s" in metrics:
+        return metrics
+    from afc_hil.review.fault_metrics import _safe_s
+    from afc_hil.review.metrics import metrics_json
+    from afc_hil.sessions.atomic import atomic_write_text
+
+    metrics = {**metrics, "safe_state_s": _safe_s(data, float(data.metadata.get("period_s", "nan")))}
+    atomic_write_text(metrics_path, metrics_json(metrics) + "\n")
+    return metrics
 
 
 def _fail(console: Console, failure) -> int:

@@ -55,10 +55,37 @@ def add_rig(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--lockstep", action="store_true", help="no wall clock: step when the tick's command has come")
     p.add_argument("--t0-from-stdin", action="store_true", help="read the start time (monotonic ns) from stdin")
     p.add_argument("--start-delay", type=float, default=3.0, help="without --t0-from-stdin: start this many s after start-up")
-    p.add_argument("--watchdog-ticks", type=int, default=3)
+    p.add_argument("--watchdog-ticks", type=int, default=3,
+                   help="ticks without a valid command, once the first has armed it, before the safe state")
+    add_start_timeout_option(p)
     p.add_argument("--max-overruns", type=int, default=5, help="consecutive overruns after the grace period that halt")
     add_fault_option(p)
     p.set_defaults(func=rig_command)
+
+
+def add_start_timeout_option(p: argparse.ArgumentParser) -> None:
+    """``--start-timeout``: how long the rig waits, safe, for the controller's first command."""
+    p.add_argument("--start-timeout", type=float, default=10.0, metavar="S",
+                   help="real time: stop with an error if the controller's first valid command has not come "
+                        "this many s after the start (the rig waits in the safe state until it does; default 10)")
+
+
+def add_rearm_option(p: argparse.ArgumentParser) -> None:
+    """``--rearm``: the controller re-arms the rig's watchdog whenever its Status says tripped."""
+    p.add_argument("--rearm", action="store_true",
+                   help="re-arm the rig's watchdog whenever it has tripped (default: a trip keeps the rig safe "
+                        "to the end of the run)")
+
+
+def safe_state_warning(summary: dict) -> str | None:
+    """The warning line for a rig that spent time in the safe state after arming, or None."""
+    ticks = summary.get("safe_ticks_after_arming") or 0
+    if not ticks:
+        return None
+    return (f"warning: the rig was in the safe state for {ticks} of {summary.get('ticks')} ticks "
+            f"({summary.get('safe_s_after_arming'):g} s) after its watchdog armed at tick {summary.get('armed_at_tick')}; "
+            f"first trip at tick {summary.get('first_trip_tick')} (t = {summary.get('first_trip_s'):g} s), "
+            f"{summary.get('watchdog_trips')} trip(s): the controller did not control the plant then")
 
 
 @COMMANDS.register("controller")
@@ -66,7 +93,7 @@ def add_controller(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("controller", help="the controller as a node: waits for each sensor frame, sends the command")
     _node_arguments(p)
     p.add_argument("--realtime", action="store_true", help="SCHED_FIFO on its own core")
-    p.add_argument("--rearm", action="store_true", help="re-arm the rig's watchdog whenever it has tripped")
+    add_rearm_option(p)
     p.set_defaults(func=controller_command)
 
 
@@ -151,7 +178,7 @@ def rig_command(args: argparse.Namespace) -> int:
             return int(line)
         return time.monotonic_ns() + int(args.start_delay * 1e9)
 
-    config = RigConfig(lockstep=args.lockstep, watchdog_ticks=args.watchdog_ticks,
+    config = RigConfig(lockstep=args.lockstep, watchdog_ticks=args.watchdog_ticks, start_timeout_s=check_start_timeout(args),
                        max_consecutive_overruns=args.max_overruns, cpu=None)
     try:
         with _session_lock(args):
@@ -159,7 +186,17 @@ def rig_command(args: argparse.Namespace) -> int:
                           _hooks(args, t0))
     except _node_errors() as exc:
         raise UserError(f"rig: {exc}") from exc
+    warning = safe_state_warning(summary)
+    if warning:
+        print(warning, file=sys.stderr, flush=True)
     return _finish(args, summary)
+
+
+def check_start_timeout(args) -> float:
+    """``--start-timeout`` in s, > 0, or a UserError naming it."""
+    if not args.start_timeout > 0:
+        raise UserError(f"--start-timeout must be > 0 s, got {args.start_timeout:g}")
+    return args.start_timeout
 
 
 def controller_command(args: argparse.Namespace) -> int:

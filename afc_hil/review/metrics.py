@@ -318,9 +318,18 @@ def input_metrics(t: np.ndarray, u: np.ndarray, u_min: float, u_max: float) -> d
     }
 
 
+#: Channels of the bench's own timing, not of the plant or the controller: ``all_finite`` skips
+#: them. The rig's ``/timing`` ``command_latency_us`` is NaN on a tick without a command by
+#: design (there is no latency to give), which says nothing about the loop's signals.
+TIMING_CHANNELS = frozenset({"/timing", "/controller/timing"})
+
+
 def all_finite(data: SessionData) -> float:
-    """1.0 if every numeric field of every channel is finite at every tick, else 0.0."""
-    for cols in data.channels.values():
+    """1.0 if every numeric field of every channel but the timing ones (:data:`TIMING_CHANNELS`)
+    is finite at every tick, else 0.0."""
+    for name, cols in data.channels.items():
+        if name in TIMING_CHANNELS:
+            continue
         for values in cols.values():
             if values.dtype != object and not np.all(np.isfinite(values)):
                 return 0.0

@@ -9,6 +9,10 @@ conversions, computes, and sends the Command frame answering it::
         command, record = side.control(k, readings)
         link.send_command(k, command, rearm)
 
+Before it waits for the first frame it sets everything up (the controller reset, real-time
+scheduling, the writer thread) and only then calls ``ready()``: the hil parent starts the rig's
+clock from that, so the first Sensors frame finds a controller that answers at once.
+
 It paces nothing itself: the rig's frames are its clock. Each tick's record (the controller's
 part of the rows, when the frame came and the command left, the frames) goes to a writer thread
 through a bounded queue, as on the rig.
@@ -19,6 +23,7 @@ from __future__ import annotations
 import sys
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from afc_hil.loop.controller_side import ControllerSide
@@ -38,7 +43,8 @@ class ControllerConfig:
         A gap between two Sensors frames longer than this ends the node (the rig stopped).
     rearm : bool
         Re-arm the rig's watchdog whenever its Status says tripped (off by default: a trip
-        keeps the rig safe until someone decides otherwise).
+        keeps the rig safe until someone decides otherwise; ``afc-hil hil --rearm``,
+        ``afc-hil controller --rearm``).
     realtime : bool
         SCHED_FIFO and a pinned core for the node (off in lockstep).
     cpu : int or None
@@ -67,8 +73,10 @@ class ControllerTickRecord:
 class ControllerNode:
     """Runs ``side`` against ``link`` until the rig stops or ``n_ticks`` are done."""
 
-    def __init__(self, side: ControllerSide, link, n_ticks: int, n_sensors: int, config: ControllerConfig, sink) -> None:
+    def __init__(self, side: ControllerSide, link, n_ticks: int, n_sensors: int, config: ControllerConfig, sink,
+                 ready: Callable[[], None] = lambda: None) -> None:
         self.side, self.link, self.n_ticks, self.n_sensors, self.config = side, link, n_ticks, n_sensors, config
+        self.ready = ready
         self.records = DropNewestQueue(config.queue_size)
         self.sink = sink
         self.realtime_report = None
@@ -88,6 +96,7 @@ class ControllerNode:
         writer = WriterThread(self.records, self.sink, "controller-writer")
         writer.start(self.realtime_report)
         try:
+            self.ready()  # everything is set up: what is left is waiting for the rig's frames
             side.calibrate(link.receive_calibration(self.n_sensors, self.config.first_frame_timeout_s))
             timeout = self.config.first_frame_timeout_s
             while not self._stop.is_set() and self.ticks < self.n_ticks:

@@ -2,7 +2,10 @@
 
 1. Both nodes load the experiment; the rig opens its end of the link (for slcan: a
    pseudo-terminal it serves as a USB-CAN adapter) and says where it is in a ready file.
-2. The controller joins (python-can's own slcan interface on that pty) and says it is ready.
+   It says so only once everything is set up (session, plant reset, real-time scheduling).
+2. The controller joins (python-can's own slcan interface on that pty) and says it is ready,
+   again only once it is set up (controller reset, session, real time): just before it waits
+   for the rig's first frame.
 3. The parent sends both one start time on the machine's monotonic clock (the rig paces from
    it; every frame of both nodes is stamped on that clock, so latency is measured).
 4. The parent waits. A node that dies stops the run: the other gets SIGTERM after a grace
@@ -17,6 +20,7 @@ process instead (lockstep only: it is the test transport).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import signal
@@ -92,7 +96,8 @@ def _node_argv(side: str, spec: RunSpec, link: LinkSpec, paths: HilPaths, extra:
 
 def _child_processes(spec, link: LinkSpec, rig: RigConfig, controller: ControllerConfig, paths: HilPaths) -> dict:
     rig_args = ["--t0-from-stdin"] + (["--lockstep"] if rig.lockstep else []) + (["--bus-timing"] if link.bus_timing else [])
-    rig_args += ["--max-overruns", str(rig.max_consecutive_overruns), "--watchdog-ticks", str(rig.watchdog_ticks)]
+    rig_args += ["--max-overruns", str(rig.max_consecutive_overruns), "--watchdog-ticks", str(rig.watchdog_ticks),
+                 "--start-timeout", repr(rig.start_timeout_s)]
     if link.transport == "modbus":
         rig_args += ["--port", str(link.port)]
     elif link.channel:
@@ -111,6 +116,7 @@ def _child_processes(spec, link: LinkSpec, rig: RigConfig, controller: Controlle
         ctl_args = ["--channel", channel] if channel else []
         ctl_args += ["--port", str(address["port"])] if "port" in address else []
         ctl_args += [] if rig.lockstep else ["--realtime"]
+        ctl_args += ["--rearm"] if controller.rearm else []
         procs["controller"] = _start("controller", _node_argv("controller", spec, link, paths, ctl_args), paths)
         _wait_ready("controller", procs["controller"], paths, stopping)
         t0 = time.monotonic_ns() + int(START_DELAY_S * 1e9)
@@ -239,7 +245,8 @@ def _in_process(spec, link: LinkSpec, rig: RigConfig, controller: ControllerConf
 
     rig_hooks = NodeHooks(ready=lambda address: ready.set(), t0=after_controller)
     ctl_hooks = NodeHooks(ready=lambda address: controller_ready.set())
-    ctl = threading.Thread(target=node, args=("controller", run_controller, ControllerConfig(realtime=False), ctl_hooks),
+    ctl_config = dataclasses.replace(controller, realtime=False)
+    ctl = threading.Thread(target=node, args=("controller", run_controller, ctl_config, ctl_hooks),
                            daemon=True)
     threads = [threading.Thread(target=node, args=("rig", run_rig, rig, rig_hooks), daemon=True), ctl]
     threads[0].start()

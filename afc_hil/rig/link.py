@@ -15,8 +15,8 @@ from typing import Protocol
 
 from afc_hil.registry import Registry
 
-#: Rig modes, as in the DBC's Status frame.
-MODE_RUN, MODE_SAFE, MODE_HALTED = 0, 1, 2
+#: Rig modes, as in the DBC's Status frame (waiting: safe until the controller's first command).
+MODE_RUN, MODE_SAFE, MODE_HALTED, MODE_WAITING = 0, 1, 2, 3
 
 
 @dataclass(frozen=True)

@@ -81,26 +81,35 @@ def _live_sender(node: str, hooks: NodeHooks):
 
 
 def run_rig(spec: RunSpec, link_spec: LinkSpec, config: RigConfig, session: Path, hooks: NodeHooks) -> dict:
-    """The rig node from start to its session's end; returns a summary for the log."""
+    """The rig node from start to its session's end; returns a summary for the log.
+
+    It says ready (``hooks.ready``) only when everything is set up (link, session, plant reset,
+    real-time scheduling, writer thread): what is left is waiting for the start time and ticking.
+    """
     with node_loop(spec) as (loop, meta):
         rig = RigSide.of(loop)
         safe = ControllerSide.of(loop).safe_command
         link = link_spec.rig(loop, meta["plant"])
         try:
             arm_rig_link(link, meta, loop.period_s)  # the run's bus faults (docs/faults.md)
-            hooks.ready(link_address(link))
-            t0 = hooks.t0()
-            if hasattr(link, "wait_peer"):
-                link.wait_peer(30.0)
             meta = {**meta, **hooks.extra_metadata, "node": "rig", "lockstep": str(config.lockstep),
                     "transport": link_spec.transport}
             live = _live_sender("rig", hooks)
             sink = RigSession(session, meta, loop, live)
-            node = RigNode(rig, link, loop.n_ticks, safe, config, sink, t0_ns=t0)
-            hooks.started(node)
             with _finishing(sink, live):
-                ticks = node.run()
+                node = RigNode(rig, link, loop.n_ticks, safe, config, sink)
+                hooks.started(node)
+                try:
+                    node.prepare()
+                    hooks.ready(link_address(link))
+                    t0 = hooks.t0()
+                    if hasattr(link, "wait_peer"):
+                        link.wait_peer(30.0)
+                    ticks = node.run(t0)
+                finally:
+                    node.finish()
             return {**_live_summary(live), "ticks": ticks, "halted_at": node.halted_at, "watchdog_trips": node.watchdog.trips,
+                    **node.safe_state_summary(),
                     "overruns": node.pacer.overruns, "missed": node.pacer.missed, "queue_drops": node.queue_drops,
                     "rejected_frames": link.rejected, "late_commands": node.late_commands,
                     "realtime": node.realtime_report.summary() if node.realtime_report else "lockstep: no pacing"}
@@ -110,19 +119,24 @@ def run_rig(spec: RunSpec, link_spec: LinkSpec, config: RigConfig, session: Path
 
 def run_controller(spec: RunSpec, link_spec: LinkSpec, config: ControllerConfig, session: Path,
                    hooks: NodeHooks) -> dict:
-    """The controller node from start to its session's end; returns a summary for the log."""
+    """The controller node from start to its session's end; returns a summary for the log.
+
+    It says ready (``hooks.ready``) from :meth:`ControllerNode.run`, once the controller is reset,
+    its session open, real time set up and its writer running: just before it waits for the
+    rig's first frame.
+    """
     with node_loop(spec) as (loop, meta):
         side = ControllerSide.of(loop)
         link = link_spec.controller(loop, meta["plant"])
         try:
-            hooks.ready({})
             meta = {**meta, **hooks.extra_metadata, "node": "controller", "transport": link_spec.transport}
             loop.controller.reset()
             live = _live_sender("controller", hooks)
             sink = ControllerSession(session, meta, loop, tuple(loop.controller.diagnostics()), live)
-            node = ControllerNode(side, link, loop.n_ticks, len(loop.sensors), config, sink)
-            hooks.started(node)
             with _finishing(sink, live):
+                node = ControllerNode(side, link, loop.n_ticks, len(loop.sensors), config, sink,
+                                      ready=lambda: hooks.ready({}))
+                hooks.started(node)
                 ticks = node.run()
             return {**_live_summary(live), "ticks": ticks, "rejected_frames": link.rejected}
         finally:

@@ -8,9 +8,15 @@ One tick k::
     send the Sensors frame
     wait for the Command answering it         until t0 + k·T + window (real time);
                                               until it comes (lockstep)
-    raw = watchdog.decide(command)            safe after 3 ticks without one
+    raw = watchdog.decide(command)            waiting (safe) until the first command arms it;
+                                              safe after 3 ticks without one once armed
     u_applied = rig.apply(k, raw); rig.step() the plant over [kT, (k+1)T]
     send the Status frame; hand the tick's record to the writer thread
+
+Everything is set up (:meth:`RigNode.prepare`: the plant reset, real-time scheduling, the writer
+thread) before the node says it is ready. Until the controller's first valid command the rig is
+in mode ``waiting`` (safe command, not a trip); no command within ``start_timeout_s`` of the
+start is a :class:`LinkError` naming the controller node.
 
 The real-time thread never writes a file: each tick's record goes into a bounded
 :class:`~afc_hil.realtime.DropNewestQueue` (a full queue drops the record and counts it), and a
@@ -27,7 +33,7 @@ from dataclasses import dataclass, field
 from afc_hil.faults.rig import lockstep_losses
 from afc_hil.loop.rig import RigSide
 from afc_hil.realtime import DropNewestQueue, Pacer, PacerConfig, collect_if_idle, realtime_setup
-from afc_hil.rig.link import MODE_HALTED, MODE_RUN, MODE_SAFE, LinkError, ReceivedCommand, RigStatus
+from afc_hil.rig.link import MODE_HALTED, MODE_RUN, MODE_SAFE, MODE_WAITING, LinkError, ReceivedCommand, RigStatus
 from afc_hil.rig.watchdog import WATCHDOG_TICKS, Watchdog
 from afc_hil.rig.writer_thread import WriterThread
 
@@ -50,7 +56,12 @@ class RigConfig:
     lockstep_timeout_s : float
         Lockstep: how long a missing command may take before the run stops with an error.
     watchdog_ticks : int
-        Ticks without a valid command before the safe state (3, the rig issue).
+        Ticks without a valid command before the safe state (3, the rig issue), counted from the
+        first valid command (the watchdog arms there); also the codec's alive window.
+    start_timeout_s : float
+        Real time: how long after the start the controller's first valid command may take before
+        the run stops with an error naming the controller node (10 s [proposed]: far above a
+        loaded machine's ~0.5 s, far below a forgotten controller).
     grace_ticks, max_consecutive_overruns : int
         Overruns at start are counted, not acted on; after the grace period, this many in a
         row halt the rig (safe command, mode halted).
@@ -62,6 +73,7 @@ class RigConfig:
     command_window: float = 0.5
     lockstep_timeout_s: float = 30.0
     watchdog_ticks: int = WATCHDOG_TICKS
+    start_timeout_s: float = 10.0
     grace_ticks: int = 100
     max_consecutive_overruns: int = 5
     cpu: int | None = None
@@ -102,22 +114,37 @@ class RigNode:
         self._stop = threading.Event()
         self._late_commands = 0
         self._losses = lockstep_losses(link) if config.lockstep else None  # bus faults only (docs/faults.md)
+        self._writer: WriterThread | None = None
+        #: The tick of the first valid command (the watchdog armed), of the first trip, and the
+        #: ticks spent tripped after arming (None, None, 0 when none).
+        self.armed_at: int | None = None
+        self.first_trip_at: int | None = None
+        self.safe_ticks = 0
+        set_window = getattr(link, "set_alive_window", None)
+        if set_window is not None:  # N < watchdog_ticks lost frames cost only themselves
+            set_window(config.watchdog_ticks)
 
     def stop(self) -> None:
         """Ask the loop to end after the current tick (a signal handler may call it)."""
         self._stop.set()
 
-    def run(self) -> int:
-        """Run the ticks; returns the number run. Raises :class:`LinkError` in lockstep when the
-        controller does not answer."""
-        rig = self.rig
-        rig.reset()
-        writer = WriterThread(self.records, self.sink, "rig-writer")
+    def prepare(self) -> None:
+        """Everything before the first tick: the plant reset, real-time scheduling, the writer."""
+        if self._writer is not None:
+            return
+        self.rig.reset()
+        self._writer = WriterThread(self.records, self.sink, "rig-writer")
         if not self.config.lockstep:
             self.realtime_report = realtime_setup(cpu=self.config.cpu)
             sys.setswitchinterval(0.0002)  # the writer thread gives the GIL back within 0.2 ms
-        writer.start(self.realtime_report)
-        self.pacer.start(self.t0_ns)
+        self._writer.start(self.realtime_report)
+
+    def run(self, t0_ns: int | None = None) -> int:
+        """Run the ticks from ``t0_ns`` (default: the one given at construction); returns the
+        number run. Raises :class:`LinkError` in lockstep when the controller does not answer, and
+        in real time when its first command does not come within ``start_timeout_s``."""
+        self.prepare()
+        self.pacer.start(self.t0_ns if t0_ns is None else t0_ns)
         k = 0
         try:
             for k in range(self.n_ticks):
@@ -129,8 +156,13 @@ class RigNode:
             else:
                 k = self.n_ticks
         finally:
-            writer.stop()
+            self.finish()
         return k
+
+    def finish(self) -> None:
+        """Drain and stop the writer thread (if :meth:`prepare` started it); safe to call twice."""
+        if self._writer is not None:
+            self._writer.stop()
 
     def _tick(self, k: int) -> None:
         rig, link, pacer = self.rig, self.link, self.pacer
@@ -142,11 +174,7 @@ class RigNode:
         link.send_measurement(k, readings)
         sent_ns = time.monotonic_ns()
         command = self._command_for(k)
-        if self.halted_at is not None:
-            raw, mode = self.watchdog.safe_command, MODE_HALTED
-        else:
-            raw = self.watchdog.decide(command.value if command else None, bool(command and command.rearm))
-            mode = MODE_SAFE if self.watchdog.tripped else MODE_RUN
+        raw, mode = self._decide(k, command)
         u_applied = rig.apply(k, raw)
         rig.step()
         timing = pacer.finish(k) if not self.config.lockstep else (k, 0, 0, 0, 0, 0)
@@ -157,6 +185,35 @@ class RigNode:
                                        tuple(timing), latency, link.take_frames()))
         if not self.config.lockstep:
             collect_if_idle(pacer, budget_s=0.002)
+            self._check_started(k)
+
+    def _decide(self, k: int, command: ReceivedCommand | None) -> tuple[int | float, int]:
+        """The raw command and the mode of tick k; the arming and trip ticks as they happen."""
+        wd = self.watchdog
+        if self.halted_at is not None:
+            return wd.safe_command, MODE_HALTED
+        raw = wd.decide(command.value if command else None, bool(command and command.rearm))
+        if wd.armed and self.armed_at is None:
+            self.armed_at = k
+        if wd.tripped:
+            self.safe_ticks += 1
+            if self.first_trip_at is None:
+                self.first_trip_at = k
+        return raw, MODE_WAITING if not wd.armed else MODE_SAFE if wd.tripped else MODE_RUN
+
+    def _check_started(self, k: int) -> None:
+        """Real time: stop with an error when the controller's first command is overdue."""
+        if not self.watchdog.armed and (k + 1) * self.rig.period_s >= self.config.start_timeout_s:
+            raise LinkError(f"no valid command from the controller node within {self.config.start_timeout_s:g} s "
+                            f"of the start ({k + 1} ticks in the safe state, waiting): is the controller node running "
+                            "on this bus?")
+
+    def safe_state_summary(self) -> dict:
+        """The safe state after arming: ticks, seconds, the first trip's tick and time; the arming tick."""
+        dt = self.rig.period_s
+        return {"armed_at_tick": self.armed_at, "safe_ticks_after_arming": self.safe_ticks,
+                "safe_s_after_arming": round(self.safe_ticks * dt, 9), "first_trip_tick": self.first_trip_at,
+                "first_trip_s": None if self.first_trip_at is None else round(self.first_trip_at * dt, 9)}
 
     def _command_for(self, k: int) -> ReceivedCommand | None:
         """The valid command answering tick k's Sensors frame, waited for as the mode says."""
