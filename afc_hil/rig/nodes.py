@@ -98,13 +98,13 @@ def run_rig(spec: RunSpec, link_spec: LinkSpec, config: RigConfig, session: Path
             sink = RigSession(session, meta, loop, live)
             with _finishing(sink, live):
                 node = RigNode(rig, link, loop.n_ticks, safe, config, sink)
-                hooks.started(node)
                 try:
                     node.prepare()
                     hooks.ready(link_address(link))
                     t0 = hooks.t0()
                     if hasattr(link, "wait_peer"):
                         link.wait_peer(30.0)
+                    hooks.started(node)
                     ticks = node.run(t0)
                 finally:
                     node.finish()
