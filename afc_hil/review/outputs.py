@@ -17,9 +17,11 @@ from pathlib import Path
 
 from rich.table import Table
 
-from afc_hil.review.figures import PlantLabels, session_figure
 from afc_hil.review.metrics import compute_metrics, metrics_json
 from afc_hil.sessions.data import SessionData
+
+# afc_hil.review.figures (matplotlib, ~0.4 s to import) is imported where a figure or an old
+# session's labels are needed, not with this module: a sweep worker only needs the units.
 
 _STEP_SUFFIX = re.compile(r"_step\d+$")
 _STEP_AT = re.compile(r"^step\d+_at$")
@@ -50,9 +52,14 @@ class MetricUnits:
         from afc_hil.review.metrics import PLANT_METRICS
 
         plant = metadata.get("plant", "")
-        labels = PlantLabels.of(plant)
-        variables = json.loads(metadata["variable_units"]) if metadata.get("variable_units") else labels.units
-        input_units = metadata.get("input_units", labels.units.get(labels.input_name, ""))
+        if metadata.get("variable_units") and "input_units" in metadata:
+            variables, input_units = json.loads(metadata["variable_units"]), metadata["input_units"]
+        else:  # a session written before these keys existed: the plant's variables table
+            from afc_hil.review.figures import PlantLabels
+
+            labels = PlantLabels.of(plant)
+            variables = json.loads(metadata["variable_units"]) if metadata.get("variable_units") else labels.units
+            input_units = metadata.get("input_units", labels.units.get(labels.input_name, ""))
         extra = PLANT_METRICS.get(plant) if plant in PLANT_METRICS else None
         return cls(metadata.get("output_units", ""), input_units, variables, dict(getattr(extra, "units", {})))
 
@@ -105,6 +112,8 @@ def write_outputs(data: SessionData, out_dir: Path) -> tuple[dict, Path, Path]:
     -------
     (metrics, metrics_path, figure_path)
     """
+    from afc_hil.review.figures import session_figure
+
     metrics = compute_metrics(data)
     metrics_path = out_dir / "metrics.json"
     metrics_path.write_text(metrics_json(metrics) + "\n")

@@ -7,9 +7,10 @@
 Any error is returned in the result, never raised: one failing point never stops a sweep.
 Given a :class:`~afc_hil.sweeps.point_cache.PointCache` it takes the loaded experiment and
 the plant instance from there (the workers do: :mod:`afc_hil.sweeps.worker`); the numbers are
-the same either way. The run path is imported with this module (about 0.9 s of CPU, once
-per worker: matplotlib through ``review.outputs``' MetricUnits, every controller and scipy
-through the experiment loader).
+the same either way. The run path is imported with this module (about 0.6 s of CPU: every
+controller and scipy through the experiment loader; matplotlib is not, ``review.outputs``
+imports it only to draw), once per fork server: the pool's server preloads this module's
+importer :mod:`afc_hil.sweeps.worker` (:func:`afc_hil.sweeps.pool.start_server`).
 """
 
 from __future__ import annotations

@@ -8,6 +8,19 @@ decides. On Ctrl-C (or any exception in the parent, ``on_result``'s included)
 worker outlives it. A second Ctrl-C while the workers are being terminated is ignored.
 
 This is the one pool of the bench: the sweeps' local executor and the reproduction's runs.
+
+**Start-up.** Python 3.11's fork server preloads nothing useful by default (its ``__main__``
+preload looks for a key the parent never sends), so every worker imported the run path
+itself: about a second of CPU per worker, per pool. :func:`start_server` starts the fork
+server with ``fn``'s module preloaded (for a sweep :mod:`afc_hil.sweeps.worker`: the
+experiment loader, every controller, numpy, scipy, fmpy) and ``OPENBLAS_NUM_THREADS=1`` in its
+environment (so importing numpy there starts no BLAS thread and the server stays
+single-threaded); a worker is then a fork of a process that has everything imported. The
+server lives as long as this process, so a second pool starts in milliseconds. A function
+from another module still works: its module is imported in the worker when the function is
+unpickled, as before (only slower). Only the bench's own modules are preloaded
+(:data:`PRELOADED_PACKAGES`): a function of ``__main__``, a user's or a test's module is
+imported afresh in each worker, so an edited module is seen by the next pool.
 """
 
 from __future__ import annotations
@@ -16,8 +29,9 @@ import functools
 import os
 import signal
 import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
+from multiprocessing.context import BaseContext
 from typing import Any
 
 from afc_hil.sessions.processes import pool_context
@@ -33,7 +47,7 @@ def run_in_pool(fn: Callable[[Any], Any], items: Sequence[Any], on_result: Calla
     if not items:
         return
     workers = min(workers or os.cpu_count() or 1, len(items))
-    pool = pool_context().Pool(workers, initializer=_worker_signals)
+    pool = start_server(fn).Pool(workers, initializer=_worker_signals)
     try:
         for i, result in pool.imap_unordered(functools.partial(_call_indexed, fn), enumerate(items)):
             on_result(i, result)
@@ -44,6 +58,45 @@ def run_in_pool(fn: Callable[[Any], Any], items: Sequence[Any], on_result: Calla
             pool.join()
         raise
     pool.join()
+
+
+#: Only the bench's own modules are preloaded: they do not change while a process runs, where a
+#: user's or a test's module may be edited between two pools (a preloaded copy would be stale).
+PRELOADED_PACKAGES = ("afc_hil.", "plant_emulators.")
+
+
+def start_server(fn: Callable[[Any], Any]) -> BaseContext:
+    """Start the workers' fork server now if it is not running, preloading ``fn``'s module
+    (see the module docstring); returns the context pools are made from.
+
+    It returns at once: the server imports while the caller goes on, and the first worker
+    waits for it. Calling it early (before loading a sweep) hides most of the start-up.
+    """
+    context = pool_context()
+    if context.get_start_method() != "forkserver":
+        return context
+    module = getattr(fn, "__module__", None) or ""
+    if module.startswith(PRELOADED_PACKAGES):
+        context.set_forkserver_preload([module])
+    from multiprocessing import forkserver
+
+    with _environment(OPENBLAS_NUM_THREADS="1"):
+        forkserver.ensure_running()
+    return context
+
+
+@contextmanager
+def _environment(**values: str) -> Iterator[None]:
+    """``os.environ`` with ``values`` set where they are not already (the fork server's
+    environment is this process's at its start), restored after."""
+    added = [name for name in values if name not in os.environ]
+    for name in added:
+        os.environ[name] = values[name]
+    try:
+        yield
+    finally:
+        for name in added:
+            os.environ.pop(name, None)
 
 
 @contextmanager
@@ -74,4 +127,4 @@ def _exit_on_sigterm(signum: int, frame) -> None:
     raise SystemExit(128 + signum)
 
 
-__all__ = ["run_in_pool", "second_ctrl_c_ignored"]
+__all__ = ["PRELOADED_PACKAGES", "run_in_pool", "second_ctrl_c_ignored", "start_server"]
