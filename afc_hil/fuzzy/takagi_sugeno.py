@@ -42,7 +42,7 @@ def normalized_basis(grades: Sequence[float]) -> tuple[float, ...]:
             f"normalized_basis: sum of rule grades is {total}; no rule fires for this input "
             "(Σμ must be > 0: use shoulders or widen the partition)"
         )
-    return tuple(g / total for g in grades)
+    return tuple([g / total for g in grades])  # a list comprehension: no generator frame per grade
 
 
 @dataclass(frozen=True)

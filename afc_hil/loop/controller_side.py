@@ -16,6 +16,7 @@ same configuration (nothing is shared with the rig by reference).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from numbers import Real
 
@@ -134,15 +135,23 @@ class ControllerSide:
         update, diagnostics, observe = ctrl.update, ctrl.diagnostics, self._observe
         code, commands_of = self._code, self._commands
         n_diag, diag_values = len(self._diag_names), self._diag_values
+        # The Reference handed over is made anew only when a value is not the very same float
+        # object as the last tick's (a constant reference hands the same ones every tick): a
+        # frozen dataclass costs about 1 us to make, and an identical object is the same value.
+        last = Reference(math.nan, math.nan, math.nan)
+        last_value = last_rate = last_accel = None
 
         def control(k: int, readings: Sequence[int | float]):
+            nonlocal last, last_value, last_rate, last_accel
             if not k and not side._calibrated:
                 raise RuntimeError("ControllerSide.control(0, ...) before calibrate(): tick 0's calibration is missing")
             t = k * dt
             values, sensors = observe(readings, t)
             ref = reference(t)
             r_value, r_rate, r_accel = ref
-            u = update(k, t, sensors, Reference(r_value, r_rate, r_accel))
+            if r_value is not last_value or r_rate is not last_rate or r_accel is not last_accel:
+                last, last_value, last_rate, last_accel = Reference(r_value, r_rate, r_accel), r_value, r_rate, r_accel
+            u = update(k, t, sensors, last)
             diag = diagnostics()
             try:
                 if len(diag) != n_diag:

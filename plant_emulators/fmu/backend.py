@@ -153,13 +153,16 @@ class FmuPlant:
         self._u[0] = u
         if self._step_set_u(*self._set_u_args) > _OK_OR_WARNING:
             self._fail(f"setting {self._inputs_text} = {u!r}")
-        if self._step_do(self._c_ptr, _c_double(self._time), _c_double(dt), *self._step_tail) > _OK_OR_WARNING:
+        if dt is not self._dt:  # the C double of h, made once for the run's fixed step (the same float object)
+            self._dt, self._dt_c = dt, _c_double(dt)
+        if self._step_do(self._c_ptr, _c_double(self._time), self._dt_c, *self._step_tail) > _OK_OR_WARNING:
             self._fail(f"doStep(t = {self._time!r}, h = {dt!r})")
         self._time = self._time + dt
 
     def outputs(self) -> tuple[float, ...]:
         """The outputs in ``spec.output_names`` order."""
-        self._check(self._step_get(*self._get_out_args), "get outputs")
+        if self._step_get(*self._get_out_args) > _OK_OR_WARNING:
+            self._fail("get outputs")
         return tuple(self._out[:])
 
     def close(self) -> None:
@@ -204,7 +207,9 @@ class FmuPlant:
             self._u[i] = value
         if self._step_set_u(*self._set_u_args) > _OK_OR_WARNING:
             self._fail(f"setting {self._inputs_text} = {tuple(u)!r}")
-        if self._step_do(self._c_ptr, _c_double(self._time), _c_double(dt), *self._step_tail) > _OK_OR_WARNING:
+        if dt is not self._dt:
+            self._dt, self._dt_c = dt, _c_double(dt)
+        if self._step_do(self._c_ptr, _c_double(self._time), self._dt_c, *self._step_tail) > _OK_OR_WARNING:
             self._fail(f"doStep(t = {self._time!r}, h = {dt!r})")
         self._time = self._time + dt
 
@@ -251,6 +256,7 @@ class FmuPlant:
         self._n_out = len(outs)
         self._out_vrs = (ctypes.c_uint32 * len(outs))(*outs)
         self._out = (ctypes.c_double * len(outs))()
+        self._dt, self._dt_c = None, None  # the last step's h, and it as a C double
         if self.fmi_version == 3:
             self._flags = [ctypes.c_bool() for _ in range(3)]
             self._last_time = ctypes.c_double()

@@ -24,8 +24,9 @@ def quantize(value: float, lo: float, hi: float, bits: int) -> float:
 
 def quantize_code(value: float, lo: float, hi: float, bits: int) -> int:
     """The code c = clip(floor((x − lo)/q + 1/2), 0, 2**bits − 1), q = (hi − lo)/(2**bits − 1)."""
-    q = (hi - lo) / ((1 << bits) - 1)
-    return min(max(math.floor((value - lo) / q + 0.5), 0), (1 << bits) - 1)
+    top = (1 << bits) - 1
+    q = (hi - lo) / top
+    return min(max(math.floor((value - lo) / q + 0.5), 0), top)
 
 
 def _code(converter: "_Converter", value: float, t: float) -> int:

@@ -46,6 +46,18 @@ def ts_value(A: Matrix, xi: Sequence[float], z: Sequence[float]) -> float:
     return total
 
 
+def ts_values(A: Matrix, B: Matrix, xi: Sequence[float], z: Sequence[float]) -> tuple[float, float]:
+    """(:func:`ts_value` of A, :func:`ts_value` of B) in one pass over the rules (the IAFC's
+    alpha and beta systems share xi and z): each total is added in the same order as there."""
+    z0, z1, z2, z3 = z
+    total_a = total_b = 0.0
+    for xi_i, a, b in zip(xi, A, B):
+        if xi_i != 0.0:
+            total_a += xi_i * (a[0] * z0 + a[1] * z1 + a[2] * z2 + a[3] * z3)
+            total_b += xi_i * (b[0] * z0 + b[1] * z1 + b[2] * z2 + b[3] * z3)
+    return total_a, total_b
+
+
 def projected_step(A: Matrix, xi: Sequence[float], z: Sequence[float], scale: float,
                    lower: Sequence[float], upper: Sequence[float]) -> None:
     """One forward-Euler step A <- A + scale xi z^T, then each changed entry projected onto
@@ -60,6 +72,23 @@ def projected_step(A: Matrix, xi: Sequence[float], z: Sequence[float], scale: fl
                 value = row[j] + s * z[j]
                 lo, hi = lower[j], upper[j]
                 row[j] = lo if value < lo else hi if value > hi else value
+
+
+def projected_step4(A: Matrix, xi: Sequence[float], z: Sequence[float], scale: float,
+                    lower: Sequence[float], upper: Sequence[float]) -> None:
+    """:func:`projected_step` written out for rows of four entries (the regressors z of [P97]):
+    the same operations on the same values, without the inner loop."""
+    z0, z1, z2, z3 = z
+    lo0, lo1, lo2, lo3 = lower
+    hi0, hi1, hi2, hi3 = upper
+    for xi_i, row in zip(xi, A):
+        if xi_i != 0.0:
+            s = scale * xi_i
+            v0, v1, v2, v3 = row[0] + s * z0, row[1] + s * z1, row[2] + s * z2, row[3] + s * z3
+            row[0] = lo0 if v0 < lo0 else hi0 if v0 > hi0 else v0
+            row[1] = lo1 if v1 < lo1 else hi1 if v1 > hi1 else v1
+            row[2] = lo2 if v2 < lo2 else hi2 if v2 > hi2 else v2
+            row[3] = lo3 if v3 < lo3 else hi3 if v3 > hi3 else v3
 
 
 def frobenius(A: Matrix) -> float:
@@ -88,6 +117,25 @@ def distance_squared(A: Matrix, B: Sequence[Sequence[float]]) -> float:
         total += (a2 - b2) ** 2
         total += (a3 - b3) ** 2
     return total
+
+
+def frobenius_and_distance(A: Matrix, row: Sequence[float]) -> tuple[float, float]:
+    """(:func:`frobenius` of A, :func:`distance_squared` of A and R copies of ``row``) in one
+    pass over A: each total is added in the same order as those two functions add it, so both
+    numbers are theirs bit for bit (the diagnostics' ||A||_F and V's parameter-error term,
+    whose ideal rows are one row repeated, models.md A.8)."""
+    b0, b1, b2, b3 = row
+    norm = distance = 0.0
+    for a0, a1, a2, a3 in A:
+        norm += a0 * a0
+        norm += a1 * a1
+        norm += a2 * a2
+        norm += a3 * a3
+        distance += (a0 - b0) ** 2
+        distance += (a1 - b1) ** 2
+        distance += (a2 - b2) ** 2
+        distance += (a3 - b3) ** 2
+    return math.sqrt(norm), distance
 
 
 def repeated_rows(row: Sequence[float], rules: int) -> Matrix:

@@ -34,7 +34,7 @@ from .adaptive import (
     PendulumBasis,
     distance_squared,
     frobenius,
-    projected_step,
+    projected_step4,
     repeated_rows,
     require,
     require_four,
@@ -153,6 +153,7 @@ class DirectAdaptiveFuzzy(PendulumController):
         half = self.box_half_width()
         self._box = ([c - h for c, h in zip(centre, half)], [c + h for c, h in zip(centre, half)])
         self._last = dict(e_s=0.0, u_k=0.0, u_hat=0.0, u_sd=0.0, u_bd=0.0)
+        self._diagnostics: dict[str, float] | None = None  # the law's, until balance runs again
         # V's ideal matrix for the prior model, computed once (None: not representable, Phi = 0)
         self._prior_ideal = self.ideal_matrix(self.prior)
 
@@ -191,6 +192,7 @@ class DirectAdaptiveFuzzy(PendulumController):
             f_alpha = prior.alpha_bound(sin_x1, x2, x4, p.f_alpha_offset)
             u_bd = -((f_alpha + abs(nu)) / self.beta0 + abs(u_k + u_hat)) * s
         self._last = dict(e_s=e_s, u_k=u_k, u_hat=u_hat, u_sd=u_sd, u_bd=u_bd)
+        self._diagnostics = None
         if p.adapt:
             self._adapt(xi, z, e_s)
         return u_k + u_hat + u_sd + u_bd
@@ -203,7 +205,7 @@ class DirectAdaptiveFuzzy(PendulumController):
             self.A_u = [[a * shrink for a in row] for row in self.A_u]
         scale = -self.period * self.eta_u * e_s
         if math.isfinite(scale):
-            projected_step(self.A_u, xi, z, scale, *self._box)
+            projected_step4(self.A_u, xi, z, scale, *self._box)
 
     def parameter_matrices(self) -> dict[str, list[list[float]]]:
         """A copy of the adapted matrix, ``{"A_u": ...}``."""
@@ -235,7 +237,13 @@ class DirectAdaptiveFuzzy(PendulumController):
 
     def law_diagnostics(self) -> dict[str, float]:
         """The law's terms, A_u's norm, and V with the prior model's A_u* (computed once at
-        reset) as the ideal matrix."""
+        reset) as the ideal matrix. Between two balancing ticks nothing of it changes (the
+        swing-up), so it is computed once per balancing tick; the caller copies it."""
+        if self._diagnostics is None:
+            self._diagnostics = self._law_diagnostics()
+        return self._diagnostics
+
+    def _law_diagnostics(self) -> dict[str, float]:
         last = self._last
         return {
             "e_s": last["e_s"], "u_k": last["u_k"], "u_hat": last["u_hat"],

@@ -40,12 +40,12 @@ from ..scalar import sgn
 from .adaptive import (
     PendulumBasis,
     distance_squared,
-    frobenius,
-    projected_step,
+    frobenius_and_distance,
+    projected_step4,
     repeated_rows,
     require,
     require_four,
-    ts_value,
+    ts_values,
 )
 from .prior import PendulumPrior
 from .supervisor import PendulumController, State, SupervisorParams
@@ -142,42 +142,45 @@ class IndirectAdaptiveFuzzy(PendulumController):
         k0 = self.known_beta_row[0]
         self._beta_box = ([-p.beta1_fraction * prior.a4 - k0, -other, -other, -other],
                           [-self.beta0 - k0, other, other, other])
-        self._last = dict(e_s=0.0, beta_hat=-prior.a4, u_ce=0.0, u_sd=0.0, u_bd=0.0)
+        self._last = {"e_s": 0.0, "beta_hat": -prior.a4, "u_ce": 0.0, "u_sd": 0.0, "u_bd": 0.0}  # the last balancing tick's
         self._prior_stars = self._stars(alpha_row, beta_row)  # V's ideal rows: the prior model
+        self._constants = _LawConstants.of(p, prior, self.beta0, self.period)
+        self._diagnostics: dict[str, float] | None = None  # the law's, until balance runs again
 
     def balance(self, x: State) -> float:
-        p, prior = self.params, self.prior
+        c = self._constants
         x1, x2, _, x4 = x
         sin_x1 = math.sin(x1)
         z = (1.0, sin_x1, x2, x4)
         xi = self.basis.xi(x1)
         e, e_dot = -x1, -x2
-        e_s = e_dot + p.k0 * e
-        ebar_s_dot = p.k0 * e_dot
-        nu = p.eta * e_s + ebar_s_dot
-        alpha_hat = _dot(self.known_alpha_row, z) + ts_value(self.A_alpha, xi, z)
-        beta_hat = min(_dot(self.known_beta_row, z) + ts_value(self.A_beta, xi, z), -self.beta0)
+        e_s = e_dot + c.k0 * e
+        ebar_s_dot = c.k0 * e_dot
+        nu = c.eta * e_s + ebar_s_dot
+        ts_alpha, ts_beta = ts_values(self.A_alpha, self.A_beta, xi, z)
+        alpha_hat = _dot(self.known_alpha_row, z) + ts_alpha
+        beta_hat = min(_dot(self.known_beta_row, z) + ts_beta, c.minus_beta0)
         u_ce = (-alpha_hat + nu) / beta_hat
         s = sgn(e_s)
-        u_sd = -((p.w_alpha + p.w_beta * abs(u_ce)) / self.beta0) * s
+        u_sd = -((c.w_alpha + c.w_beta * abs(u_ce)) / c.beta0) * s
         u_bd = 0.0
-        if abs(e_s) >= p.m_e:
-            f_alpha = prior.alpha_bound(sin_x1, x2, x4, p.f_alpha_offset)
-            f_beta = p.f_beta_fraction * prior.a4
-            u_bd = -((f_alpha + f_beta * abs(u_ce) + abs(ebar_s_dot)) / self.beta0) * s
-        self._last = dict(e_s=e_s, beta_hat=beta_hat, u_ce=u_ce, u_sd=u_sd, u_bd=u_bd)
-        if p.adapt:
+        if abs(e_s) >= c.m_e:
+            f_alpha = self.prior.alpha_bound(sin_x1, x2, x4, c.f_alpha_offset)
+            u_bd = -((f_alpha + c.f_beta * abs(u_ce) + abs(ebar_s_dot)) / c.beta0) * s
+        self._last = {"e_s": e_s, "beta_hat": beta_hat, "u_ce": u_ce, "u_sd": u_sd, "u_bd": u_bd}
+        self._diagnostics = None
+        if c.adapt:
             self._adapt(xi, z, e_s, u_ce)
         return u_ce + u_sd + u_bd
 
     def _adapt(self, xi: tuple[float, ...], z: tuple[float, ...], e_s: float, u_ce: float) -> None:
         """Forward Euler of (18) then the projection; a step that is not finite is skipped."""
-        p = self.params
-        scale_alpha = -self.period * p.eta_alpha * e_s
-        scale_beta = -self.period * p.eta_beta * e_s * u_ce
+        c = self._constants
+        scale_alpha = c.minus_ts_eta_alpha * e_s
+        scale_beta = c.minus_ts_eta_beta * e_s * u_ce
         if math.isfinite(scale_alpha) and math.isfinite(scale_beta):
-            projected_step(self.A_alpha, xi, z, scale_alpha, *self._alpha_box)
-            projected_step(self.A_beta, xi, z, scale_beta, *self._beta_box)
+            projected_step4(self.A_alpha, xi, z, scale_alpha, *self._alpha_box)
+            projected_step4(self.A_beta, xi, z, scale_beta, *self._beta_box)
 
     def parameter_matrices(self) -> dict[str, list[list[float]]]:
         """Copies of the adapted matrices, ``{"A_alpha": ..., "A_beta": ...}``."""
@@ -214,16 +217,60 @@ class IndirectAdaptiveFuzzy(PendulumController):
 
     def law_diagnostics(self) -> dict[str, float]:
         """The law's terms, the matrices' norms, and V with the prior model's rows as the
-        ideal ones (computed once at reset)."""
+        ideal ones (computed once at reset). Between two balancing ticks nothing of it
+        changes (the swing-up), so it is computed once per balancing tick; the caller copies it."""
+        if self._diagnostics is None:
+            self._diagnostics = self._law_diagnostics()
+        return self._diagnostics
+
+    def _law_diagnostics(self) -> dict[str, float]:
+        """:meth:`law_diagnostics` computed: ||A||_F and V's distances in one pass per matrix
+        (:func:`~.adaptive.frobenius_and_distance`, the same sums as :meth:`_lyapunov`'s)."""
         last = self._last
+        e_s, u_sd, u_bd = last["e_s"], last["u_sd"], last["u_bd"]
+        c = self._constants
+        star_a, star_b = self._prior_stars
+        norm_a, distance_a = frobenius_and_distance(self.A_alpha, star_a[0])
+        norm_b, distance_b = frobenius_and_distance(self.A_beta, star_b[0])
+        v = 0.5 * e_s * e_s
+        if c.eta_alpha > 0:
+            v += distance_a / c.two_eta_alpha
+        if c.eta_beta > 0:
+            v += distance_b / c.two_eta_beta
         return {
-            "e_s": last["e_s"], "beta_hat": last["beta_hat"], "u_ce": last["u_ce"],
-            "u_sd": last["u_sd"], "u_bd": last["u_bd"],
-            "u_sd_active": 1.0 if last["u_sd"] != 0.0 else 0.0,
-            "u_bd_active": 1.0 if last["u_bd"] != 0.0 else 0.0,
-            "A_alpha_norm": frobenius(self.A_alpha), "A_beta_norm": frobenius(self.A_beta),
-            "V": self._lyapunov(last["e_s"], *self._prior_stars),
+            "e_s": e_s, "beta_hat": last["beta_hat"], "u_ce": last["u_ce"], "u_sd": u_sd, "u_bd": u_bd,
+            "u_sd_active": 1.0 if u_sd != 0.0 else 0.0, "u_bd_active": 1.0 if u_bd != 0.0 else 0.0,
+            "A_alpha_norm": norm_a, "A_beta_norm": norm_b, "V": v,
         }
+
+
+@dataclass(frozen=True)
+class _LawConstants:
+    """The law's parameters and the products of them it uses every tick, derived once per
+    reset (each product formed as the law writes it, so the numbers are the same)."""
+
+    k0: float
+    eta: float
+    w_alpha: float
+    w_beta: float
+    m_e: float
+    beta0: float
+    minus_beta0: float
+    f_alpha_offset: float
+    f_beta: float  # F_beta = f_beta_fraction a4
+    adapt: bool
+    minus_ts_eta_alpha: float  # -Ts eta_alpha (the Euler step of (18) is this times e_s)
+    minus_ts_eta_beta: float  # -Ts eta_beta (times e_s u_ce)
+    eta_alpha: float
+    eta_beta: float
+    two_eta_alpha: float  # 2 eta_alpha, V's divisor
+    two_eta_beta: float
+
+    @classmethod
+    def of(cls, p: IafcParams, prior: PendulumPrior, beta0: float, period: float) -> "_LawConstants":
+        return cls(p.k0, p.eta, p.w_alpha, p.w_beta, p.m_e, beta0, -beta0, p.f_alpha_offset,
+                   p.f_beta_fraction * prior.a4, p.adapt, -period * p.eta_alpha, -period * p.eta_beta,
+                   p.eta_alpha, p.eta_beta, 2.0 * p.eta_alpha, 2.0 * p.eta_beta)
 
 
 def _dot(row: list[float], z: tuple[float, ...]) -> float:
