@@ -2,10 +2,18 @@
 included) with MCAP logging on and off, against fmpy's own open-loop ``simulate_fmu`` of the
 same FMU at the same communication step (0.01 s) with a tabulated input. Prints JSON.
 
-Targets (the bench issue): >= 200x real time with logging on; closed loop <= 3x the cost of
-fmpy's open-loop stepping. The logging-on run includes forking the MCAP writer process and
-waiting for it to close the file; that process encodes on the second core, so the figures hold
-for an idle machine (the JSON gives the load average). Run:
+Targets (issue 13): >= 500x real time with logging on; closed loop <= 1.5x the cost of
+fmpy's open-loop ``simulate_fmu`` (the bench issue's were 200x and 3x). The logging-on run
+includes forking the MCAP writer process and waiting for it to close the file; that process
+encodes on the second core, so the figures hold for an idle machine (the JSON gives the load
+average).
+
+Each ``run_experiment`` call makes its own plant (the FMU unpacked, loaded, instantiated, then
+freed and its folder deleted: about 10 ms, as ``simulate_fmu`` also unpacks and instantiates).
+The ``*_reused`` figures run on one plant kept open and reset by FMI's reset at the start of
+every run, as a sweep worker runs (:mod:`afc_hil.sweeps.point_cache`; the same numbers bit for
+bit); ``cpu_s_*`` are the process's CPU time (``time.process_time``) of the same best runs
+(the writer's own process not included), less sensitive to a loaded machine. Run:
 ``nice .venv/bin/python benchmarks/cosim_speed.py``.
 """
 
@@ -22,7 +30,7 @@ from fmpy import simulate_fmu
 
 from afc_hil.experiment.loading import load_experiment
 from afc_hil.sessions.mcap_log import McapSessionWriter
-from afc_hil.experiment.runner import run_experiment
+from afc_hil.experiment.runner import make_run_plant, run_experiment
 
 EXPERIMENT = Path(__file__).resolve().parents[1] / "experiments" / "p97_rip_iafc_known.toml"
 REPEATS = 5
@@ -37,7 +45,18 @@ def _best(fn) -> tuple[float, object]:
     return best, out
 
 
+def _best_cpu(fn) -> tuple[float, float]:
+    """(best wall s, best CPU s of this process) over REPEATS calls."""
+    wall = cpu = float("inf")
+    for _ in range(REPEATS):
+        w, c = time.perf_counter(), time.process_time()
+        fn()
+        wall, cpu = min(wall, time.perf_counter() - w), min(cpu, time.process_time() - c)
+    return wall, cpu
+
+
 def main() -> None:
+    load = os.getloadavg()
     exp = load_experiment(EXPERIMENT)
     duration = exp.duration
     with tempfile.TemporaryDirectory() as tmp:
@@ -45,10 +64,17 @@ def main() -> None:
         t_on, _ = _best(lambda: run_experiment(exp, "implementation", "nominal", backend="fmu2",
                                                 observers=(McapSessionWriter(Path(tmp) / "s.mcap"),)))
         mcap_bytes = (Path(tmp) / "s.mcap").stat().st_size
+        plant = make_run_plant(exp, "fmu2")
+        try:
+            reused_off = _best_cpu(lambda: run_experiment(exp, "implementation", "nominal", backend="fmu2", plant=plant))
+            reused_on = _best_cpu(lambda: run_experiment(exp, "implementation", "nominal", backend="fmu2", plant=plant,
+                                                         observers=(McapSessionWriter(Path(tmp) / "r.mcap"),)))
+        finally:
+            plant[0].close()
     fmu = data.metadata["fmu_path"]
     control = data.channel("/control")
     table = np.array(list(zip(control["t"], control["u_applied"])), dtype=[("time", np.float64), ("voltage", np.float64)])
-    t_fmpy, _ = _best(lambda: simulate_fmu(fmu, fmi_type="CoSimulation", stop_time=duration, step_size=0.01,
+    t_fmpy, cpu_fmpy = _best_cpu(lambda: simulate_fmu(fmu, fmi_type="CoSimulation", stop_time=duration, step_size=0.01,
                                            output_interval=0.01, input=table, start_values={"model": 2}))
     print(json.dumps({
         "experiment": exp.name, "conditions": "implementation", "duration_s": duration,
@@ -57,9 +83,15 @@ def main() -> None:
         "real_time_factor_logging_off": duration / t_off, "real_time_factor_logging_on": duration / t_on,
         "real_time_factor_fmpy_open_loop": duration / t_fmpy,
         "ratio_closed_loop_logging_on_over_simulate_fmu": t_on / t_fmpy,
+        "wall_s_logging_off_reused": reused_off[0], "wall_s_logging_on_reused": reused_on[0],
+        "cpu_s_logging_off_reused": reused_off[1], "cpu_s_logging_on_reused": reused_on[1],
+        "real_time_factor_logging_on_reused": duration / reused_on[0],
+        "ratio_logging_on_reused_over_simulate_fmu": reused_on[0] / t_fmpy,
+        "cpu_s_fmpy_simulate_fmu": cpu_fmpy, "cpu_ratio_logging_on_reused_over_simulate_fmu": reused_on[1] / cpu_fmpy,
         "mcap_bytes": mcap_bytes, "repeats_best_of": REPEATS,
-        "cpus": os.cpu_count(), "load_average_1min_at_end": os.getloadavg()[0],
-        "targets": {"real_time_factor_logging_on": ">= 200", "ratio": "<= 3"},
+        "cpus": os.cpu_count(), "load_average_at_start": [round(x, 2) for x in load],
+        "load_average_1min_at_end": os.getloadavg()[0],
+        "targets": {"real_time_factor_logging_on": ">= 500", "ratio": "<= 1.5"},
     }, indent=2))
 
 

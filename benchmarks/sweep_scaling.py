@@ -14,6 +14,14 @@ point (``first``: the experiment loaded, the FMU unpacked and instantiated; not 
 of imports a worker does when it starts, which are in ``first_point_s``) and the median of
 the others (``warm``: everything reused).
 
+Dask's whole call includes starting the LocalCluster (``dask_cluster_start_s``, about 2 s:
+the scheduler, two nannies, two spawned worker processes that import distributed and the run
+path). ``points_per_s_dask_2_workers_running`` is the same sweep sent to a LocalCluster that
+was started (and its two workers connected) before the clock started, through
+``ExecutorOptions(scheduler=...)``: what a sweep on an existing cluster sees, and what
+``dask_over_local_2_running`` compares with the local pool's whole call (whose fork server, with
+the run path preloaded, is also already running by then: the 1-worker call started it).
+
     .venv/bin/python benchmarks/sweep_scaling.py [--points 200] [--cpu-points 40]
 
 Prints JSON: ``points_per_s_1_worker``, ``points_per_s_2_workers``,
@@ -77,6 +85,31 @@ def points_per_s(sweep, out: Path, executor: str, workers: int) -> Rate:
     return Rate(outcome.points / elapsed, first - start, warm, outcome.failed)
 
 
+def running_cluster_rate(sweep, out: Path, workers: int) -> tuple[Rate, float]:
+    """The sweep on a LocalCluster started beforehand (not timed); and its start-up, s."""
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    start = time.perf_counter()
+    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                           dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
+    try:
+        with Client(cluster) as client:
+            client.wait_for_workers(workers)
+            started = time.perf_counter() - start
+            finished: list[float] = []
+            begin = time.perf_counter()
+            outcome = run_sweep(sweep, out, "dask", ExecutorOptions(workers=workers, scheduler=cluster.scheduler_address),
+                                progress=lambda done, total: finished.append(time.perf_counter()))
+            elapsed = time.perf_counter() - begin
+    finally:
+        cluster.close(timeout=5)
+    first, last = finished[1], finished[-1]
+    warm = (len(finished) - 2) / (last - first) if last > first else float("nan")
+    return Rate(outcome.points / elapsed, first - begin, warm, outcome.failed), started
+
+
 def cpu_ms_per_point(sweep, points: int) -> tuple[float, float]:
     """(first, median of the others): one worker's CPU ms for each of the sweep's first ``points``."""
     tasks = [PointTask(p, sweep.rules) for p in plan_points(sweep)[:points]]
@@ -109,18 +142,23 @@ def main() -> None:
         one = points_per_s(sweep, folder / "one", "processes", 1)
         two = points_per_s(sweep, folder / "two", "processes", 2)
         dask = points_per_s(sweep, folder / "dask", "dask", 2)
+        running, cluster_start = running_cluster_rate(sweep, folder / "dask_running", 2)
         cpu_first, cpu_warm = cpu_ms_per_point(sweep, min(args.cpu_points, args.points))
+    rates = (("1_worker", one), ("2_workers", two), ("dask_2_workers", dask), ("dask_2_workers_running", running))
     print(json.dumps({
         "points": args.points, "run_s": 10.0, "cpu_count": os.cpu_count(),
         "points_per_s_1_worker": round(one.points_per_s, 3), "points_per_s_2_workers": round(two.points_per_s, 3),
         "points_per_s_dask_2_workers": round(dask.points_per_s, 3),
         "speedup_2_over_1": round(two.points_per_s / one.points_per_s, 3),
         "dask_over_local_2": round(dask.points_per_s / two.points_per_s, 3),
-        "first_point_s": {k: round(r.first_point_s, 3) for k, r in (("1_worker", one), ("2_workers", two), ("dask_2_workers", dask))},
-        "warm_points_per_s": {k: round(r.warm_points_per_s, 3) for k, r in (("1_worker", one), ("2_workers", two), ("dask_2_workers", dask))},
+        "points_per_s_dask_2_workers_running": round(running.points_per_s, 3),
+        "dask_over_local_2_running": round(running.points_per_s / two.points_per_s, 3),
+        "dask_cluster_start_s": round(cluster_start, 3),
+        "first_point_s": {k: round(r.first_point_s, 3) for k, r in rates},
+        "warm_points_per_s": {k: round(r.warm_points_per_s, 3) for k, r in rates},
         "warm_speedup_2_over_1": round(two.warm_points_per_s / one.warm_points_per_s, 3),
         "cpu_ms_per_point_first": round(cpu_first, 2), "cpu_ms_per_point_warm": round(cpu_warm, 2),
-        "failed_points": one.failed + two.failed + dask.failed,
+        "failed_points": one.failed + two.failed + dask.failed + running.failed,
         "load_average_at_start": [round(x, 2) for x in load], "load_average_at_end": [round(x, 2) for x in os.getloadavg()],
     }, indent=2))
 

@@ -1,0 +1,83 @@
+"""A/B of the tick loop's CPU time between two checkouts (e.g. a ``git worktree`` of the commit
+before a change, and this one), for a shared and loaded machine. Prints JSON.
+
+Each sample is a fresh process in one checkout (``PYTHONPATH`` set to it) that builds the loop
+of each experiment once (implementation, FMU back end, recorded to memory) and times
+``--loops`` runs of :func:`~afc_hil.loop.master.run_loop` in CPU time (``time.process_time``),
+keeping the fastest; the checkouts alternate A, B, B, A, ... over ``--samples`` rounds, and the
+figure per checkout is the median of its samples' fastest run, per tick in us. The load
+average is printed with them.
+
+    git worktree add --detach /tmp/base <commit>
+    .venv/bin/python benchmarks/tick_ab.py --a /tmp/base --b . [--samples 6] [--loops 15]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+FILES = ("p97_rip_lqr.toml", "p97_rip_iafc_known.toml", "p97_rip_iafc.toml", "p97_rip_dafc_lqr.toml")
+
+SAMPLE = r"""
+import json, sys, time
+from pathlib import Path
+from afc_hil.experiment.loading import load_experiment
+from afc_hil.experiment.runner import _loop, _make_plant, make_controller
+from afc_hil.loop.master import run_loop
+from afc_hil.sessions.data import Recorder
+root, loops, files = Path(sys.argv[1]), int(sys.argv[2]), sys.argv[3:]
+out = {}
+for name in files:
+    exp = load_experiment(root / "experiments" / name)
+    cond, dist = exp.condition("implementation"), exp.disturbance("nominal", "implementation")
+    plant, _ = _make_plant(exp, "fmu2")
+    loop = _loop(exp, cond, dist, plant, make_controller(exp, "implementation"), exp.duration, exp.seed)
+    best = float("inf")
+    for _ in range(loops):
+        t0 = time.process_time()
+        run_loop(loop, [Recorder()], {})
+        best = min(best, time.process_time() - t0)
+    plant.close()
+    out[name] = 1e6 * best / loop.n_ticks
+print(json.dumps(out))
+"""
+
+
+def sample(checkout: Path, loops: int, files: list[str]) -> dict[str, float]:
+    env = {**os.environ, "PYTHONPATH": str(checkout)}
+    done = subprocess.run([sys.executable, "-c", SAMPLE, str(checkout), str(loops), *files], env=env,
+                          capture_output=True, text=True, check=True, cwd=checkout)
+    return json.loads(done.stdout)
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--a", type=Path, required=True, help="checkout A (the baseline)")
+    p.add_argument("--b", type=Path, required=True, help="checkout B (the change)")
+    p.add_argument("--samples", type=int, default=6)
+    p.add_argument("--loops", type=int, default=15)
+    p.add_argument("--files", nargs="*", default=list(FILES))
+    args = p.parse_args()
+    load = os.getloadavg()
+    got: dict[str, list[dict[str, float]]] = {"a": [], "b": []}
+    for r in range(args.samples):
+        for key in (("a", "b") if r % 2 == 0 else ("b", "a")):
+            got[key].append(sample(getattr(args, key).resolve(), args.loops, args.files))
+    med = {key: {f: statistics.median(s[f] for s in samples) for f in args.files} for key, samples in got.items()}
+    print(json.dumps({
+        "benchmark": "tick_ab", "a": str(args.a), "b": str(args.b), "cpu_time": "process_time, run_loop, best of loops",
+        "us_per_tick_median": med, "b_over_a": {f: round(med["b"][f] / med["a"][f], 3) for f in args.files},
+        "samples": args.samples, "loops": args.loops,
+        "load_average_at_start": [round(x, 2) for x in load],
+        "load_average_at_end": [round(x, 2) for x in os.getloadavg()],
+    }, indent=1))
+
+
+if __name__ == "__main__":
+    main()
