@@ -37,6 +37,10 @@ FINAL_STRETCH_S = 2.0
 BASE_EXCURSION_STRETCH_S = 5.0
 #: |wrapped pendulum angle| below this over the final stretch counts as balanced.
 BALANCED_ANGLE_RAD = 0.1
+#: |wrapped pendulum angle| above this after the catch has settled is a fall [proposed]: beyond
+#: the catch region (theta_sw = 0.3 rad) and five times the balanced band, where no balancing
+#: design of [P97] holds the pendulum without a large transient; each excursion above it counts once.
+FALL_ANGLE_RAD = 0.5
 
 PLANT_CONDITIONS = PlantConditions(
     plant="RotaryPendulum",
@@ -80,7 +84,13 @@ class RotaryPendulumMetrics:
     ``base_rate_final``: least-squares slope of θ0 over the last 2 s (rad/s).
     ``mean_u_final``: mean of u_applied over the ticks of the last 2 s (V), the input that
     holds the final base rate.
-    ``max_abs_angle_after_catch`` = max_{t ≥ t_w} |wrap(pend_angle)|.
+    ``max_abs_angle_after_catch`` = max_{t ≥ t_w} |wrap(pend_angle)|: the largest angle after
+    the catch has settled.
+    ``falls``: the number of excursions of |wrap(pend_angle)| above ``FALL_ANGLE_RAD`` (0.5 rad)
+    for t ≥ t_w (upward crossings, one at t_w if it starts above; NaN if never caught): a
+    pendulum that falls and is caught again by the balancing law counts one fall.
+    ``catch_time_s`` = caught_at; ``catch_base_rate_rad_s`` and ``catch_pend_rate_rad_s``: the
+    plant's true base and pendulum rates at the catch tick (the hand-over; NaN if never caught).
     ``max_abs_u_balance`` = max_{t ≥ caught_at} |u_applied| (V): the balancing law's peak,
     its catch transient included, the swing-up's input excluded (NaN if never caught); the
     window's ``max_abs_u`` misses the catch, which is where [P97]'s "peak of 6 V" of FL in
@@ -89,7 +99,8 @@ class RotaryPendulumMetrics:
 
     units = {"caught_at": "s", "balanced": "", "base_drift": "{base_angle}", "base_excursion_final": "{base_angle}",
              "base_rate_final": "{base_rate}", "max_abs_angle_after_catch": "{pend_angle}",
-             "max_abs_u_balance": "{in}", "mean_u_final": "{in}"}
+             "max_abs_u_balance": "{in}", "mean_u_final": "{in}", "falls": "", "catch_time_s": "s",
+             "catch_base_rate_rad_s": "{base_rate}", "catch_pend_rate_rad_s": "{pend_rate}"}
 
     #: (the /control mode array, its caught_at): compute_metrics asks three times per session
     #: (window_start, extras, max_abs_u_balance); the scan of the mode column is done once.
@@ -126,7 +137,26 @@ class RotaryPendulumMetrics:
             "max_abs_angle_after_catch": float(np.max(np.abs(angle[window]))),
             "max_abs_u_balance": self.max_abs_u_balance(data),
             "mean_u_final": self.mean_u_final(data),
+            "falls": self.falls(data, angle[window]),
+            **self.hand_over(data),
         }
+
+    def falls(self, data: SessionData, settled_angle: np.ndarray) -> float:
+        """Excursions of |angle| above FALL_ANGLE_RAD after the catch has settled (NaN if never caught)."""
+        if math.isnan(self.caught_at(data)):
+            return math.nan
+        above = np.abs(settled_angle) > FALL_ANGLE_RAD
+        return float(np.count_nonzero(above[1:] & ~above[:-1]) + int(above[:1].any()))
+
+    def hand_over(self, data: SessionData) -> dict[str, float]:
+        """The catch: its time and the plant's true base and pendulum rates at that tick."""
+        caught = self.caught_at(data)
+        if math.isnan(caught):
+            return {"catch_time_s": math.nan, "catch_base_rate_rad_s": math.nan, "catch_pend_rate_rad_s": math.nan}
+        state = data.channel("/plant/state")
+        k = min(int(np.searchsorted(state["t"], caught - 1e-12)), len(state["t"]) - 1)
+        return {"catch_time_s": caught, "catch_base_rate_rad_s": float(state["base_rate"][k]),
+                "catch_pend_rate_rad_s": float(state["pend_rate"][k])}
 
     def mean_u_final(self, data: SessionData) -> float:
         """Mean of u_applied over the ticks of the last 2 s."""
@@ -146,7 +176,7 @@ PROFILE = PlantProfile(
     name="RotaryPendulum",
     conditions=PLANT_CONDITIONS,
     metrics=RotaryPendulumMetrics(),
-    report_columns=("caught_at", "balanced", "base_drift", "base_excursion_final", "base_rate_final", "iae",
+    report_columns=("caught_at", "catch_base_rate_rad_s", "catch_pend_rate_rad_s", "balanced", "falls", "base_drift", "base_excursion_final", "base_rate_final", "iae",
                     "max_abs_error", "max_abs_u", "mean_u", "saturated_fraction", "time_to_first_saturation"),
     # [P97] plots the first 6 s, swing-up included (models.md A.1); the angle is continuous
     figure_style=FigureStyle(horizon_s=6.0, wrapped=("pend_angle",)),
