@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import json
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 from afc_hil import __version__
@@ -30,9 +30,11 @@ from afc_hil.review.metrics import metrics_for_json
 from afc_hil.reproduction.doc import Doc
 from afc_hil.reproduction.findings import FINDINGS, rig_volts_per_base_rate
 from afc_hil.reproduction.plan import REPLICATES, SWEEPS, finding_jobs, main_results, plan, run_key, without_duplicates
-from afc_hil.reproduction.sections import (SweepMap, claims_section, errors_section, lqr_statement, maps_section,
-                                           plant_sections, seeds_section, sweep_section)
-from afc_hil.reproduction.why import failed_checks, findings_section
+from afc_hil.reproduction.claims_view import VERDICT_LOOKS, claim_sections, claims_table, verdict_kind
+from afc_hil.reproduction.fidelity_view import catch_section
+from afc_hil.reproduction.sections import (SweepMap, errors_section, lqr_statement, maps_section, plant_sections,
+                                           seeds_section, success_maps_section, sweep_section)
+from afc_hil.reproduction.why import failed_checks
 from afc_hil.reproduction.sweep import JobResult, run_jobs
 
 #: Where the project's experiment files live.
@@ -87,25 +89,54 @@ def _metrics_file(results: Sequence[JobResult], out_dir: Path) -> None:
          for r in results], indent=1))
 
 
+def claims_fidelity(results: Sequence[JobResult], claims: Sequence[Claim]) -> tuple[Mapping[str, object], Sequence]:
+    """The fidelity engine's data (issue 10, ``afc_hil.reproduction.fidelity``): its
+    ``ClaimFidelity`` by claim id and the catch statistics of every pendulum cell; ``({}, ())``
+    while the engine is not part of the tree (the report then reads as before it)."""
+    import importlib
+    import importlib.util
+
+    if importlib.util.find_spec("afc_hil.reproduction.fidelity") is None:
+        return {}, ()
+    fidelity = importlib.import_module("afc_hil.reproduction.fidelity")
+    return {f.claim.id: f for f in fidelity.claim_fidelity(results, claims)}, tuple(fidelity.catch_table(results))
+
+
+def _summary(verdicts) -> str:
+    counts = {kind: sum(verdict_kind(v) == kind for v in verdicts) for kind in VERDICT_LOOKS}
+    shown = ", ".join(f"{VERDICT_LOOKS[k].symbol} {n} {k}" for k, n in counts.items() if n)
+    return (f"{len(verdicts)} claims: {shown} ('partly': fails, but holds under some seeds). The pendulum's "
+            f"disturbed runs and every sweep cell were made under {REPLICATES} seeds; a claim that reads them holds "
+            f"only if it holds under every seed.")
+
+
 def write_report(results: Sequence[JobResult], out_dir: Path, elapsed_s: float,
                  claims: Sequence[Claim] = CLAIMS, maps: Sequence[SweepMap] = ()) -> tuple[Path, Path]:
     """Write ``report.md``, ``report.html`` and ``metrics.json`` from finished jobs, deciding
-    ``claims``, with the sweep files' ``maps``."""
+    ``claims``, with the sweep files' ``maps``.
+
+    The report leads with the claims table and the success maps, then each claim with its
+    runs' figures and its folded rule trace (:mod:`afc_hil.reproduction.claims_view`), then the
+    tables behind them (docs/review.md, "Reading the report").
+    """
     main = main_results(results)
     verdicts = evaluate_all(main, claims)
+    fidelity, catch = claims_fidelity(results, claims)
     doc = Doc()
     doc.heading("afc-hil: reproduction of [P97] and [H13]", 1)
-    doc.para(f"afc-hil {__version__}; {len(results)} runs in {elapsed_s:.0f} s; generated {time.strftime('%Y-%m-%d %H:%M')}.")
-    counts = {k: sum(v.verdict == k for v in verdicts) for k in ("holds", "fails", "not measured")}
-    doc.para(f"Claims: {counts['holds']} hold, {counts['fails']} fail, {counts['not measured']} not measured. "
-             f"The pendulum's disturbed runs and every sweep cell were made under {REPLICATES} seeds; a claim "
-             f"that reads them holds only if it holds under every seed.")
-    claims_section(doc, verdicts)
-    findings_section(doc, results, verdicts, main)
+    doc.para(f"afc-hil {__version__}; {len(results)} runs in {elapsed_s:.0f} s; generated "
+             f"{time.strftime('%Y-%m-%d %H:%M')}.", css="meta")
+    doc.para(_summary(verdicts))
+    doc.toc()
+    doc.heading("Claims at a glance", 2)
+    claims_table(doc, verdicts, fidelity)
+    success_maps_section(doc, results, maps, out_dir)
+    claim_sections(doc, verdicts, results, main, out_dir, fidelity)
+    catch_section(doc, catch)
     doc.heading("Robustness of the LQR", 2)
     lqr_statement(doc, results)
     seeds_section(doc, results)
-    sweep_section(doc, results, out_dir)
+    sweep_section(doc, results)
     maps_section(doc, maps, out_dir)
     plant_sections(doc, results, out_dir)
     errors_section(doc, results)

@@ -1,7 +1,8 @@
-"""The sections of the reproduction report, each from the finished runs: the claims and their
-evaluated rules, the seeds of the disturbed runs, the LQR's robustness, the sweeps, one
-comparison table per plant with its figures, the sweep files' robustness maps, and the runs that stopped with an error.
-(The findings of the failed claims are :mod:`afc_hil.reproduction.why`.)
+"""The sections of the reproduction report, each from the finished runs: the verdicts' words
+and rule traces, the success maps, the seeds of the disturbed runs, the LQR's robustness, the
+sweeps, one comparison table per plant with its figures (folded), the sweep files' robustness
+maps, and the runs that stopped with an error. (The claims table and each claim's section are
+:mod:`afc_hil.reproduction.claims_view`; why a failed claim fails, :mod:`afc_hil.reproduction.why`.)
 """
 
 from __future__ import annotations
@@ -44,21 +45,6 @@ def verdict_text(v: Verdict) -> str:
 def check_lines(v: Verdict) -> list[str]:
     """The verdict's evaluated checks, one ``[ok] …`` or ``[NO] …`` line each (empty if none)."""
     return [f"[{'ok' if ln.passed else 'NO'}] {ln.text}" for ln in v.lines]
-
-
-def claims_section(doc: Doc, verdicts: Sequence[Verdict]) -> None:
-    doc.heading("Claims of the papers", 2)
-    doc.para("Each verdict is computed from the measured metrics by the rule shown (experiments/claims/*.toml, "
-             "docs/review.md). A failed claim means the bench contradicts the paper at these settings. A claim "
-             "that reads the pendulum's disturbed runs is decided under each of their seeds (the experiment file's "
-             "and two derived from it, seed i of every repeated run together); it holds only if it holds under "
-             "every seed, and 'seeds holding' says under how many it did. Each check line ends with the seeds "
-             "it held under, and shows the values under each seed where they differ.")
-    doc.table(["claim", "paper", "verdict", "seeds holding", "statement"],
-              [[v.claim.id, v.claim.paper, v.verdict, v.seed_count, v.claim.text] for v in verdicts])
-    for v in verdicts:
-        doc.heading(f"{v.claim.id}: {verdict_text(v)}", 3)
-        doc.pre(check_lines(v) or [f"not measured: {v.reason}"])
 
 
 # ----------------------------------------------------------------------------- seeds
@@ -115,9 +101,9 @@ def _sweep_line(controller: str, sweep: SweepSpec, status: Mapping[float, CellSt
                    ", under no level under every seed")
 
 
-def sweep_section(doc: Doc, results: Sequence[JobResult], out_dir: Path | None = None) -> None:
-    """Each sweep's table of cells, its lines, its saturation times; given ``out_dir``, also its
-    success map (``figures/sweep_<disturbance>.png``, :func:`afc_hil.sweeps.figures.success_map`)."""
+def sweep_section(doc: Doc, results: Sequence[JobResult]) -> None:
+    """Each sweep's table of cells, its lines, its saturation times (its success map is in
+    :func:`success_maps_section`, near the top)."""
     for sweep in SWEEPS:
         cells = sweep_cells(results, sweep)
         if not cells:
@@ -135,20 +121,38 @@ def sweep_section(doc: Doc, results: Sequence[JobResult], out_dir: Path | None =
                  "(one value where every seed gives the same; — never):")
         doc.table(header, [[c] + [_per_seed(cells[(c, x)], "time_to_first_saturation") if (c, x) in cells else "—"
                                   for x in sweep.levels] for c in controllers])
-        if out_dir is not None:
-            _success_map(doc, sweep, cells, out_dir)
 
 
-def _success_map(doc: Doc, sweep: SweepSpec, cells: Mapping[tuple[str, float], Sequence[JobResult]], out_dir: Path) -> None:
-    """The fraction of seeds keeping balance per controller over the sweep's levels, as a figure."""
+def _success_map(sweep: SweepSpec, cells: Mapping[tuple[str, float], Sequence[JobResult]], out_dir: Path) -> Path:
+    """The fraction of seeds keeping balance per controller over the sweep's levels, as a figure
+    (``figures/sweep_<disturbance>.png``, :func:`afc_hil.sweeps.figures.success_map`)."""
     from afc_hil.sweeps.figures import success_map
 
     rows = [{"controller": c, sweep.parameter: level, "rule_keeps_balance": keeps_balance_metrics(r.metrics)}
             for (c, level), runs in sorted(cells.items()) for r in runs]
-    path = success_map(rows, (sweep.parameter,), {sweep.parameter: sweep.unit}, "keeps_balance",
+    return success_map(rows, (sweep.parameter,), {sweep.parameter: sweep.unit}, "keeps_balance",
                        out_dir / "figures" / f"sweep_{sweep.disturbance}.png")
-    doc.image(str(path.relative_to(out_dir)), f"Success map of the {sweep.disturbance} sweep: the fraction of seeds "
-              f"under which each design keeps balance, over {sweep.parameter} ({sweep.unit})")
+
+
+def success_maps_section(doc: Doc, results: Sequence[JobResult], maps: Sequence["SweepMap"], out_dir: Path) -> None:
+    """Every success map side by side: the reproduction's sweeps' (drawn here) and the sweep
+    files' (``maps``, drawn by the sweeps engine); their tables are in the sections further down."""
+    shown: list[tuple[Path, str]] = []
+    for sweep in SWEEPS:
+        cells = sweep_cells(results, sweep)
+        if cells:
+            shown.append((_success_map(sweep, cells, out_dir), f"Sweep {sweep.disturbance}: the fraction of seeds "
+                          f"under which each design keeps balance, over {sweep.parameter} ({sweep.unit})"))
+    shown += [(m.figure, f"Map {m.sweep.name}: the fraction of seeds under which each design's {m.sweep.success} "
+               f"holds") for m in maps if m.figure is not None]
+    if not shown:
+        return
+    doc.heading("Success maps", 2)
+    doc.para("How strong a disturbance each design survives: per design and strength, the fraction of seeds under "
+             "which it keeps balance. The tables behind them are in the sweep and map sections below.")
+    with doc.gallery("maps"):
+        for path, caption in shown:
+            doc.image(str(path.relative_to(out_dir)), caption)
 
 
 def _per_seed(runs: Sequence[JobResult], metric: str) -> str:
@@ -226,8 +230,7 @@ def maps_section(doc: Doc, maps: Sequence[SweepMap], out_dir: Path) -> None:
         doc.para(f"{s.description}: {len(m.rows)} points, {s.conditions} conditions, {s.disturbance}; "
                  f"success rule {s.success}: {next(r.text for r in s.rules if r.name == s.success)}.")
         if m.figure is not None:
-            doc.image(str(m.figure.relative_to(out_dir)), f"Success map of {s.name}: the fraction of seeds under "
-                      f"which each design's {s.success} holds")
+            doc.para(f"Its success map is under Success maps, near the top ({m.figure.relative_to(out_dir)}).")
         if len(s.axes) == 1 and m.rows:
             unit = f" ({s.axes[0].unit})" if s.axes[0].unit else ""
             doc.table(["controller", f"every seed kept up to{unit}", f"largest level with every seed kept{unit}",
@@ -266,10 +269,12 @@ def plant_sections(doc: Doc, results: Sequence[JobResult], out_dir: Path) -> Non
         rows = [[r.controller, r.job.conditions, r.job.disturbance + (f" ({r.job.variant})" if r.job.variant else ""),
                  fig, *(format_metric(r.metrics.get(c, math.nan)) for c in columns)] for r, fig in zip(runs, figures)]
         doc.table(["controller", "conditions", "disturbance", "paper figure", *(with_unit(c, runs) for c in columns)], rows)
-        for r, fig in zip(runs, figures):
-            if r.job.figure is not None and r.job.figure.exists():
-                doc.image(str(r.job.figure.relative_to(out_dir)),
-                          f"{r.controller}, {r.job.conditions}, {r.job.disturbance} {r.job.variant}: reproduces {fig}")
+        drawn = [(r, fig) for r, fig in zip(runs, figures) if r.job.figure is not None and r.job.figure.exists()]
+        if drawn:
+            with doc.folded(f"The figures of the {len(drawn)} {plant} runs"), doc.gallery():
+                for r, fig in drawn:
+                    doc.image(str(r.job.figure.relative_to(out_dir)),
+                              f"{r.controller}, {r.job.conditions}, {r.job.disturbance} {r.job.variant}: reproduces {fig}")
 
 
 def errors_section(doc: Doc, results: Sequence[JobResult]) -> None:

@@ -1,13 +1,14 @@
-"""The report's "Why the failed claims fail": for each failed claim with a :class:`~afc_hil
-.reproduction.findings.Finding`, what the paper says, the failed checks, why, the targeted runs
+"""The report's "Why <claim> fails", under each failed claim that has a :class:`~afc_hil
+.reproduction.findings.Finding`: what the paper says, the failed checks, why, the targeted runs
 tried (each variant labelled; the bench's repeated runs under each seed), and where the finding
-names one, an alternative verdict with one run replaced by a variant's.
+names one, an alternative verdict with one run replaced by a variant's (its rule trace folded).
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 from afc_hil.reproduction.claims import Run, Verdict, evaluate
 from afc_hil.reproduction.doc import Doc
@@ -47,23 +48,51 @@ def failed_checks(verdict: Verdict) -> list[str]:
     return out
 
 
-def _finding_section(doc: Doc, f: Finding, verdict: Verdict, groups, controllers, main) -> None:
+@dataclass(frozen=True)
+class WhyContext:
+    """What the "why" sections read: the runs by seed group, controller ids by experiment stem,
+    and the claims' metrics by run (:func:`afc_hil.reproduction.plan.main_results`)."""
+
+    groups: Mapping[tuple, Sequence[JobResult]]
+    controllers: Mapping[str, str]
+    main: Mapping
+
+    @classmethod
+    def of(cls, results: Sequence[JobResult], main: Mapping) -> "WhyContext":
+        return cls(by_seed(results), {r.job.experiment.stem: r.controller for r in results if r.controller}, main)
+
+
+def finding_of(verdict: Verdict) -> Finding | None:
+    """The :class:`Finding` of a failed claim (None: the claim holds, or no finding explains it)."""
+    if verdict.verdict != "fails":
+        return None
+    return next((f for f in FINDINGS if f.claim == verdict.claim.id), None)
+
+
+def why_section(doc: Doc, verdict: Verdict, ctx: WhyContext, level: int = 4) -> None:
+    """"Why <claim> fails" (a heading of ``level``), if the claim fails and has a finding: what the
+    paper says, the failed checks, why, the runs tried, and an alternative verdict (folded)."""
+    f = finding_of(verdict)
+    if f is None:
+        return
     c = rig_volts_per_base_rate()
-    doc.heading(f"Why {f.claim} fails", 3)
+    doc.heading(f"Why {f.claim} fails", level)
     doc.para(f"What the paper says: {f.paper}")
     doc.para("What the bench measures (the failed checks): " + "; ".join(failed_checks(verdict)))
     doc.para("Why: " + f.why.format(c=c, w=6.0 / c, lim=0.2 / c))
-    for probe in f.probes:
-        rows = _probe_rows(probe, groups)
-        if rows:
-            doc.para(f"Tried: {probe.experiment}, {probe.conditions}.")
-            doc.table(["variant", "disturbance", "seed", *probe.columns], rows)
-    labels = sorted({(controllers[p.experiment], v) for p in f.probes for v in p.variants
-                     if v and p.experiment in controllers and v in VARIANTS.get(controllers[p.experiment], {})})
-    if labels:
-        doc.pre([f"{v} ({cid}): {VARIANTS[cid][v].label}" for cid, v in labels])
+    tables = [(probe, rows) for probe in f.probes if (rows := _probe_rows(probe, ctx.groups))]
+    labels = sorted({(ctx.controllers[p.experiment], v) for p in f.probes for v in p.variants
+                     if v and p.experiment in ctx.controllers and v in VARIANTS.get(ctx.controllers[p.experiment], {})})
+    if tables or labels:
+        with doc.folded(f"The targeted runs tried ({sum(len(rows) for _, rows in tables)} rows; each variant "
+                        "labelled)"):
+            for probe, rows in tables:
+                doc.para(f"Tried: {probe.experiment}, {probe.conditions}.")
+                doc.table(["variant", "disturbance", "seed", *probe.columns], rows)
+            if labels:
+                doc.pre([f"{v} ({cid}): {VARIANTS[cid][v].label}" for cid, v in labels])
     if f.substitute:
-        _alternative_verdict(doc, verdict, f.substitute, main)
+        _alternative_verdict(doc, verdict, f.substitute, ctx.main)
 
 
 def _alternative_verdict(doc: Doc, verdict: Verdict, substitute: tuple[str, str], main) -> None:
@@ -76,20 +105,5 @@ def _alternative_verdict(doc: Doc, verdict: Verdict, substitute: tuple[str, str]
     alt_verdict = evaluate(verdict.claim, swapped)
     doc.para(f"Alternative verdict (labelled, not the bench's): with {controller} run as variant {variant!r}, "
              f"{verdict.claim.id} {verdict_text(alt_verdict)}.")
-    doc.pre(check_lines(alt_verdict) or [alt_verdict.reason])
-
-
-def findings_section(doc: Doc, results: Sequence[JobResult], verdicts: Sequence[Verdict], main) -> None:
-    """"Why the failed claims fail": a section per failed claim that has a :class:`Finding`."""
-    groups = by_seed(results)
-    controllers = {r.job.experiment.stem: r.controller for r in results if r.controller}
-    failed = {v.claim.id: v for v in verdicts if v.verdict == "fails"}
-    if not failed:
-        return
-    doc.heading("Why the failed claims fail", 2)
-    doc.para("For each failed claim: what the paper says, what the bench measures, why, and the targeted "
-             "experiments tried (variants are labelled alternatives, never the bench's settings; "
-             "docs/reproduction.md has the discussion).")
-    for f in FINDINGS:
-        if f.claim in failed:
-            _finding_section(doc, f, failed[f.claim], groups, controllers, main)
+    with doc.folded(f"Rule trace of the alternative verdict ({variant})"):
+        doc.pre(check_lines(alt_verdict) or [alt_verdict.reason])
