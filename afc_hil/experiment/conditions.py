@@ -97,6 +97,51 @@ class Disturbance:
 
 
 @dataclass(frozen=True)
+class Release:
+    """The hand that lets the plant go: a seeded spread of the initial state (issue 10).
+
+    ``x0[angle] + U[-angle_spread, angle_spread]`` and ``x0[rate] + U[-rate_spread, rate_spread]``,
+    drawn from the run's own stream ``derived_seed(seed, b"release")`` (afc_hil.loop.seeds), so
+    that every run, nominal included, has its own realization and the same seed the same one.
+
+    Attributes
+    ----------
+    angle : str
+        The initial-value name of the released angle (``pend_angle``).
+    rate : str
+        The initial-value name of its rate (``pend_rate``).
+    angle_spread : float
+        Half-width of the angle's uniform spread (the angle's unit).
+    rate_spread : float
+        Half-width of the rate's uniform spread (the rate's unit).
+    """
+
+    angle: str
+    rate: str
+    angle_spread: float
+    rate_spread: float
+
+    def __post_init__(self) -> None:
+        for name in ("angle_spread", "rate_spread"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ConditionsError(f"release {name} must be a finite number >= 0, got {value!r}")
+
+    def released(self, x0: Mapping[str, float], seed: int) -> dict[str, float]:
+        """``x0`` with the angle and rate moved by this run's draw (x0's other values unchanged)."""
+        import numpy as np
+
+        from afc_hil.loop.seeds import derived_seed
+
+        rng = np.random.default_rng(derived_seed(seed, b"release"))
+        d_angle, d_rate = rng.uniform(-1.0, 1.0, size=2)
+        out = dict(x0)
+        out[self.angle] = float(out.get(self.angle, 0.0) + self.angle_spread * d_angle)
+        out[self.rate] = float(out.get(self.rate, 0.0) + self.rate_spread * d_rate)
+        return out
+
+
+@dataclass(frozen=True)
 class PlantConditions:
     """A plant's conditions, its disturbances, and the output the reference is compared with.
 
@@ -120,6 +165,9 @@ class PlantConditions:
     settling_band_fraction : float
         The band of a step as a fraction of its size (docs/metrics.md), used when
         ``settling_band`` is None: 0.02 [source: design.md metrics contract, "±2 % band"].
+    release : Release or None
+        The seeded spread of the initial state every run of the plant gets (None: exactly
+        ``[plant.initial]``); applied by :func:`released_initial`.
     """
 
     plant: str
@@ -130,6 +178,7 @@ class PlantConditions:
     to_reference_units: Callable[[float], float] = identity
     settling_band: float | None = None
     settling_band_fraction: float = 0.02  # [source: the metrics contract, "a ±2 % band of the step"]
+    release: Release | None = None
 
     def __post_init__(self) -> None:
         if self.settling_band is not None and not (self.settling_band > 0 and math.isfinite(self.settling_band)):
@@ -167,6 +216,14 @@ class PlantConditions:
 
     def _where(self, disturbance: str) -> str:
         return ", ".join(c.name for c in self.conditions.values() if disturbance in c.disturbances) or "no conditions"
+
+
+def released_initial(pc: PlantConditions, x0: Mapping[str, float], seed: int,
+                     release: Release | None = None) -> dict[str, float]:
+    """The run's initial state: ``x0`` released by ``release`` (default the plant's own,
+    ``pc.release``) under ``seed``; ``x0`` unchanged when there is none."""
+    release = pc.release if release is None else release
+    return dict(x0) if release is None else release.released(x0, seed)
 
 
 #: Conditions by plant name: each plant's profile's ``conditions`` (afc_hil.profiles).

@@ -1,4 +1,4 @@
-"""Mamdani inference: min premise, product implication, max aggregation, centroid.
+"""Mamdani inference: min premise, product implication, then one of two defuzzifications.
 
 The ball-and-beam fuzzy controller of [P97] Sec. IV-B (models.md C.5): "we use minimum to
 represent the premise and product for the implication, and centroid defuzzification".
@@ -6,8 +6,21 @@ For a crisp (singleton-fuzzified) input x, rule r with premise sets (j_1, …, j
 consequent set k_r fires with
 
     w_r = min_j μ_{j, j_r}(x_j)                               (min premise)
-    μ_agg(y) = max_r w_r μ_{k_r}(y)                           (product implication, max aggregation)
-    y* = ∫ y μ_agg(y) dy / ∫ μ_agg(y) dy                      (centroid)
+
+and the crisp output of the defuzzification named in ``DEFUZZIFICATIONS``:
+
+``"centre_of_gravity"`` (the ball-and-beam rule base's, issue 10)
+    the centroid of the individual implied sets w_r μ_{k_r} (product implication), each
+    counted with its own area (the "center of gravity" of Passino and Yurkovich's *Fuzzy
+    Control*, the textbook of [P97]'s group)::
+
+        y* = Σ_r b_k w_r A_k / Σ_r w_r A_k,   k = k_r,  A_k = ∫ μ_k dy,  b_k = ∫ y μ_k dy / A_k
+
+    which for equal symmetric output sets is the centre average Σ_r c_k w_r / Σ_r w_r;
+``"centroid_of_max"`` (the default here, scikit-fuzzy's; the ball and beam's before issue 10)
+    the centroid of the max-aggregated set::
+
+        μ_agg(y) = max_r w_r μ_{k_r}(y),   y* = ∫ y μ_agg(y) dy / ∫ μ_agg(y) dy
 
 on an output universe sampled at N points (1001 by default). The integrals are exact for
 the piecewise-linear interpolant of the samples (as scikit-fuzzy's ``centroid`` computes
@@ -18,7 +31,9 @@ them): on each segment [y_k, y_{k+1}] of length h,
 With max aggregation this is *not* the centre average Σ c_k w_k / Σ w_k, even for equal
 symmetric output sets: overlapping scaled sets lose the area under the smaller one
 (models.md C.5's "check" holds for sum aggregation only; docs/fuzzy.md has the measured
-difference on the ball-and-beam rule base).
+difference on the ball-and-beam rule base). The seed names min premise, product implication
+and centroid, not the aggregation; issue 10 chose the centre of gravity, with which the DAFC
+(Σ_r c_r ξ_r, ξ from :meth:`MamdaniSystem.basis`) starts from exactly this controller.
 """
 
 from __future__ import annotations
@@ -31,7 +46,9 @@ import numpy as np
 from .membership import FuzzyPartition, MembershipError
 from .takagi_sugeno import FuzzyInferenceError
 
-__all__ = ["MamdaniActivation", "MamdaniRule", "MamdaniSystem", "centroid"]
+from afc_hil.registry import Registry
+
+__all__ = ["DEFUZZIFICATIONS", "MamdaniActivation", "MamdaniRule", "MamdaniSystem", "centroid"]
 
 
 def centroid(universe: np.ndarray, membership: np.ndarray) -> float:
@@ -97,6 +114,8 @@ class MamdaniSystem:
         The output universe [y_min, y_max].
     n_points : int
         Samples of the universe (default 1001).
+    defuzzification : str
+        A name of ``DEFUZZIFICATIONS``: ``"centroid_of_max"`` (default) or ``"centre_of_gravity"``.
     """
 
     def __init__(
@@ -106,7 +125,12 @@ class MamdaniSystem:
         rules: Sequence[MamdaniRule],
         universe: tuple[float, float],
         n_points: int = 1001,
+        defuzzification: str = "centroid_of_max",
     ) -> None:
+        if defuzzification not in DEFUZZIFICATIONS:
+            raise FuzzyInferenceError(f"MamdaniSystem: defuzzification {defuzzification!r} is unknown "
+                                      f"(known: {', '.join(DEFUZZIFICATIONS)})")
+        self.defuzzification = defuzzification
         self.premises = tuple(premises)
         self.rules = tuple(rules)
         lo, hi = (float(v) for v in universe)
@@ -122,6 +146,12 @@ class MamdaniSystem:
         self._by_consequent = tuple(
             tuple(i for i, r in enumerate(self.rules) if r.consequent == k) for k in range(output_sets.size)
         )
+        h = np.diff(self.universe)
+        #: A_k = ∫ μ_k dy and b_k = ∫ y μ_k dy / A_k of each output set (trapezoid on the samples).
+        self.set_areas = np.array([float(np.sum(h * (g[:-1] + g[1:]))) / 2.0 for g in self._output_grades])
+        self.set_centroids = np.array([_centroid_on(self._segment_weights, g) for g in self._output_grades])
+        self._rule_areas = np.array([self.set_areas[r.consequent] for r in self.rules])
+        self._rule_centroids = np.array([self.set_centroids[r.consequent] for r in self.rules])
 
     def _check_rules(self) -> None:
         if not self.rules:
@@ -162,7 +192,24 @@ class MamdaniSystem:
     def infer_strengths(self, w: Sequence[float]) -> float:
         """:meth:`infer` from rule strengths w already computed by :meth:`strengths` (one w serves
         the output and the diagnostics)."""
-        return _centroid_on(self._segment_weights, self.aggregate_strengths(w))
+        return DEFUZZIFICATIONS.get(self.defuzzification)(self, w)
+
+    def basis(self, x: Sequence[float]) -> np.ndarray:
+        """ξ_r = w_r A_{k_r} / Σ_s w_s A_{k_s}: the centre of gravity is Σ_r b_{k_r} ξ_r, so a
+        DAFC Σ_r c_r ξ_r with c_r(0) = b_{k_r} starts from exactly this controller."""
+        return self.basis_strengths(self.strengths(x))
+
+    def basis_strengths(self, w: Sequence[float]) -> np.ndarray:
+        """:meth:`basis` from rule strengths already computed."""
+        weighted = np.asarray(w, dtype=float) * self._rule_areas
+        total = float(np.sum(weighted))
+        if not total > 0:
+            raise FuzzyInferenceError("MamdaniSystem: no rule fired")
+        return weighted / total
+
+    def rule_centroids(self) -> np.ndarray:
+        """b_{k_r} per rule: the centroid of each rule's output set."""
+        return self._rule_centroids.copy()
 
     def activation(self, x: Sequence[float]) -> list[MamdaniActivation]:
         """The rules that fired at ``x`` (w_r > 0), strongest first."""
@@ -172,3 +219,19 @@ class MamdaniSystem:
             if w > 0
         ]
         return sorted(fired, key=lambda a: -a.strength)
+
+
+#: Defuzzifications by name: ``(system, rule strengths) -> y*``.
+DEFUZZIFICATIONS: Registry = Registry("defuzzification")
+
+
+@DEFUZZIFICATIONS.register("centre_of_gravity")
+def centre_of_gravity(system: MamdaniSystem, w: Sequence[float]) -> float:
+    """y* = Σ_r b_{k_r} w_r A_{k_r} / Σ_r w_r A_{k_r} (the individual implied sets' centroid)."""
+    return float(system.basis_strengths(w) @ system._rule_centroids)
+
+
+@DEFUZZIFICATIONS.register("centroid_of_max")
+def centroid_of_max(system: MamdaniSystem, w: Sequence[float]) -> float:
+    """y* = centroid of max_r w_r μ_{k_r}(y) (the aggregation before issue 10)."""
+    return _centroid_on(system._segment_weights, system.aggregate_strengths(w))

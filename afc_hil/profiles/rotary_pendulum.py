@@ -16,6 +16,7 @@ from afc_hil.experiment.conditions import (
     Condition,
     Disturbance,
     PlantConditions,
+    Release,
     Sensor,
     conditions_pair,
     exact,
@@ -41,6 +42,12 @@ BALANCED_ANGLE_RAD = 0.1
 #: the catch region (theta_sw = 0.3 rad) and five times the balanced band, where no balancing
 #: design of [P97] holds the pendulum without a large transient; each excursion above it counts once.
 FALL_ANGLE_RAD = 0.5
+
+#: The hand that lets the hanging pendulum go (issue 10) [proposed]: the release angle
+#: pi + U[-0.05, 0.05] rad and rate U[-0.1, 0.1] rad/s, per run from the seed's "release"
+#: stream (afc_hil.experiment.conditions.Release): a lab's pendulum never hangs exactly still.
+RELEASE_ANGLE_SPREAD_RAD = 0.05
+RELEASE_RATE_SPREAD_RAD_S = 0.1
 
 PLANT_CONDITIONS = PlantConditions(
     plant="RotaryPendulum",
@@ -68,6 +75,8 @@ PLANT_CONDITIONS = PlantConditions(
         water=Disturbance("water", frozen(disturbance=2), notes="[seed] A.10; surrogate [proposed] A.11-A.12"),
     ),
     output="pend_angle", output_units="rad", to_reference_units=wrap_pi,
+    release=Release("pend_angle", "pend_rate", angle_spread=RELEASE_ANGLE_SPREAD_RAD,
+                    rate_spread=RELEASE_RATE_SPREAD_RAD_S),
 )
 
 

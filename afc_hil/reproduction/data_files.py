@@ -3,12 +3,12 @@ sweep tables and the findings, as TOML beside the experiments (``experiments/cla
 
 Every ``*.toml`` of a claims folder is read (in name order) and its top-level sections are
 merged: tables (``rules``, ``variants``, ``variant_sets``, ``report_variants``,
-``replication``) by name, a name defined twice being an error; arrays (``claims``, ``sweeps``,
+``replication``, ``protocols``) by name, a name defined twice being an error; arrays (``claims``, ``sweeps``,
 ``findings``) by concatenation, in file order. Each entry remembers the file it came from, so
 an error is one line naming the file and the key (:class:`ClaimsFileError`). The engines that
 read the sections are :mod:`~afc_hil.reproduction.claims` (rules, claims),
 :mod:`~afc_hil.reproduction.sweep` (variants), :mod:`~afc_hil.reproduction.plan`
-(replication, sweeps) and :mod:`~afc_hil.reproduction.findings` (findings); docs/reproduction.md
+(replication, protocols, sweeps) and :mod:`~afc_hil.reproduction.findings` (findings); docs/reproduction.md
 documents the format.
 """
 
@@ -25,7 +25,7 @@ from typing import Any
 PROJECT_CLAIMS_DIR = Path(__file__).resolve().parents[2] / "experiments" / "claims"
 
 #: The sections a claims file may have: merged by name (tables) or concatenated (arrays).
-TABLE_SECTIONS = ("rules", "variants", "variant_sets", "report_variants", "replication")
+TABLE_SECTIONS = ("rules", "variants", "variant_sets", "report_variants", "replication", "protocols")
 ARRAY_SECTIONS = ("claims", "sweeps", "findings")
 
 

@@ -40,7 +40,18 @@ class SweepSpec:
     sweep: Sweep | None = field(default=None, compare=False, repr=False)
 
 
+@dataclass(frozen=True)
+class Protocol:
+    """A second protocol for a plant's claims: every run of the plant made again with ``variant``."""
+
+    name: str
+    plant: str
+    variant: str
+    label: str
+
+
 _SWEEP_KEYS = ("plant", "disturbance", "parameter", "unit", "levels")
+_PROTOCOL_KEYS = ("plant", "variant", "label")
 _REPLICATED_KEYS = ("plant", "conditions", "disturbance")
 
 
@@ -102,7 +113,21 @@ def replication_of(data: ClaimsData) -> tuple[int, frozenset[tuple[str, str, str
     return seeds, frozenset(runs)
 
 
+def protocols_of(data: ClaimsData) -> tuple[Protocol, ...]:
+    """``[protocols.<name>]``: the protocols besides the paper's, each a variant run on every run
+    of its plant (the variant must exist for every design of the plant the plan runs)."""
+    out = []
+    for name, entry in data.table("protocols").items():
+        table = check_keys(entry, entry.value, _PROTOCOL_KEYS, _PROTOCOL_KEYS)
+        out.append(Protocol(name, *(get_typed(entry, table, k, str) for k in _PROTOCOL_KEYS)))
+    return tuple(out)
+
+
 _PROJECT_DATA = read_claims_data([PROJECT_CLAIMS_DIR])
+
+#: The protocols besides the paper's (experiments/claims/plan.toml ``[protocols]``): "balance",
+#: the pendulum's runs started in balance near upright (variant ``balance_only``).
+PROTOCOLS: tuple[Protocol, ...] = protocols_of(_PROJECT_DATA)
 
 #: Seeds per repeated cell, and the runs made under every seed, by (plant, conditions,
 #: disturbance): experiments/claims/plan.toml ``[replication]`` (3 seeds; the disturbed pendulum
@@ -131,18 +156,29 @@ def plan(experiments: Sequence[Path], out_dir: Path) -> list[Job]:
     jobs: list[Job] = []
     for path in experiments:
         exp = load_experiment(path)
+        own: list[Job] = []
         for cond in exp.conditions_available:
             for dist in exp.disturbances_for(cond):
                 job = Job(path, cond, dist, figure=out_dir / "figures" / f"{exp.name}-{cond}-{dist}.png")
                 n = REPLICATES if (exp.plant, cond, dist) in REPLICATED else 1
-                jobs += _seeded(job, exp.seed, n)
+                own += _seeded(job, exp.seed, n)
+        for sweep in SWEEPS:
+            if sweep.plant == exp.plant and sweep.disturbance in exp.disturbances_for(IMPL):
+                own += sweep_jobs(sweep, path)
+        jobs += own
+        for protocol in PROTOCOLS:
+            if protocol.plant == exp.plant:
+                jobs += [_under_protocol(j, protocol, exp.name, out_dir) for j in own]
         for variant in REPORT_VARIANTS.get(exp.controller_id, ()):
             cond = exp.conditions_available[0]
             jobs.append(Job(path, cond, "nominal", variant, figure=out_dir / "figures" / f"{exp.name}-{cond}-{variant}.png"))
-        for sweep in SWEEPS:
-            if sweep.plant == exp.plant and sweep.disturbance in exp.disturbances_for(IMPL):
-                jobs += sweep_jobs(sweep, path)
     return jobs
+
+
+def _under_protocol(job: Job, protocol: Protocol, name: str, out_dir: Path) -> Job:
+    """``job`` with the protocol's variant (its figure named after the variant)."""
+    figure = None if job.figure is None else out_dir / "figures" / f"{name}-{job.conditions}-{job.disturbance}-{protocol.variant}.png"
+    return dataclasses.replace(job, variant=protocol.variant, figure=figure)
 
 
 def finding_jobs(experiments: Sequence[Path]) -> list[Job]:
@@ -193,11 +229,12 @@ def main_results(results: Sequence[JobResult]) -> dict[Run, Mapping[str, float] 
     return out
 
 
-def sweep_cells(results: Sequence[JobResult], sweep: SweepSpec) -> dict[tuple[str, float], list[JobResult]]:
-    """A sweep's finished runs by (controller, level), each cell in seed order."""
+def sweep_cells(results: Sequence[JobResult], sweep: SweepSpec, variant: str = "") -> dict[tuple[str, float], list[JobResult]]:
+    """A sweep's finished runs by (controller, level), each cell in seed order: the paper's
+    protocol (``variant`` "") or a protocol's variant (``"balance_only"``)."""
     cells: dict[tuple[str, float], list[JobResult]] = defaultdict(list)
     for r in results:
         level = dict(r.job.disturbance_params).get(sweep.parameter)
-        if level is not None and r.job.disturbance == sweep.disturbance and not r.error:
+        if level is not None and r.job.disturbance == sweep.disturbance and not r.error and r.job.variant == variant:
             cells[(r.controller, level)].append(r)
     return {k: sorted(v, key=lambda r: r.job.replicate) for k, v in cells.items()}

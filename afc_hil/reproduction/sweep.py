@@ -12,7 +12,11 @@ refresh thread, is never forked) that ignore Ctrl-C; on Ctrl-C (or any exception
 parent) the workers are terminated (SIGTERM; a worker exits at once, removing the figure it
 was writing, since figures are written under a temporary name and renamed) and the error
 re-raised; no worker outlives :func:`run_jobs`. A sweep cell's job carries its sweep point
-(:class:`afc_hil.sweeps.points.Point`) and is run by the sweeps' point runner.
+(:class:`afc_hil.sweeps.points.Point`) and is run like every other job, with the disturbance's
+parameter at the point's level and the point's seed (so that the release, which
+:func:`with_release` applies here, acts in the sweep cells too; the sweeps' own point runner,
+outside the reproduction, does not apply it: afc_hil/experiment/runner.py would need one call to
+``released_initial``).
 """
 
 from __future__ import annotations
@@ -53,6 +57,12 @@ class Variant:
         The actuator chain replaced in ``conditions`` (None: unchanged).
     conditions : str
         Where ``plant_params``, ``sensors`` and ``actuator`` apply.
+    initial : mapping
+        Initial values over the file's ``[plant.initial]`` (every condition), e.g. the
+        pendulum started upright for the balance-only protocol.
+    release : mapping or None
+        The spread of the release over the plant's own (``angle_spread``, ``rate_spread``:
+        :class:`afc_hil.experiment.conditions.Release`); None: the plant's.
     """
 
     label: str
@@ -61,9 +71,11 @@ class Variant:
     sensors: Mapping[str, tuple] = field(default_factory=lambda: MappingProxyType({}))
     actuator: tuple | None = None
     conditions: str = "implementation"
+    initial: Mapping[str, float] = field(default_factory=lambda: MappingProxyType({}))
+    release: Mapping[str, float] | None = None
 
 
-_VARIANT_KEYS = ("label", "controller_params", "plant_params", "sensors", "actuator", "conditions")
+_VARIANT_KEYS = ("label", "controller_params", "plant_params", "sensors", "actuator", "conditions", "initial", "release")
 
 
 def _chain(entry: Entry, value, subkey: str) -> tuple:
@@ -84,7 +96,21 @@ def variant_of(entry: Entry, table, subkey: str = "") -> Variant:
                    sensors=MappingProxyType({name: _chain(entry, chain, f"{subkey}.sensors.{name}")
                                              for name, chain in sensors.items()}),
                    actuator=None if actuator is None else _chain(entry, actuator, f"{subkey}.actuator"),
-                   conditions=get_typed(entry, table, "conditions", str, default="implementation", subkey=subkey))
+                   conditions=get_typed(entry, table, "conditions", str, default="implementation", subkey=subkey),
+                   initial=frozen(get_typed(entry, table, "initial", dict, default={}, subkey=subkey)),
+                   release=_release(entry, table, subkey))
+
+
+def _release(entry: Entry, table, subkey: str) -> Mapping[str, float] | None:
+    """A variant's ``release = { angle_spread = …, rate_spread = … }`` (None if absent)."""
+    if "release" not in table:
+        return None
+    value = get_typed(entry, table, "release", dict, subkey=subkey)
+    check_keys(entry, value, ("angle_spread", "rate_spread"), ("angle_spread", "rate_spread"), f"{subkey}.release")
+    for key, x in value.items():
+        if isinstance(x, bool) or not isinstance(x, (int, float)) or not (x >= 0 and math.isfinite(x)):
+            raise entry.error(f"must be a finite number >= 0, got {x!r}", f"{subkey}.release.{key}")
+    return MappingProxyType({k: float(v) for k, v in value.items()})
 
 
 def _variant_set(entry: Entry, sets: Mapping[str, Entry]) -> dict[str, Variant]:
@@ -189,7 +215,26 @@ def with_variant(exp, variant: str):
         return exp
     v = VARIANTS[exp.controller_id][variant]
     exp = _with_controller_params(exp, v.controller_params)
+    if v.initial:
+        exp = dataclasses.replace(exp, plant_config=dataclasses.replace(
+            exp.plant_config, initial=MappingProxyType({**exp.plant_config.initial, **v.initial})))
     return _with_condition(exp, v)
+
+
+def with_release(exp, seed: int | None, variant: str = ""):
+    """The experiment with its ``[plant.initial]`` released under ``seed`` (the file's if None):
+    the plant's :class:`~afc_hil.experiment.conditions.Release` (a variant's spread if it gives
+    one); unchanged for a plant without one."""
+    from afc_hil.experiment.conditions import Release, released_initial
+
+    pc = exp.plant_conditions
+    spread = VARIANTS[exp.controller_id][variant].release if variant else None
+    release = pc.release if spread is None or pc.release is None else Release(
+        pc.release.angle, pc.release.rate, spread["angle_spread"], spread["rate_spread"])
+    if release is None:
+        return exp
+    x0 = released_initial(pc, exp.plant_config.initial, exp.seed if seed is None else seed, release)
+    return dataclasses.replace(exp, plant_config=dataclasses.replace(exp.plant_config, initial=MappingProxyType(x0)))
 
 
 def _with_controller_params(exp, overrides: Mapping[str, object]):
@@ -236,11 +281,10 @@ def run_job(job: Job) -> JobResult:
     from afc_hil.experiment.runner import run_experiment
     from afc_hil.review.outputs import MetricUnits
 
-    if job.point is not None:
-        return _run_point_job(job)
     try:
         exp = load_experiment(job.experiment)
         exp = with_disturbance_params(with_variant(exp, job.variant), job.disturbance, job.disturbance_params)
+        exp = with_release(exp, job.seed, job.variant)
         data = run_experiment(exp, conditions=job.conditions, disturbance=job.disturbance, seed=job.seed)
         metrics = compute_metrics(data)
         if job.figure is not None:
@@ -252,18 +296,6 @@ def run_job(job: Job) -> JobResult:
                          units={name: units.unit(name) for name in metrics})
     except Exception as exc:  # one failing run is reported in the table, never hides the rest
         return JobResult(job, error=f"{type(exc).__name__}: {exc}")
-
-
-def _run_point_job(job: Job) -> JobResult:
-    """A sweep cell's job, run by :func:`afc_hil.sweeps.point_run.run_point`."""
-    from afc_hil.experiment.loading import load_experiment
-    from afc_hil.sweeps.point_run import PointTask, run_point
-
-    result = run_point(PointTask(job.point))
-    if result.error:
-        return JobResult(job, error=result.error)
-    exp = load_experiment(job.experiment)
-    return JobResult(job, exp.controller_id, exp.plant, exp.paper_figure, result.metrics, units=result.units)
 
 
 def run_jobs(jobs: list[Job], progress: Callable[[int, int], None] | None = None,

@@ -41,7 +41,9 @@ def test_implementation_sensors_get_rates_from_the_controller_period():
     for k, angle in enumerate((0.10, 0.11, 0.13)):
         controller.update(k, k * 0.01, {"pend_angle": angle, "base_angle": -angle}, Reference())
     x1, x2, x3, x4 = controller.state
-    assert (x1, x3) == pytest.approx((0.13, -0.13))
+    # caught at k = 0 (|x1| < theta_sw, at rest): the balancing law's base angle is measured
+    # from the base at the catch (-0.10 rad; supervisor.base_from_catch, issue 10)
+    assert (x1, x3) == pytest.approx((0.13, -0.13 + 0.10))
     assert (x2, x4) == pytest.approx((2.0, -2.0))
 
 

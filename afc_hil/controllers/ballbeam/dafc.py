@@ -2,10 +2,12 @@
 
 "We used the fuzzy system described above without any modifications for the term û … and
 the adaptation laws adopted a simplified form" [seed] (models.md C.6). The controller is
-the standard fuzzy system (product premise, centre average) on the rules of
-``ballbeam_fuzzy``, whose 15 output centres c_i are adapted:
+``ballbeam_fuzzy``'s own Mamdani system (min premise, product implication, centre of gravity),
+written as Σ_i c_i ξ_i with ξ_i = w_i A_i / Σ_j w_j A_j (:meth:`MamdaniSystem.basis`), whose
+15 output centres c_i are adapted, so that at t = 0 it *is* the fuzzy controller (issue 10;
+before, it was the standard fuzzy system, product premise and centre average, which is not):
 
-    θ_r = û = Σ_i c_i ξ_i(e, ė),     c_i(0) = the rule's output centre (models.md C.5)
+    θ_r = û = Σ_i c_i ξ_i(e, ė),     c_i(0) = the centroid of the rule's output set (models.md C.5)
     e_s = ė + k0 e,                  ċ = +η_c ξ e_s       (β = a > 0 ⇒ plus sign; σ = 0)
 
 integrated once per tick by forward Euler and projected on the output range:
@@ -75,8 +77,11 @@ class BallBeamDAFC(Controller):
 
     def reset(self) -> None:
         rb = self.params.rule_base
-        self.system = rb.standard()
-        self.initial_centres = np.array(rb.initial_centres())
+        if rb.defuzzification != "centre_of_gravity":
+            raise ConfigError("ballbeam_dafc: rule_base.defuzzification must be 'centre_of_gravity' (the one "
+                              f"written as a sum of centres times a basis), got {rb.defuzzification!r}")
+        self.system = rb.mamdani()
+        self.initial_centres = self.system.rule_centroids()
         self.centres = self.initial_centres.copy()
         self._rate = WindowedDifference(self.period, self.params.derivative_window)
         self._e = self._de = self._e_s = self._out = 0.0
@@ -85,7 +90,7 @@ class BallBeamDAFC(Controller):
         """θ_r = Σ c_i ξ_i(e, ė), then c ← clip(c + T η_c ξ e_s) (models.md C.6)."""
         p = self.params
         self._e, self._de = error_and_rate(k, sensors["ball_diode"], reference, self._rate)
-        xi = np.asarray(self.system.basis((self._e, self._de)))
+        xi = self.system.basis((self._e, self._de))
         self._out = float(xi @ self.centres)
         self._e_s = self._de + p.k0 * self._e
         self.centres += self.period * p.eta_c * xi * self._e_s

@@ -33,6 +33,11 @@ class BallBeamRuleBase:
     output_centres_rad: tuple[float, ...] = (-0.08, -0.04, 0.0, 0.04, 0.08)  # [proposed: C.5, C.7]
     universe_rad: tuple[float, float] = (-0.125, 0.125)  # [proposed: covers the output sets' feet ±0.12]
     n_points: int = 1001  # [proposed: the task's sampling of the output universe]
+    #: The Mamdani defuzzification (afc_hil.fuzzy.mamdani.DEFUZZIFICATIONS): "centre_of_gravity"
+    #: [proposed, issue 10: the seed names min premise, product implication and centroid; the
+    #: centroid of the individual implied sets is its authors' textbook's, and DAFC starts from
+    #: exactly it] or "centroid_of_max" (max aggregation, before issue 10).
+    defuzzification: str = "centre_of_gravity"
 
     def premises(self) -> tuple[TriangularPartition, TriangularPartition]:
         """The e and ė partitions (triangles, outer sets saturating)."""
@@ -61,9 +66,10 @@ class BallBeamRuleBase:
         return tuple(rows)
 
     def mamdani(self) -> MamdaniSystem:
-        """The Mamdani controller of [P97] Sec. IV-B (min premise, product, max, centroid)."""
+        """The Mamdani controller of [P97] Sec. IV-B (min premise, product, ``defuzzification``)."""
         rules = [MamdaniRule((je, jde), k) for je, jde, k in self.table()]
-        return MamdaniSystem(self.premises(), self.output_sets(), rules, self.universe_rad, self.n_points)
+        return MamdaniSystem(self.premises(), self.output_sets(), rules, self.universe_rad, self.n_points,
+                             self.defuzzification)
 
     def standard(self) -> TakagiSugeno:
         """The standard fuzzy system on the same rules (product premise, centre average)."""
