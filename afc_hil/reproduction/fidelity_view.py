@@ -75,9 +75,11 @@ def claim_block(doc: Doc, f, verdict_cell: VerdictCell) -> None:
 
 
 def _span(lo_hi: tuple[float, float]) -> str:
-    """``min–max`` (once when alike; — when not measured)."""
-    shown = ["—" if math.isnan(x) else f"{x:.3g}" for x in lo_hi]
-    return shown[0] if shown[0] == shown[1] else "–".join(shown)
+    """``min–max``, ``min … max`` when a bound is negative (once when alike; — when not measured)."""
+    shown = ["—" if math.isnan(x) else f"{x:.3g}".replace("-", "−") for x in lo_hi]
+    if shown[0] == shown[1]:
+        return shown[0]
+    return " … ".join(shown) if any(x < 0 for x in lo_hi) else "–".join(shown)
 
 
 def catch_header() -> list[str]:
