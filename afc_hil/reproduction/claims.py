@@ -31,6 +31,7 @@ import operator
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import MappingProxyType
 
 from afc_hil.reproduction.data_files import (PROJECT_CLAIMS_DIR, ClaimsData, Entry, check_keys, get_typed,
                                              read_claims_data)
@@ -39,8 +40,12 @@ from afc_hil.reproduction.data_files import (PROJECT_CLAIMS_DIR, ClaimsData, Ent
 NOMINAL, BOLTS, WATER, PUMP = "nominal", "bolts", "water", "pump"
 IDEAL, IMPL = "ideal", "implementation"
 
-#: Metrics whose NaN means "never happened" (compared as +inf).
-NAN_IS_NEVER = frozenset({"settling_time", "time_to_first_saturation"})
+#: Metrics whose NaN is compared as +inf, and how the report prints it: "never happened" (a
+#: settling or a first saturation), or for ``falls`` "never caught" (a pendulum the swing-up never
+#: handed over has not kept balance: as many falls as one likes).
+NAN_AS_INF: Mapping[str, str] = MappingProxyType({"settling_time": "never", "time_to_first_saturation": "never",
+                                                  "falls": "never caught"})
+NAN_IS_NEVER = frozenset(NAN_AS_INF)
 
 _OPS: dict[str, Callable[[float, float], bool]] = {
     "<": operator.lt, "<=": operator.le, ">": operator.gt, ">=": operator.ge, "==": operator.eq,
@@ -138,7 +143,7 @@ def _show(metric: str, value: float) -> str:
     """A metric's value as the report prints it: yes/no for booleans, 4 significant digits."""
     if metric in BOOLEAN_METRICS:
         return "yes" if value else "no"
-    return "never" if math.isinf(value) and metric in NAN_IS_NEVER else f"{value:.4g}"
+    return NAN_AS_INF[metric] if math.isinf(value) and metric in NAN_AS_INF else f"{value:.4g}"
 
 
 def _show_seeds(metric: str, values: tuple[float, ...]) -> str:

@@ -28,8 +28,9 @@ def test_the_project_claims_are_read_from_the_claims_folder_beside_the_experimen
 def test_p97_1_is_the_tree_the_rules_describe():
     lqr, bolts, water = Run("rip_lqr"), Run("rip_lqr", disturbance=BOLTS), Run("rip_lqr", disturbance=WATER)
 
-    def fails(run):
-        return AnyOf((Threshold(run, "balanced", "==", False), Threshold(run, "saturated_fraction", ">", 0.05)),
+    def fails(run):  # a fall after the catch fails too (issue 10: "balanced" reads the last 2 s only)
+        return AnyOf((Threshold(run, "balanced", "==", False), Threshold(run, "saturated_fraction", ">", 0.05),
+                      Not(Threshold(run, "falls", "==", 0.0), f"a fall [{run}]")),
                      f"fails [{run}]")
 
     expected = AllOf((Threshold(lqr, "balanced", "==", True), Threshold(lqr, "base_excursion_final", "<", 0.5),
@@ -172,7 +173,11 @@ def test_the_projects_variants_and_tables_come_from_the_files():
     assert [s.levels for s in SWEEPS] == [tuple(s["levels"]) for s in plan["sweeps"]]
     # variant sets are shared by include: the pendulum alternatives are the same objects' values everywhere
     assert VARIANTS["rip_lqr"]["static_tilt"] == VARIANTS["rip_dafc_lqr"]["static_tilt"]
-    assert set(VARIANTS["rip_iafc_known"]) == {"static_tilt", "delay_1", "identified_prior"}
+    assert set(VARIANTS["rip_iafc_known"]) == {"static_tilt", "delay_1", "identified_prior", "balance_only"}
+    # protocol (b) of every pendulum design: the same variant, started in balance near upright
+    assert all(VARIANTS[c]["balance_only"] == VARIANTS["rip_lqr"]["balance_only"]
+               for c in ("rip_fl", "rip_afl", "rip_iafc", "rip_iafc_known", "rip_dafc_fl", "rip_dafc_lqr"))
+    assert VARIANTS["rip_lqr"]["balance_only"].initial["pend_angle"] == 0.0
     assert VARIANTS["rip_lqr"]["fast_q"].controller_params["q_diag"] == (100.0, 10.0, 0.5, 0.1)
     assert REPORT_VARIANTS["cartpole_dfls"] == ("printed",)
     assert STATIC_TILT_RAD == pytest.approx(0.03)
