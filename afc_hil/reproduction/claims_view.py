@@ -25,7 +25,7 @@ from afc_hil.reproduction import fidelity_view
 from afc_hil.reproduction.claims import Run, Verdict, runs_needed
 from afc_hil.reproduction.doc import Cell, Doc, slug
 from afc_hil.reproduction.paper_panels import PAPER_PANELS, PaperPanel
-from afc_hil.reproduction.plan import run_key
+from afc_hil.reproduction.plan import PROTOCOLS, Protocol, run_key
 from afc_hil.reproduction.sections import check_lines
 from afc_hil.reproduction.sweep import JobResult
 from afc_hil.reproduction.why import WhyContext, why_section
@@ -143,36 +143,50 @@ def _seeds_of(run: Run, main: Mapping) -> int:
     return 1 if entry is None or isinstance(entry, Mapping) else len(entry)
 
 
-def figure_caption(run: Run, result: JobResult, panels: Mapping[Run, PaperPanel], seeds: int) -> str:
-    """``[P97] Fig. 6(c): <what it showed>. Bench: <run>, seed <s> (the file's[; 1 of n])``."""
-    panel = panels.get(run)
+def figure_caption(run: Run, result: JobResult, panels: Mapping[Run, PaperPanel], seeds: int,
+                   protocol: Protocol | None = None) -> str:
+    """``[P97] Fig. 6(c): <what it showed>. Bench: <run>, seed <s> (the file's[, the first of its n])``;
+    under another ``protocol`` than the paper's, the panel is the one of the paper's run it redoes."""
+    paper_run = Run(run.controller, run.conditions, run.disturbance, "") if protocol is not None else run
+    panel = panels.get(paper_run)
     paper = panel.label if panel is not None else "(no panel of the papers is mapped to this run)"
+    if protocol is not None:
+        paper = f"{protocol.label} (not in the paper; the paper's run: {paper})"
     seed = "the file's seed" if result.job.seed is None else f"seed {result.job.seed} (the file's)"
     of = f", the first of its {seeds} seeds" if seeds > 1 else ""
     return f"{paper}. Bench: {run}, {seed}{of}."
 
 
+def _gallery(doc: Doc, runs: Sequence[Run], figures: Mapping[Run, JobResult], main: Mapping, out_dir: Path,
+             panels: Mapping[Run, PaperPanel], protocol: Protocol | None = None) -> None:
+    with doc.gallery():
+        for r in runs:
+            doc.image(str(figures[r].job.figure.relative_to(out_dir)),
+                      figure_caption(r, figures[r], panels, _seeds_of(r, main), protocol), alt=str(r))
+
+
 def claim_figures(doc: Doc, claim, figures: Mapping[Run, JobResult], main: Mapping, out_dir: Path,
-                  panels: Mapping[Run, PaperPanel] = PAPER_PANELS) -> None:
+                  panels: Mapping[Run, PaperPanel] = PAPER_PANELS, protocols: Sequence[Protocol] = PROTOCOLS) -> None:
     """The bench's figure of each run the claim reads, labelled with the paper's panel; runs
-    without a figure are named below; past :data:`OPEN_FIGURES` the rest are folded."""
+    without a figure are named below; past :data:`OPEN_FIGURES` the rest are folded; the same
+    runs under each other protocol (``protocols``, e.g. balance only) are folded, one block each."""
     runs = ordered_runs(claim)
     drawn = [r for r in runs if r in figures]
     missing = [r for r in runs if r not in figures]
-
-    def show(chunk: Sequence[Run]) -> None:
-        with doc.gallery():
-            for r in chunk:
-                doc.image(str(figures[r].job.figure.relative_to(out_dir)),
-                          figure_caption(r, figures[r], panels, _seeds_of(r, main)))
-
     if drawn:
-        show(drawn[:OPEN_FIGURES])
+        _gallery(doc, drawn[:OPEN_FIGURES], figures, main, out_dir, panels)
     if len(drawn) > OPEN_FIGURES:
         with doc.folded(f"The figures of the other {len(drawn) - OPEN_FIGURES} runs {claim.id} reads"):
-            show(drawn[OPEN_FIGURES:])
+            _gallery(doc, drawn[OPEN_FIGURES:], figures, main, out_dir, panels)
     if missing:
         doc.para("No figure of: " + ", ".join(map(str, missing)) + " (not made, or stopped with an error).")
+    for protocol in protocols:
+        redone = [r for r in (Run(r.controller, r.conditions, r.disturbance, protocol.variant)
+                              for r in runs if not r.variant) if r in figures]
+        if redone:
+            with doc.folded(f"The same runs under protocol {protocol.name} ({protocol.label}): "
+                            f"{len(redone)} figures"):
+                _gallery(doc, redone, figures, main, out_dir, panels, protocol)
 
 
 def claim_section(doc: Doc, v: Verdict, figures: Mapping[Run, JobResult], ctx: WhyContext, out_dir: Path,

@@ -128,11 +128,13 @@ class Doc:
         self.html.append(f'<div class="table-box"><table{cls}><thead><tr>{head}</tr></thead>'
                          f"<tbody>{body}</tbody></table></div>")
 
-    def image(self, path: str, caption: str) -> None:
-        """A figure (a file relative to the report) with its caption; in HTML it links to the file."""
-        self.md.append(f"![{caption}]({path})\n\n*{caption}*\n")
+    def image(self, path: str, caption: str, alt: str = "") -> None:
+        """A figure (a file relative to the report) with its caption and its image's short text
+        ``alt`` (default: the caption); in HTML it links to the file."""
+        alt = alt or caption
+        self.md.append(f"![{alt}]({path})\n\n*{caption}*\n")
         src = html.escape(path)
-        self.html.append(f'<figure><a href="{src}"><img src="{src}" alt="{html.escape(caption)}" loading="lazy"></a>'
+        self.html.append(f'<figure><a href="{src}"><img src="{src}" alt="{html.escape(alt)}" loading="lazy"></a>'
                          f"<figcaption>{html.escape(caption)}</figcaption></figure>")
 
     # -------------------------------------------------------------------- structure

@@ -48,8 +48,11 @@ def table_cells(f, by_claim: Mapping[str, object], verdict_cell: VerdictCell) ->
 
 
 def ranges_text(f) -> str:
-    """``paper: fails for tip_mass 0.05–0.2 kg (default 0.1); balance: ...`` (— when none)."""
+    """``paper: fails for tip_mass 0.05–0.2 kg (default 0.1); balance: ...`` (— when none, "not
+    measured" when no range was)."""
     ranges = f.ranges if f is not None else ()
+    if ranges and all(r.lo is None for r in ranges):
+        return "not measured"
     return "; ".join(f"{r.protocol}: {r.text()}" for r in ranges) or "—"
 
 

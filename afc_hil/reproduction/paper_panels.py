@@ -43,7 +43,7 @@ class PaperPanel:
     @property
     def label(self) -> str:
         """``[P97] Fig. 6(c): <what it showed>``, or what the paper says instead of a figure."""
-        return f"{self.figure}: {self.shows}" if self.figure else f"(the paper: {self.shows})"
+        return f"{self.figure}: {self.shows}" if self.figure else self.shows
 
 
 def load_paper_panels(path: Path | str = PAPER_FIGURES_FILE) -> Mapping[Run, PaperPanel]:

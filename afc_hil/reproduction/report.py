@@ -31,6 +31,7 @@ from afc_hil.reproduction.doc import Doc
 from afc_hil.reproduction.findings import FINDINGS, rig_volts_per_base_rate
 from afc_hil.reproduction.plan import REPLICATES, SWEEPS, finding_jobs, main_results, plan, run_key, without_duplicates
 from afc_hil.reproduction.claims_view import VERDICT_LOOKS, claim_sections, claims_table, verdict_kind
+from afc_hil.reproduction.fidelity import catch_table, claim_fidelity
 from afc_hil.reproduction.fidelity_view import catch_section
 from afc_hil.reproduction.sections import (SweepMap, errors_section, lqr_statement, maps_section, plant_sections,
                                            seeds_section, success_maps_section, sweep_section)
@@ -90,16 +91,9 @@ def _metrics_file(results: Sequence[JobResult], out_dir: Path) -> None:
 
 
 def claims_fidelity(results: Sequence[JobResult], claims: Sequence[Claim]) -> tuple[Mapping[str, object], Sequence]:
-    """The fidelity engine's data (issue 10, ``afc_hil.reproduction.fidelity``): its
-    ``ClaimFidelity`` by claim id and the catch statistics of every pendulum cell; ``({}, ())``
-    while the engine is not part of the tree (the report then reads as before it)."""
-    import importlib
-    import importlib.util
-
-    if importlib.util.find_spec("afc_hil.reproduction.fidelity") is None:
-        return {}, ()
-    fidelity = importlib.import_module("afc_hil.reproduction.fidelity")
-    return {f.claim.id: f for f in fidelity.claim_fidelity(results, claims)}, tuple(fidelity.catch_table(results))
+    """The fidelity engine's data (issue 10, :mod:`afc_hil.reproduction.fidelity`): its
+    ``ClaimFidelity`` by claim id, and the catch statistics of every pendulum cell."""
+    return {f.claim.id: f for f in claim_fidelity(results, claims)}, tuple(catch_table(results))
 
 
 def _summary(verdicts) -> str:
