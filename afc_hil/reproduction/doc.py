@@ -69,6 +69,8 @@ def slug(text: str) -> str:
 
 @dataclass(frozen=True)
 class TocEntry:
+    """A heading listed in the table of contents: its level, its text, its anchor."""
+
     level: int
     text: str
     anchor: str
