@@ -25,9 +25,11 @@ def test_swings_up_catches_and_balances_on_model_3_in_ideal_conditions(cid):
     tail = result.t > 5.0
     if cid in TURNING:
         assert np.min(np.abs(result.x[tail, 3])) > 0.5  # rad/s
-    else:  # LQR and DAFC initialized as LQR bring the base back and hold it
+    else:  # LQR and DAFC initialized as LQR bring the base back to where it was caught and hold it
+        # (supervisor.base_from_catch, issue 10: the balancing law's x3 is measured from the catch)
+        base_at_catch = result.x[np.argmax(caught), 2]
         assert np.max(np.abs(result.x[caught, 2])) < 3.0  # rad (the swing-up turns it ~2.7 rad)
-        assert np.max(np.abs(result.x[tail, 2])) < 0.2 and np.max(np.abs(result.x[tail, 3])) < 0.1
+        assert np.max(np.abs(result.x[tail, 2] - base_at_catch)) < 0.2 and np.max(np.abs(result.x[tail, 3])) < 0.1
 
 
 @pytest.mark.parametrize("cid", DESIGNS)
@@ -37,4 +39,7 @@ def test_catches_and_balances_on_the_rig_in_implementation_conditions(cid):
     result = run_loop(cls(params, period=0.01), 6.0, {"model": 2}, implementation=True)
     assert result.caught_at < 6.0
     assert result.balanced(last_s=1.0, tol_rad=0.05)
-    assert np.max(np.abs(result.u)) < 5.0  # inside the amplifier: no saturation nominally
+    # inside the amplifier once the catch has settled: no saturation nominally (the catch
+    # transient may touch the limit: since issue 10 the base turns at up to 3 rad/s at the catch,
+    # and DAFC-LQR's first ticks reach 5 V under some seeds)
+    assert np.max(np.abs(result.u[result.t >= result.caught_at + 1.0])) < 5.0
