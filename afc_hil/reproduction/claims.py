@@ -15,10 +15,11 @@ docs/review.md "The claims and their rules") are templates of checks with parame
 the claims (``papers.toml``) and a user's own claims files use. :func:`load_claims` reads a
 claims folder, :data:`CLAIMS` are the project's, :func:`evaluate` gives a :class:`Verdict`.
 
-NaN means "never" for ``settling_time`` and ``time_to_first_saturation`` (compared as +∞).
+NaN means "never" for ``settling_time`` and ``time_to_first_saturation`` and "never caught" for
+``falls`` (compared as +∞, ``NAN_AS_INF``).
 
 Seeds: a run may carry its metrics under several seeds (the pendulum's disturbed runs: the
-experiment's seed and two derived from it). Every check is evaluated seed by seed, the
+experiment's seed and n - 1 derived from it). Every check is evaluated seed by seed, the
 combinators (all of, any of, not) too, so a claim is decided under each seed as a whole; it
 **holds only if it holds under every seed** and its verdict says under how many it held
 (``Verdict.seed_count``, e.g. "2/3"); each check line ends with ``[k/n seeds]``.

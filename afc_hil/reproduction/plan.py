@@ -3,8 +3,8 @@
 :func:`plan` lists every run of the report: each experiment file in each of its conditions
 with each disturbance allowed there, the report's controller variants, and the sweeps;
 :func:`finding_jobs` adds the findings' variant runs. The pendulum's disturbed runs in
-implementation (the claims' robustness runs) and every sweep cell are made under
-``REPLICATES`` seeds (the file's seed and two derived from it, :func:`~afc_hil.reproduction.sweep
+implementation, its nominal and ideal runs, and every sweep cell are made under
+``REPLICATES`` seeds (the file's seed and REPLICATES - 1 derived from it, :func:`~afc_hil.reproduction.sweep
 .replicate_seeds`): one seed per cell was not enough to call a design robust (docs/reproduction.md).
 The tables (which runs are repeated, how often) are data: ``experiments/claims/plan.toml``;
 the sweeps are sweep files (``sweeps/reproduce_bolts.toml``, ``sweeps/reproduce_water.toml``,
@@ -130,8 +130,9 @@ _PROJECT_DATA = read_claims_data([PROJECT_CLAIMS_DIR])
 PROTOCOLS: tuple[Protocol, ...] = protocols_of(_PROJECT_DATA)
 
 #: Seeds per repeated cell, and the runs made under every seed, by (plant, conditions,
-#: disturbance): experiments/claims/plan.toml ``[replication]`` (3 seeds; the disturbed pendulum
-#: runs the robustness claims P97-1, 4-7 read). Every sweep cell is repeated too.
+#: disturbance): experiments/claims/plan.toml ``[replication]`` (5 seeds; every pendulum run the
+#: claims read, issue 10). Every sweep cell is repeated too. Each protocol of :data:`PROTOCOLS`
+#: repeats all of a plant's runs with its variant (:func:`plan`).
 REPLICATES, REPLICATED = replication_of(_PROJECT_DATA)
 
 #: The sweeps (the sweep files :data:`SWEEP_FILES`): how strong must the bolts' rattle or the
@@ -149,8 +150,9 @@ def _seeded(job: Job, seed: int, n: int) -> list[Job]:
 
 def plan(experiments: Sequence[Path], out_dir: Path) -> list[Job]:
     """Every run of the report: each file × its conditions × the disturbances allowed there
-    (``REPLICATED`` ones under ``REPLICATES`` seeds), the controller variants (ideal
-    conditions), and the sweeps (every cell under ``REPLICATES`` seeds)."""
+    (``REPLICATED`` ones under ``REPLICATES`` seeds) and the sweeps (every cell under
+    ``REPLICATES`` seeds), all of them again under each protocol of ``PROTOCOLS`` whose plant
+    the file has (its variant), then the controller variants (ideal conditions)."""
     from afc_hil.experiment.loading import load_experiment
 
     jobs: list[Job] = []

@@ -2,7 +2,7 @@
 
 A :class:`Job` names one run (experiment file, conditions, disturbance, a variant's controller
 parameters, disturbance-strength overrides, the seed); :func:`replicate_seeds` gives a cell's
-seeds (the file's and two derived from it); :func:`run_jobs` runs jobs over a process pool
+seeds (the file's and n - 1 derived from it); :func:`run_jobs` runs jobs over a process pool
 (the machine's cores) and returns each one's metrics, or the error that stopped it, so one
 failing run never hides the others.
 
