@@ -134,3 +134,32 @@ def test_fuzzy_diagnostics_name_the_fired_rules_as_activation_does():
         fired = c.system.activation((d["error_units"], d["error_rate_units_s"]))
         assert d["strongest_rule"] == float(fired[0].rule)
         assert d["rules_fired"] == float(len(fired))
+
+
+INPUTS_EDE = [(0.0, 0.0), (2.3, -1.7), (-5.0, 3.2), (6.0, 2.0), (-9.0, 0.5), (0.5, 12.0)]
+
+
+@pytest.mark.parametrize("e, de", INPUTS_EDE)
+def test_the_centre_of_gravity_is_the_centre_average_of_the_min_premise_strengths(e, de):
+    from afc_hil.controllers.ballbeam import BallBeamRuleBase
+
+    rb = BallBeamRuleBase()
+    m = rb.mamdani()
+    w = np.array(m.strengths((e, de)))
+    centres = np.array([rb.output_centres_rad[k] for _, _, k in rb.table()])
+    assert m.infer((e, de)) == pytest.approx(float(w @ centres / w.sum()), abs=1e-12)
+    old = BallBeamRuleBase(defuzzification="centroid_of_max").mamdani()  # the max aggregation, still selectable
+    assert old.defuzzification == "centroid_of_max" and math.isfinite(old.infer((e, de)))
+
+
+def test_dafc_starts_from_exactly_the_fuzzy_controller():
+    """[P97]: "the fuzzy system described above without any modifications": at every input the
+    DAFC's first output is the fuzzy controller's (before its centres have moved)."""
+    for e in (0.0, 2.3, -5.0, 6.0, -9.0, 15.0):  # the first tick's e (its rate is 0)
+        fc = CONTROLLERS.get("ballbeam_fuzzy")(period=0.01)
+        dafc = CONTROLLERS.get("ballbeam_dafc")(period=0.01)
+        ref = Reference(value=12.0 + e)
+        y = 12.0
+        out_fc = fc.update(0, 0.0, {"ball_diode": y}, ref)
+        out_dafc = dafc.update(0, 0.0, {"ball_diode": y}, ref)
+        assert isinstance(out_fc, float) and out_dafc == pytest.approx(out_fc, abs=1e-12)
