@@ -48,12 +48,31 @@ def table_cells(f, by_claim: Mapping[str, object], verdict_cell: VerdictCell) ->
 
 
 def ranges_text(f) -> str:
-    """``paper: fails for tip_mass 0.05–0.2 kg (default 0.1); balance: ...`` (— when none, "not
-    measured" when no range was)."""
+    """Per protocol, the verdict at the default and the strengths over which it stays:
+    ``paper: fails over bolt_wobble_rms 0.002–0.04 m, tip_mass 0–0.2 kg; balance: ...`` (— when
+    the claim has no range, "not measured" when none was measured; the defaults are in the
+    claim's section)."""
     ranges = f.ranges if f is not None else ()
     if ranges and all(r.lo is None for r in ranges):
         return "not measured"
-    return "; ".join(f"{r.protocol}: {r.text()}" for r in ranges) or "—"
+    by_protocol: dict[str, list] = {}
+    for r in ranges:
+        by_protocol.setdefault(r.protocol, []).append(r)
+    return "; ".join(f"{protocol}: {_over(rs)}" for protocol, rs in by_protocol.items()) or "—"
+
+
+def _over(ranges: Sequence[object]) -> str:
+    """``fails over bolt_wobble_rms 0.002–0.04 m, tip_mass 0–0.2 kg`` (each range's own verdict
+    when they differ; ``tip_mass not measured`` for a range that was not)."""
+    words = {r.verdict for r in ranges if r.lo is not None}
+    spans = [f"{r.parameter} not measured" if r.lo is None else
+             (f"{r.verdict} " if len(words) > 1 else "") + f"{r.parameter} {_bounds(r.lo, r.hi)} {r.unit}"
+             for r in ranges]
+    return (f"{words.pop()} over " if len(words) == 1 else "") + ", ".join(spans)
+
+
+def _bounds(lo: float, hi: float) -> str:
+    return f"{lo:.3g}" if lo == hi else f"{lo:.3g}–{hi:.3g}"
 
 
 def claim_block(doc: Doc, f, verdict_cell: VerdictCell) -> None:

@@ -18,7 +18,7 @@ from afc_hil.profiles.plant_profile import DEFAULT_REPORT_COLUMNS as DEFAULT_COL
 from afc_hil.reproduction.claims import BOLTS, IMPL, WATER, Verdict, keeps_balance_metrics
 from afc_hil.reproduction.doc import Doc
 from afc_hil.reproduction.plan import SWEEPS, SweepSpec, by_seed, sweep_cells
-from afc_hil.reproduction.seed_status import LEGEND, CellStatus, status_word
+from afc_hil.reproduction.seed_status import CellStatus, legend, status_word
 from afc_hil.review.outputs import format_metric
 from afc_hil.reproduction.sweep import JobResult
 from afc_hil.sweeps.figures import cells
@@ -57,7 +57,7 @@ def seeds_section(doc: Doc, results: Sequence[JobResult]) -> None:
         return
     n = max(len(g) for g in groups)
     doc.heading("Seeds of the disturbed runs", 2)
-    doc.para(LEGEND)
+    doc.para(legend(n))
     rows = []
     for g in sorted(groups, key=lambda g: (g[0].job.disturbance, g[0].controller or g[0].job.experiment.stem)):
         done = [r for r in g if not r.error]
@@ -109,7 +109,7 @@ def sweep_section(doc: Doc, results: Sequence[JobResult]) -> None:
         if not cells:
             continue
         doc.heading(f"Sweep: {sweep.disturbance}, {sweep.parameter} ({sweep.unit})", 2)
-        doc.para(LEGEND)
+        doc.para(legend(max(len(runs) for runs in cells.values())))
         controllers = sorted({c for c, _ in cells})
         status = {c: {x: CellStatus.of([r.metrics for r in cells[(c, x)]]) for x in sweep.levels if (c, x) in cells}
                   for c in controllers}

@@ -2,7 +2,7 @@
 
 A cell is one design under one disturbance (and strength) run under several seeds
 (:data:`~afc_hil.reproduction.plan.REPLICATES`). Its status counts the seeds under which the
-design keeps balance (balanced, at most 5 % of the window's ticks at the input limit: the
+design keeps balance (balanced, at most 5 % of the window's ticks at the input limit, no fall: the
 claims' rule, :func:`~afc_hil.reproduction.claims.keeps_balance_metrics`) and those under which
 the swing-up never handed over, and says whether every seed gave the very same run (then
 no random stream acts in that cell).
@@ -87,8 +87,10 @@ class CellStatus:
         return head + (" =" if self.identical else "")
 
 
-#: The legend printed under every table of cell statuses.
-LEGEND = ("Each cell: under how many of its seeds (the experiment file's and two derived from it) the design "
-          "keeps balance (balanced over the last 2 s, at most 5 % of the window's ticks at the ±5 V limit), "
-          "fails, or is never caught by the swing-up; '=' marks a cell whose seeds gave identical runs "
-          "(no random stream acts there).")
+def legend(seeds: int) -> str:
+    """The legend printed under every table of cell statuses, for cells of ``seeds`` seeds."""
+    derived = f"{seeds - 1} derived from it" if seeds > 2 else ("one derived from it" if seeds == 2 else "")
+    whose = f"(the experiment file's and {derived})" if derived else "(the experiment file's)"
+    return (f"Each cell: under how many of its seeds {whose} the design keeps balance (balanced over the last "
+            "2 s, at most 5 % of the window's ticks at the ±5 V limit, no fall after the catch), fails, or is never "
+            "caught by the swing-up; '=' marks a cell whose seeds gave identical runs (no random stream acts there).")

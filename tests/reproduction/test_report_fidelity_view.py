@@ -45,7 +45,7 @@ def test_the_claims_table_has_a_column_per_further_protocol_and_the_ranges(recor
     row = next(line for line in doc.md[-1].splitlines() if line.startswith("| [X-1]"))
     cells = [c.strip() for c in row.strip("|").split("|")]
     assert cells[2] == "✔ holds 2/2" and cells[3] == "◐ partly 1/2"
-    assert cells[4] == "paper: holds for bolt_wobble_rms 0.004–0.01 m (default 0.004)"
+    assert cells[4] == "paper: holds over bolt_wobble_rms 0.004–0.01 m"
     assert 'class="verdict partly"' in doc.html[-1] and 'class="verdict holds"' in doc.html[-1]
 
 
@@ -56,6 +56,7 @@ def test_a_claims_section_gives_both_protocols_its_range_by_level_and_its_catch(
     md = "\n".join(doc.md)
     assert "| balance only | ◐ partly 1/2 |" in md and "protocols give different verdicts" in md
     assert "0.004: holds 2/2, 0.01: holds 2/2, 0.02: fails 0/2" in md
+    assert "holds for bolt_wobble_rms 0.004–0.01 m (default 0.004)" in md  # the range with its default
     assert "| paper | rip_lqr | implementation | bolts | default | 2 | 2.5–2.6 | −0.4 … −0.3 | 2.2 | 0–1 |" in md
     assert verdict_cell(f.protocols[1].verdict).css == "verdict partly"
 
@@ -71,3 +72,16 @@ def test_the_catch_of_every_cell_is_folded_and_unmeasured_metrics_show_a_dash(re
     empty = Doc()
     catch_section(empty, [])
     assert empty.md == [] and empty.html == []
+
+
+def test_the_ranges_cell_names_each_protocols_verdict_once(records):
+    from afc_hil.reproduction.fidelity_view import ranges_text
+
+    claim, paper, f, _ = records
+    tip = fidelity.VerdictRange("paper", "tip_mass", "kg", 0.1, "holds", 0.0, 0.15, ((0.0, "holds", "2/2"),))
+    gone = fidelity.VerdictRange("balance", "tip_mass", "kg", 0.1, "fails", None, None, ())
+    both = fidelity.ClaimFidelity(claim, True, f.protocols, (*f.ranges, tip, gone), ())
+    assert ranges_text(both) == ("paper: holds over bolt_wobble_rms 0.004–0.01 m, tip_mass 0–0.15 kg; "
+                                 "balance: tip_mass not measured")
+    none = fidelity.ClaimFidelity(claim, True, f.protocols, (gone,), ())
+    assert ranges_text(none) == "not measured" and ranges_text(None) == "—"
