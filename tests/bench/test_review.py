@@ -85,26 +85,28 @@ def _result(stem: str, controller: str, disturbance: str, replicate: int, balanc
     from afc_hil.reproduction.sweep import Job, JobResult
 
     job = Job(EXPERIMENTS / f"{stem}.toml", "implementation", disturbance, seed=seed, replicate=replicate, **overrides)
-    metrics = {"balanced": balanced, "saturated_fraction": 0.0 if balanced else 0.5, "caught_at": 2.5,
+    metrics = {"balanced": balanced, "saturated_fraction": 0.0 if balanced else 0.5, "caught_at": 2.5, "falls": 0.0 if balanced else 1.0,
                "time_to_first_saturation": float("nan") if balanced else 4.0}
     return JobResult(job, controller, "RotaryPendulum", "", metrics, error, units={"caught_at": "s"})
 
 
-def test_plan_repeats_the_disturbed_pendulum_runs_and_the_sweep_cells_under_three_seeds(tmp_path):
+def test_plan_repeats_the_pendulum_runs_and_the_sweep_cells_under_five_seeds_and_both_protocols(tmp_path):
     from afc_hil.reproduction.plan import REPLICATES, SWEEPS, plan
     from afc_hil.reproduction.sweep import replicate_seeds
 
     jobs = plan(sorted(EXPERIMENTS.glob("*.toml")), tmp_path)
-    lqr_bolts = [j for j in jobs if j.experiment.stem == "p97_rip_lqr" and j.disturbance == "bolts"
-                 and not j.disturbance_params]
-    assert [j.seed for j in lqr_bolts] == list(replicate_seeds(1, REPLICATES)) and REPLICATES == 3
-    assert [j.figure is not None for j in lqr_bolts] == [True, False, False]  # one figure, the file's seed
+    assert REPLICATES == 5
+    for variant in ("", "balance_only"):  # protocol (a), from hanging; (b), balance only (issue 10)
+        lqr_bolts = [j for j in jobs if j.experiment.stem == "p97_rip_lqr" and j.disturbance == "bolts"
+                     and not j.disturbance_params and j.variant == variant]
+        assert [j.seed for j in lqr_bolts] == list(replicate_seeds(1, REPLICATES))
+        assert [j.figure is not None for j in lqr_bolts] == [True] + [False] * 4  # one figure, the file's seed
     tank_pump = [j for j in jobs if j.experiment.stem == "p97_tank_fl" and j.disturbance == "pump"]
     assert len(tank_pump) == 2 and all(j.replicate == 0 for j in tank_pump)  # ideal and implementation, once
     nominal = [j for j in jobs if j.experiment.stem == "p97_rip_lqr" and j.disturbance == "nominal"]
-    assert len(nominal) == 2
+    assert len(nominal) == 2 * REPLICATES * 2  # both conditions, every seed, both protocols
     cells = [j for j in jobs if j.disturbance_params]
-    assert len(cells) == 7 * sum(len(s.levels) for s in SWEEPS) * REPLICATES
+    assert len(cells) == 7 * sum(len(s.levels) for s in SWEEPS) * REPLICATES * 2
 
 
 def test_main_results_keep_seed_order_and_drop_runs_with_a_failed_seed():
@@ -123,11 +125,13 @@ def test_main_results_keep_seed_order_and_drop_runs_with_a_failed_seed():
 def test_cell_status_counts_the_seeds_and_marks_identical_runs():
     from afc_hil.reproduction.seed_status import CellStatus
 
-    kept, lost = {"balanced": True, "saturated_fraction": 0.0, "caught_at": 2.5}, {"balanced": False, "caught_at": 2.5}
+    kept = {"balanced": True, "saturated_fraction": 0.0, "caught_at": 2.5, "falls": 0.0}
+    lost = {"balanced": False, "caught_at": 2.5, "falls": 1.0}
     never = {"balanced": False, "caught_at": float("nan")}
     saturated = {**kept, "saturated_fraction": 0.06}  # balanced, but over 5 % at the limit: fails
     assert CellStatus.of([kept, lost, {**kept, "x": 1.0}]).text == "keeps balance 2/3"
     assert CellStatus.of([kept, kept, kept]).text == "keeps balance 3/3 ="
+    assert CellStatus.of([kept, {**kept, "falls": 1.0}]).text == "keeps balance 1/2"  # a fall does not keep balance
     assert CellStatus.of([lost, never, saturated]).text == "fails 2/3 (1 not caught)"
     assert CellStatus.of([never, never]).text == "not caught 2/2 ="
 
@@ -146,7 +150,8 @@ def test_report_on_repeated_runs_prints_the_seed_counts(tmp_path):
     text = md.read_text()
     assert "| rip_lqr | bolts | keeps balance 2/3 | keeps balance (seed 1) | fails (seed 7) | keeps balance (seed 9) |" in text
     assert "the LQR's robustness depends on the seed" in text.replace("The LQR's", "the LQR's")
-    assert "| rip_lqr | — | fails 3/3 = | — | — |" in text  # one measured level, three identical runs
+    sweep_row = next(line for line in text.splitlines() if line.startswith("| rip_lqr |") and "fails 3/3 =" in line)
+    assert sweep_row.count("—") == 4  # one measured level of five, three identical runs
     assert "rip_lqr: first loses balance under a seed at bolt_wobble_rms = 0.01 m, under every seed at 0.01 m" in text
     assert "caught_at (s)" in text and "keeps balance 2/3" in page.read_text()
     a = Job(EXPERIMENTS / "h13_cartpole_dfls.toml", "ideal", "nominal", "printed", figure=tmp_path / "x.png")

@@ -2,6 +2,11 @@
 
 The oracle is built here from skfuzzy's own membership functions, fmin/fmax and its
 centroid defuzzifier, with the rule table written out independently of the code under test.
+skfuzzy aggregates with max before the centroid, so the oracle checks the rule base's
+``"centroid_of_max"`` defuzzification (the ball-beam controller's default before issue 10); the
+default since then, the centre of gravity of the individual implied sets, is checked against
+a numerical integral of each implied set here and against the centre average in
+tests/controllers/test_ballbeam_controllers.py.
 """
 
 import numpy as np
@@ -22,6 +27,7 @@ E_CENTRES = [-8.0, -4.0, 0.0, 4.0, 8.0]
 DE_CENTRES = [-4.0, 0.0, 4.0]
 OUT_CENTRES = [-0.08, -0.04, 0.0, 0.04, 0.08]
 FAR = 1e9
+MAX_AGGREGATION = BallBeamRuleBase(defuzzification="centroid_of_max")
 
 
 def _skfuzzy_sets(centres):
@@ -59,7 +65,29 @@ INPUTS = [
 
 @pytest.fixture(scope="module")
 def mamdani():
-    return BallBeamRuleBase().mamdani()
+    return MAX_AGGREGATION.mamdani()
+
+
+def centre_of_gravity_of_implied_sets(e, de):
+    """sum_k integral(y mu_k) / sum_k integral(mu_k) over the individual implied sets
+    mu_k = w_k B_k(y) (no aggregation), integrated on a fine grid."""
+    y = np.linspace(-0.125, 0.125, 20001)
+    e_sets, de_sets = _skfuzzy_sets(E_CENTRES), _skfuzzy_sets(DE_CENTRES)
+    moment = mass = 0.0
+    for ie, e_set in enumerate(e_sets):
+        for ide, de_set in enumerate(de_sets):
+            w = min(e_set(np.array([e]))[0], de_set(np.array([de]))[0])
+            c = OUT_CENTRES[int(np.clip((ie - 2) + (ide - 1), -2, 2)) + 2]
+            implied = w * fuzz.trimf(y, [c - 0.04, c, c + 0.04])
+            moment += np.trapezoid(y * implied, y)
+            mass += np.trapezoid(implied, y)
+    return moment / mass
+
+
+@pytest.mark.parametrize("e, de", INPUTS)
+def test_the_default_is_the_centre_of_gravity_of_the_implied_sets(e, de):
+    assert BallBeamRuleBase().mamdani().infer((e, de)) == pytest.approx(centre_of_gravity_of_implied_sets(e, de),
+                                                                       abs=1e-9)
 
 
 @pytest.mark.parametrize("e, de", INPUTS)
@@ -121,7 +149,7 @@ def test_activation_and_errors():
 
 
 def test_inference_from_given_strengths_and_the_precomputed_centroid_are_bit_identical():
-    m = BallBeamRuleBase().mamdani()
+    m = MAX_AGGREGATION.mamdani()
     for e, de in [(2.0, 2.0), (1.0, 0.0), (-7.3, 3.1), (0.0, 0.0), (12.0, -5.0)]:
         w = m.strengths((e, de))
         assert m.infer_strengths(w) == m.infer((e, de))
