@@ -23,7 +23,7 @@ from plant_emulators.instruments.converters import Adc, Dac
 from plant_emulators.instruments.nonlinear import Saturation
 from plant_emulators.plant import Plant, make_plant
 
-from afc_hil.experiment.conditions import Condition
+from afc_hil.experiment.conditions import Condition, released_initial
 from afc_hil.experiment.loading import Experiment, ExperimentError, make_controller
 from afc_hil.experiment.schema import SchemaError
 from afc_hil.loop.deadline import DEFAULT_TICK_DEADLINE_S, TickDeadline, TickWatchdog
@@ -224,7 +224,8 @@ def _loop(exp: Experiment, cond: Condition, dist, plant: Plant, controller, dura
         plant=plant, controller=controller, sensors=sensors, actuator=actuator,
         reference=build_reference(exp.reference), reference_output_index=names.index(pc.output),
         period_s=cond.period_s, n_ticks=max(round(duration / cond.period_s), 1), seed=seed,
-        to_reference_units=pc.to_reference_units, plant_params=params, x0=dict(exp.plant_config.initial),
+        to_reference_units=pc.to_reference_units, plant_params=params,
+        x0=released_initial(pc, exp.plant_config.initial, seed),  # the seeded hand that lets go (issue 10)
         scenario=Scenario(events, cond.period_s),
     )
 

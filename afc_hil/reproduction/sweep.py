@@ -13,10 +13,9 @@ parent) the workers are terminated (SIGTERM; a worker exits at once, removing th
 was writing, since figures are written under a temporary name and renamed) and the error
 re-raised; no worker outlives :func:`run_jobs`. A sweep cell's job carries its sweep point
 (:class:`afc_hil.sweeps.points.Point`) and is run like every other job, with the disturbance's
-parameter at the point's level and the point's seed (so that the release, which
-:func:`with_release` applies here, acts in the sweep cells too; the sweeps' own point runner,
-outside the reproduction, does not apply it: afc_hil/experiment/runner.py would need one call to
-``released_initial``).
+parameter at the point's level and the point's seed; the run releases the plant from its
+``[plant.initial]`` under that seed (afc_hil/experiment/runner.py, ``released_initial``), with
+the variant's spread of the release where it gives one (:func:`with_release`).
 """
 
 from __future__ import annotations
@@ -221,20 +220,19 @@ def with_variant(exp, variant: str):
     return _with_condition(exp, v)
 
 
-def with_release(exp, seed: int | None, variant: str = ""):
-    """The experiment with its ``[plant.initial]`` released under ``seed`` (the file's if None):
-    the plant's :class:`~afc_hil.experiment.conditions.Release` (a variant's spread if it gives
-    one); unchanged for a plant without one."""
-    from afc_hil.experiment.conditions import Release, released_initial
+def with_release(exp, variant: str = ""):
+    """The experiment with the plant's :class:`~afc_hil.experiment.conditions.Release` spread as
+    ``VARIANTS[controller][variant]`` gives it (``release = {angle_spread, rate_spread}``);
+    unchanged without one, or for a plant without a release. The run applies the release
+    under its own seed (afc_hil/experiment/runner.py)."""
+    from afc_hil.experiment.conditions import Release
 
     pc = exp.plant_conditions
     spread = VARIANTS[exp.controller_id][variant].release if variant else None
-    release = pc.release if spread is None or pc.release is None else Release(
-        pc.release.angle, pc.release.rate, spread["angle_spread"], spread["rate_spread"])
-    if release is None:
+    if spread is None or pc.release is None:
         return exp
-    x0 = released_initial(pc, exp.plant_config.initial, exp.seed if seed is None else seed, release)
-    return dataclasses.replace(exp, plant_config=dataclasses.replace(exp.plant_config, initial=MappingProxyType(x0)))
+    release = Release(pc.release.angle, pc.release.rate, spread["angle_spread"], spread["rate_spread"])
+    return dataclasses.replace(exp, plant_conditions=dataclasses.replace(pc, release=release))
 
 
 def _with_controller_params(exp, overrides: Mapping[str, object]):
@@ -284,7 +282,7 @@ def run_job(job: Job) -> JobResult:
     try:
         exp = load_experiment(job.experiment)
         exp = with_disturbance_params(with_variant(exp, job.variant), job.disturbance, job.disturbance_params)
-        exp = with_release(exp, job.seed, job.variant)
+        exp = with_release(exp, job.variant)
         data = run_experiment(exp, conditions=job.conditions, disturbance=job.disturbance, seed=job.seed)
         metrics = compute_metrics(data)
         if job.figure is not None:

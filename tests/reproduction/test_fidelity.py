@@ -29,7 +29,7 @@ def falling_run():
 
     exp = load_experiment(FALLING.experiment)
     exp = with_release(with_disturbance_params(with_variant(exp, FALLING.variant), "bolts", FALLING.disturbance_params),
-                       FALLING.seed, FALLING.variant)
+                       FALLING.variant)
     return run_experiment(exp, conditions="implementation", disturbance="bolts", seed=FALLING.seed)
 
 
