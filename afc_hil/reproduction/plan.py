@@ -3,8 +3,8 @@
 :func:`plan` lists every run of the report: each experiment file in each of its conditions
 with each disturbance allowed there, the report's controller variants, and the sweeps;
 :func:`finding_jobs` adds the findings' variant runs. The pendulum's disturbed runs in
-implementation (the claims' robustness runs) and every sweep cell are made under
-``REPLICATES`` seeds (the file's seed and two derived from it, :func:`~afc_hil.reproduction.sweep
+implementation, its nominal and ideal runs, and every sweep cell are made under
+``REPLICATES`` seeds (the file's seed and REPLICATES - 1 derived from it, :func:`~afc_hil.reproduction.sweep
 .replicate_seeds`): one seed per cell was not enough to call a design robust (docs/reproduction.md).
 The tables (which runs are repeated, how often) are data: ``experiments/claims/plan.toml``;
 the sweeps are sweep files (``sweeps/reproduce_bolts.toml``, ``sweeps/reproduce_water.toml``,
@@ -40,7 +40,18 @@ class SweepSpec:
     sweep: Sweep | None = field(default=None, compare=False, repr=False)
 
 
+@dataclass(frozen=True)
+class Protocol:
+    """A second protocol for a plant's claims: every run of the plant made again with ``variant``."""
+
+    name: str
+    plant: str
+    variant: str
+    label: str
+
+
 _SWEEP_KEYS = ("plant", "disturbance", "parameter", "unit", "levels")
+_PROTOCOL_KEYS = ("plant", "variant", "label")
 _REPLICATED_KEYS = ("plant", "conditions", "disturbance")
 
 
@@ -102,11 +113,26 @@ def replication_of(data: ClaimsData) -> tuple[int, frozenset[tuple[str, str, str
     return seeds, frozenset(runs)
 
 
+def protocols_of(data: ClaimsData) -> tuple[Protocol, ...]:
+    """``[protocols.<name>]``: the protocols besides the paper's, each a variant run on every run
+    of its plant (the variant must exist for every design of the plant the plan runs)."""
+    out = []
+    for name, entry in data.table("protocols").items():
+        table = check_keys(entry, entry.value, _PROTOCOL_KEYS, _PROTOCOL_KEYS)
+        out.append(Protocol(name, *(get_typed(entry, table, k, str) for k in _PROTOCOL_KEYS)))
+    return tuple(out)
+
+
 _PROJECT_DATA = read_claims_data([PROJECT_CLAIMS_DIR])
 
+#: The protocols besides the paper's (experiments/claims/plan.toml ``[protocols]``): "balance",
+#: the pendulum's runs started in balance near upright (variant ``balance_only``).
+PROTOCOLS: tuple[Protocol, ...] = protocols_of(_PROJECT_DATA)
+
 #: Seeds per repeated cell, and the runs made under every seed, by (plant, conditions,
-#: disturbance): experiments/claims/plan.toml ``[replication]`` (3 seeds; the disturbed pendulum
-#: runs the robustness claims P97-1, 4-7 read). Every sweep cell is repeated too.
+#: disturbance): experiments/claims/plan.toml ``[replication]`` (5 seeds; every pendulum run the
+#: claims read, issue 10). Every sweep cell is repeated too. Each protocol of :data:`PROTOCOLS`
+#: repeats all of a plant's runs with its variant (:func:`plan`).
 REPLICATES, REPLICATED = replication_of(_PROJECT_DATA)
 
 #: The sweeps (the sweep files :data:`SWEEP_FILES`): how strong must the bolts' rattle or the
@@ -124,25 +150,37 @@ def _seeded(job: Job, seed: int, n: int) -> list[Job]:
 
 def plan(experiments: Sequence[Path], out_dir: Path) -> list[Job]:
     """Every run of the report: each file × its conditions × the disturbances allowed there
-    (``REPLICATED`` ones under ``REPLICATES`` seeds), the controller variants (ideal
-    conditions), and the sweeps (every cell under ``REPLICATES`` seeds)."""
+    (``REPLICATED`` ones under ``REPLICATES`` seeds) and the sweeps (every cell under
+    ``REPLICATES`` seeds), all of them again under each protocol of ``PROTOCOLS`` whose plant
+    the file has (its variant), then the controller variants (ideal conditions)."""
     from afc_hil.experiment.loading import load_experiment
 
     jobs: list[Job] = []
     for path in experiments:
         exp = load_experiment(path)
+        own: list[Job] = []
         for cond in exp.conditions_available:
             for dist in exp.disturbances_for(cond):
                 job = Job(path, cond, dist, figure=out_dir / "figures" / f"{exp.name}-{cond}-{dist}.png")
                 n = REPLICATES if (exp.plant, cond, dist) in REPLICATED else 1
-                jobs += _seeded(job, exp.seed, n)
+                own += _seeded(job, exp.seed, n)
+        for sweep in SWEEPS:
+            if sweep.plant == exp.plant and sweep.disturbance in exp.disturbances_for(IMPL):
+                own += sweep_jobs(sweep, path)
+        jobs += own
+        for protocol in PROTOCOLS:
+            if protocol.plant == exp.plant:
+                jobs += [_under_protocol(j, protocol, exp.name, out_dir) for j in own]
         for variant in REPORT_VARIANTS.get(exp.controller_id, ()):
             cond = exp.conditions_available[0]
             jobs.append(Job(path, cond, "nominal", variant, figure=out_dir / "figures" / f"{exp.name}-{cond}-{variant}.png"))
-        for sweep in SWEEPS:
-            if sweep.plant == exp.plant and sweep.disturbance in exp.disturbances_for(IMPL):
-                jobs += sweep_jobs(sweep, path)
     return jobs
+
+
+def _under_protocol(job: Job, protocol: Protocol, name: str, out_dir: Path) -> Job:
+    """``job`` with the protocol's variant (its figure named after the variant)."""
+    figure = None if job.figure is None else out_dir / "figures" / f"{name}-{job.conditions}-{job.disturbance}-{protocol.variant}.png"
+    return dataclasses.replace(job, variant=protocol.variant, figure=figure)
 
 
 def finding_jobs(experiments: Sequence[Path]) -> list[Job]:
@@ -193,11 +231,12 @@ def main_results(results: Sequence[JobResult]) -> dict[Run, Mapping[str, float] 
     return out
 
 
-def sweep_cells(results: Sequence[JobResult], sweep: SweepSpec) -> dict[tuple[str, float], list[JobResult]]:
-    """A sweep's finished runs by (controller, level), each cell in seed order."""
+def sweep_cells(results: Sequence[JobResult], sweep: SweepSpec, variant: str = "") -> dict[tuple[str, float], list[JobResult]]:
+    """A sweep's finished runs by (controller, level), each cell in seed order: the paper's
+    protocol (``variant`` "") or a protocol's variant (``"balance_only"``)."""
     cells: dict[tuple[str, float], list[JobResult]] = defaultdict(list)
     for r in results:
         level = dict(r.job.disturbance_params).get(sweep.parameter)
-        if level is not None and r.job.disturbance == sweep.disturbance and not r.error:
+        if level is not None and r.job.disturbance == sweep.disturbance and not r.error and r.job.variant == variant:
             cells[(r.controller, level)].append(r)
     return {k: sorted(v, key=lambda r: r.job.replicate) for k, v in cells.items()}
