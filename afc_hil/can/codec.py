@@ -3,7 +3,8 @@
 Encoding fills the ``alive`` counter (one :class:`AliveCounter` per frame) and the CRC;
 every signal is range-checked against the DBC, never clipped or wrapped. Decoding
 checks, in this order, the id (and that this node receives it), the length, the CRC,
-the unused bits and every signal's range, then the alive counter; a frame failing any
+the unused bits and every signal's range, then the alive counter (with a ``tick`` signal, the
+Command's, cross-checked against its step: :mod:`afc_hil.can.alive`); a frame failing any
 check raises a :class:`FrameError` and is counted under its ``reason`` in
 :attr:`PlantCodec.rejected`. Layouts are compiled once from the cantools database
 (:mod:`afc_hil.can.layout`); tests show the bytes equal cantools' ``encode_message``.
@@ -21,6 +22,9 @@ import cantools.database
 from afc_hil.can.alive import AliveCheck, AliveCounter
 from afc_hil.can.errors import BadLengthError, FrameError, UnknownIdError
 from afc_hil.can.layout import ALIVE, FrameLayout, compile_layout
+
+#: The signal a frame's alive step is cross-checked with (the Command's answered tick).
+TICK = "tick"
 
 
 class SignalSetError(FrameError):
@@ -130,11 +134,19 @@ class PlantCodec:
         try:
             layout = self._rx_layout(msg)
             values = layout.unpack(msg.data)
-            self.alive_check.check(layout.frame_id, values[ALIVE], layout.name)
+            self.alive_check.check(layout.frame_id, values[ALIVE], layout.name, self._sequence(layout, values))
         except FrameError as err:
             self.rejected[err.reason] += 1
             raise
         return layout.name, values
+
+    @staticmethod
+    def _sequence(layout: FrameLayout, values: dict[str, int]) -> tuple[int, int] | None:
+        """The frame's ``tick`` and its modulus (the Command's), cross-checked with its alive step."""
+        if TICK not in values:
+            return None
+        field = next(f for f in layout.fields if f.name == TICK)
+        return values[TICK], field.mask + 1
 
     def _rx_layout(self, msg: can.Message) -> FrameLayout:
         if msg.is_extended_id or msg.is_error_frame or msg.is_fd:

@@ -54,6 +54,9 @@ def test_round_trip_between_the_nodes(plant, data):
         sender = message.senders[0]
         for alive in range(18):
             values = data.draw(signal_values(message, skip=APP_SIGNALS))
+            if "tick" in values:  # a controller answers each tick once: its tick moves on with alive
+                values["tick"] = (values["tick"] % 200) if alive == 0 else (tick + 1) % 256
+                tick = values["tick"]
             msg = nodes[sender].encode(message.name, values)
             name, got = nodes[other[sender]].decode(msg)
             assert (name, got) == (message.name, {**values, "alive": alive % 16})
@@ -237,3 +240,32 @@ def test_numpy_integers_are_accepted():
     np = pytest.importorskip("numpy")
     rig, ctl = PlantCodec(dbc_path("CartPole"), "RIG"), PlantCodec(dbc_path("CartPole"), "CONTROLLER")
     assert ctl.decode(rig.encode("Sensors", {"pole_angle_counts": np.int64(-4096)}))[1]["pole_angle_counts"] == -4096
+
+
+def command(ctl: PlantCodec, tick: int) -> can.Message:
+    return ctl.encode("Command", {"dac_code": 1000 + tick, "tick": tick, "rearm": 0})
+
+
+def test_a_command_s_alive_step_may_not_exceed_its_tick_step(pendulum):
+    rig, ctl = pendulum
+    assert rig.decode(command(ctl, 0))[1]["tick"] == 0
+    genuine = command(ctl, 1)  # alive 1
+    forged = can.Message(arbitration_id=0x080, is_extended_id=False, data=ctl.layouts["Command"].pack(
+        {"dac_code": 9, "tick": 1, "rearm": 0, "alive": 3}))  # the current tick, the counter shifted ahead
+    err = expect_rejected(rig, forged, "stale_alive")
+    assert "tick's step (1, at most 3)" in str(err)
+    assert rig.decode(genuine)[1]["dac_code"] == 1001  # the reference was kept
+    command(ctl, 2)  # alive 2: lost on the bus
+    assert rig.decode(command(ctl, 3))[1]["alive"] == 3  # alive and tick both moved on by 2
+    assert rig.decode(command(ctl, 5))[1]["alive"] == 4  # a Sensors frame lost: tick +2, alive +1
+
+
+def test_a_command_replayed_from_sixteen_ticks_ago_carries_another_tick():
+    rig, ctl = PlantCodec(dbc_path("RotaryPendulum"), "RIG"), PlantCodec(dbc_path("RotaryPendulum"), "CONTROLLER")
+    sent = [command(ctl, k) for k in range(17)]
+    for msg in sent[:16]:
+        rig.decode(msg)
+    # alive (k mod 16) of tick 0's command is tick 16's; the 8-bit tick tells them apart
+    assert sent[0].data[3] & 0x0F == sent[16].data[3] & 0x0F
+    expect_rejected(rig, sent[0], "stale_alive")  # its tick is 15 behind: no step of a live sender
+    assert rig.decode(sent[16])[1]["tick"] == 16

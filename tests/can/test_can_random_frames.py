@@ -29,6 +29,7 @@ class Oracle:
         self.rx = {m.frame_id: m for m in db.messages if any(node in s.receivers for s in m.signals)}
         self.last_alive: dict[int, int] = {}
         self.remembered: dict[int, int] = {}
+        self.last_tick: dict[int, int] = {}
 
     def valid(self, msg: can.Message) -> dict | None:
         """The frame's values if it is valid (alive rule applied), else None."""
@@ -45,21 +46,29 @@ class Oracle:
         return self._alive_ok(msg.arbitration_id, values)
 
     def _alive_ok(self, frame_id: int, values: dict) -> dict | None:
-        """The contract (docs/rig.md): steps 1..3 ahead pass; a repeat keeps the reference; any
+        """The contract (docs/rig.md): steps 1..3 ahead pass (a Command's: alive step <= tick
+        step <= 3); a repeat keeps the reference; any
         other value is remembered, and the one right after a remembered value moves the
         reference there (that frame still rejected)."""
         previous, alive = self.last_alive.get(frame_id), values["alive"]
-        if previous is None or (alive - previous) % 16 in (1, 2, 3):
-            self.last_alive[frame_id] = alive
-            self.remembered.pop(frame_id, None)
+        tick, tick_before = values.get("tick"), self.last_tick.get(frame_id)
+        tick_step = None if tick is None or tick_before is None else (tick - tick_before) % 256
+        if previous is None or (1 <= (alive - previous) % 16 <= 3 and (tick is None or tick_before is None
+                                                                      or (alive - previous) % 16 <= tick_step <= 3)):
+            self._take(frame_id, alive, tick)
             return {k: v for k, v in values.items() if k != "crc"}
         if alive != previous:
             if self.remembered.get(frame_id) == (alive - 1) % 16:
-                self.last_alive[frame_id] = alive
-                self.remembered.pop(frame_id)
+                self._take(frame_id, alive, tick)
             else:
                 self.remembered[frame_id] = alive
         return None
+
+    def _take(self, frame_id: int, alive: int, tick: int | None) -> None:
+        self.last_alive[frame_id] = alive
+        self.remembered.pop(frame_id, None)
+        if tick is not None:
+            self.last_tick[frame_id] = tick
 
 
 def valid_frames(sender: PlantCodec, receiver_node: str) -> st.SearchStrategy[can.Message]:
