@@ -17,7 +17,8 @@ from rich.console import Console
 
 from afc_hil.cli import COMMANDS, UserError
 from afc_hil.commands.faults import add_fault_option, record_rig_faults, rig_faults
-from afc_hil.commands.rig import add_rearm_option, add_spec_arguments, add_start_timeout_option, safe_state_warning
+from afc_hil.commands.rig import (add_rearm_option, add_spec_arguments, add_start_timeout_option, safe_state_warning,
+                                 waiting_note)
 from afc_hil.commands.run import RUN_OUTPUTS, FreshFolder, _write_outputs, add_live_arguments, bench_errors, check_output_folder
 
 
@@ -100,8 +101,10 @@ def hil_command(args: argparse.Namespace) -> int:
     console.print(metrics_table(metrics, data.metadata, f"{exp.name} (hil): {args.conditions}, {args.disturbance}"))
     for side, summary in summaries.items():
         console.print(f"{side}: {json.dumps(summary)}")
-    warning = safe_state_warning(summaries.get("rig", {}))
-    if warning:
+    rig_summary = summaries.get("rig", {})
+    if note := waiting_note(rig_summary):
+        console.print(note, highlight=False)
+    if warning := safe_state_warning(rig_summary):
         console.print(f"[bold yellow]{warning}[/]", highlight=False)
     for path in (session, metrics_path, figure_path):
         console.print(f"wrote {path}")

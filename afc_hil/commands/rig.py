@@ -77,6 +77,15 @@ def add_rearm_option(p: argparse.ArgumentParser) -> None:
                         "to the end of the run)")
 
 
+def waiting_note(summary: dict) -> str | None:
+    """A note when the controller's first command came after tick 0 (the rig waited, safe), or None."""
+    armed = summary.get("armed_at_tick")
+    if not armed:
+        return None
+    return (f"note: the rig waited {armed} ticks in the safe state for the controller's first command "
+            "(its watchdog armed there)")
+
+
 def safe_state_warning(summary: dict) -> str | None:
     """The warning line for a rig that spent time in the safe state after arming, or None."""
     ticks = summary.get("safe_ticks_after_arming") or 0
@@ -186,9 +195,9 @@ def rig_command(args: argparse.Namespace) -> int:
                           _hooks(args, t0))
     except _node_errors() as exc:
         raise UserError(f"rig: {exc}") from exc
-    warning = safe_state_warning(summary)
-    if warning:
-        print(warning, file=sys.stderr, flush=True)
+    for line in (waiting_note(summary), safe_state_warning(summary)):
+        if line:
+            print(line, file=sys.stderr, flush=True)
     return _finish(args, summary)
 
 

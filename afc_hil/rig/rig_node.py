@@ -155,6 +155,7 @@ class RigNode:
                     self.halted_at = k
             else:
                 k = self.n_ticks
+                self._check_started(k - 1, at_end=True)
         finally:
             self.finish()
         return k
@@ -201,12 +202,16 @@ class RigNode:
                 self.first_trip_at = k
         return raw, MODE_WAITING if not wd.armed else MODE_SAFE if wd.tripped else MODE_RUN
 
-    def _check_started(self, k: int) -> None:
-        """Real time: stop with an error when the controller's first command is overdue."""
-        if not self.watchdog.armed and (k + 1) * self.rig.period_s >= self.config.start_timeout_s:
-            raise LinkError(f"no valid command from the controller node within {self.config.start_timeout_s:g} s "
-                            f"of the start ({k + 1} ticks in the safe state, waiting): is the controller node running "
-                            "on this bus?")
+    def _check_started(self, k: int, at_end: bool = False) -> None:
+        """Real time: stop with an error when the controller's first command is overdue (or the
+        run ended, shorter than the start timeout, without one)."""
+        if self.config.lockstep or self.watchdog.armed:
+            return
+        if at_end or (k + 1) * self.rig.period_s >= self.config.start_timeout_s:
+            when = (f"in the whole run ({k + 1} ticks)" if at_end else
+                    f"within {self.config.start_timeout_s:g} s of the start ({k + 1} ticks)")
+            raise LinkError(f"no valid command from the controller node {when}; the rig stayed in the safe state, "
+                            "waiting: is the controller node running on this bus?")
 
     def safe_state_summary(self) -> dict:
         """The safe state after arming: ticks, seconds, the first trip's tick and time; the arming tick."""

@@ -106,9 +106,15 @@ def test_no_first_command_within_the_start_timeout_is_an_error_naming_the_contro
     results, errors = run_both(tmp_path, rig_config(start_timeout_s=0.3), start_controller=False, duration=5.0,
                                t0_waits_for_controller=False)
     assert isinstance(errors.get("rig"), LinkError), (results, errors)
-    assert "controller node" in str(errors["rig"]) and "0.3 s" in str(errors["rig"])
+    assert "controller node" in str(errors["rig"]) and "within 0.3 s" in str(errors["rig"])
     actuator = read_session(tmp_path / "rig.mcap").channel("/rig/actuator")
     assert len(actuator["t"]) == 30 and (actuator["mode"].astype(int) == MODE_WAITING).all()
+
+
+def test_a_run_shorter_than_the_start_timeout_without_any_command_is_an_error_too(tmp_path):
+    results, errors = run_both(tmp_path, rig_config(start_timeout_s=60), start_controller=False, duration=0.2,
+                               t0_waits_for_controller=False)
+    assert isinstance(errors.get("rig"), LinkError) and "in the whole run (20 ticks)" in str(errors["rig"])
 
 
 def test_a_trip_after_arming_is_counted_and_warned(tmp_path):
