@@ -26,6 +26,7 @@ from plant_emulators.plant import Plant, make_plant
 from afc_hil.experiment.conditions import Condition, released_initial
 from afc_hil.experiment.loading import Experiment, ExperimentError, make_controller
 from afc_hil.experiment.schema import SchemaError
+from afc_hil.experiment.user_models import StopSignalExit
 from afc_hil.loop.deadline import DEFAULT_TICK_DEADLINE_S, TickDeadline, TickWatchdog
 from afc_hil.loop.errors import RunError
 from afc_hil.loop.master import ActuatorPath, Loop, SensorPath, run_loop
@@ -83,6 +84,8 @@ def run_experiment(exp: Experiment, conditions: str = "implementation", disturba
         with TickWatchdog(loop.plant, loop.period_s, loop.n_ticks, deadline, culprit) as watchdog:
             try:
                 run_loop(loop, armed_after_start((recorder, *observers), watchdog.arm), meta, progress)
+            except StopSignalExit:  # the bench's own stop (a terminated worker): not the user's exit
+                raise
             except SystemExit as exc:  # a user's module ended the process: say why, never exit silently
                 raise RunError(exit_message(exc, exp, loop)) from None
         return recorder.data()
@@ -173,6 +176,8 @@ def prepared_run(exp: Experiment, conditions: str = "implementation", disturbanc
         controller = make_controller(exp, conditions)
     except (SchemaError, ConfigError) as exc:
         raise ExperimentError(f"{exp.path}: {exc}") from None
+    except StopSignalExit:
+        raise
     except SystemExit as exc:
         raise ExperimentError(f"{exp.path}: [controller] {exp.controller_id!r} called sys.exit({exc.code!r}) "
                               "while it was made") from None

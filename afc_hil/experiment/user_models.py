@@ -31,8 +31,18 @@ from afc_hil.registry import UnknownNameError
 from afc_hil.experiment.conditions import CONDITIONS, Condition, Disturbance, PlantConditions, exact, frozen
 from afc_hil.experiment.schema import SchemaError, check_keys, get_number, get_str, get_table
 
-__all__ = ["checked_fmu", "commands_in_order", "controller_class", "import_class", "make_mapped_plant",
+__all__ = ["StopSignalExit", "checked_fmu", "commands_in_order", "controller_class", "import_class", "make_mapped_plant",
            "mapped_conditions"]
+
+
+class StopSignalExit(SystemExit):
+    """The bench's own exit on a stop signal (a pool worker's SIGTERM: :mod:`afc_hil.sweeps.pool`).
+
+    Every guard that turns a user module's ``sys.exit`` into a one-line error lets this one
+    through (``except StopSignalExit: raise`` before ``except SystemExit``): taken for a user's
+    exit, a terminated worker would record the point as failed and wait for the next one, and
+    the pool that terminated it would wait for it for ever.
+    """
 
 _MAP_KEYS = ("input", "inputs", "outputs", "parameters", "reference_output", "reference_units", "period_s")
 
@@ -70,6 +80,8 @@ def _import_module(name: str, search_dir: Path | None):
             return importlib.import_module(name)
         except ImportError as exc:
             raise SchemaError(f"[controller] cannot import {name!r}: {exc}") from None
+        except StopSignalExit:
+            raise
         except SystemExit as exc:
             raise SchemaError(f"[controller] importing {name!r} called sys.exit({exc.code!r}): "
                               "a controller's module must not end the process") from None
@@ -84,6 +96,9 @@ def _import_module(name: str, search_dir: Path | None):
     sys.modules[name] = module  # dataclasses resolve their module's globals through sys.modules
     try:
         spec.loader.exec_module(module)
+    except StopSignalExit:
+        del sys.modules[name]
+        raise
     except SystemExit as exc:  # never a silent exit of the bench
         del sys.modules[name]
         raise SchemaError(f"[controller] importing {str(file)!r} called sys.exit({exc.code!r}): "

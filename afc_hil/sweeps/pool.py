@@ -4,7 +4,9 @@ The workers come from a fork server (:func:`afc_hil.sessions.processes.pool_cont
 parent, which runs rich's refresh thread, is never forked) and ignore Ctrl-C: the parent
 decides. On Ctrl-C (or any exception in the parent, ``on_result``'s included)
 :func:`run_in_pool` terminates the workers (SIGTERM; a worker exits at once through
-``SystemExit``, so its ``finally`` blocks remove a half-written file) and re-raises; no
+``SystemExit``, so its ``finally`` blocks remove a half-written file: a
+:class:`~afc_hil.experiment.user_models.StopSignalExit`, which the run's guards against a
+user's ``sys.exit`` let through) and re-raises; no
 worker outlives it. A second Ctrl-C while the workers are being terminated is ignored.
 
 This is the one pool of the bench: the sweeps' local executor and the reproduction's runs.
@@ -34,6 +36,7 @@ from contextlib import contextmanager
 from multiprocessing.context import BaseContext
 from typing import Any
 
+from afc_hil.experiment.user_models import StopSignalExit
 from afc_hil.sessions.processes import pool_context
 
 
@@ -117,14 +120,15 @@ def _call_indexed(fn: Callable[[Any], Any], indexed: tuple[int, Any]) -> tuple[i
 
 
 def _worker_signals() -> None:
-    """A worker ignores Ctrl-C (the parent decides) and exits on SIGTERM through SystemExit,
+    """A worker ignores Ctrl-C (the parent decides) and exits on SIGTERM through SystemExit
+    (:class:`StopSignalExit`, which the run's guards against a user's ``sys.exit`` let through),
     so its ``finally`` blocks remove a half-written file."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _exit_on_sigterm)
 
 
 def _exit_on_sigterm(signum: int, frame) -> None:
-    raise SystemExit(128 + signum)
+    raise StopSignalExit(128 + signum)
 
 
 __all__ = ["PRELOADED_PACKAGES", "run_in_pool", "second_ctrl_c_ignored", "start_server"]
