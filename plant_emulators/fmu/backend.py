@@ -38,11 +38,12 @@ from ..plant import PLANT_BACKENDS, ParameterValues, PlantError, check_parameter
 from ..variables import PlantSpec, Variable, plant_spec
 from .description import fmi_major, read_description
 from .errors import FmuFileError
+from .extract_root import fresh_folder
 from .locate import fmu_path
 from .model_check import check_model_description
 from .name_map import BoundNames, NameMap, bind_names, own_names
 
-__all__ = ["FmuFileError", "FmuPlant", "NameMap", "fmu2_plant", "fmu3_plant"]
+__all__ = ["INT32_RANGE", "FmuFileError", "FmuPlant", "NameMap", "fmu2_plant", "fmu3_plant", "int32_value"]
 
 _OK_OR_WARNING = 1  # fmi2Warning == fmi3Warning
 
@@ -358,7 +359,7 @@ class FmuPlant:
     def _set(self, values: Sequence[tuple[Variable, float | int]], what: str) -> None:
         """Set values one call per type; a refusal raises PlantError with the FMU's log."""
         reals = {var.name: (var, float(v)) for var, v in values if var.type == "Real"}
-        ints = {var.name: (var, integer_value(self.spec.name, var.name, v)) for var, v in values
+        ints = {var.name: (var, int32_value(self.spec.name, var.name, v)) for var, v in values
                 if var.type == "Integer"}
         for group, ctype, fn in ((reals, ctypes.c_double, self._set_real_fn), (ints, ctypes.c_int32, self._set_int_fn)):
             if not group:
@@ -404,9 +405,32 @@ def _needed(name: str) -> bool:
     return not name.startswith(("sources/", "documentation/"))
 
 
+#: The range of an FMI Integer (fmi2Integer, fmi3Int32): a C int32.
+INT32_RANGE = (-2**31, 2**31 - 1)
+
+
+def int32_value(plant: str, name: str, value: object) -> int:
+    """``value`` of Integer parameter ``name`` as an int that fits a C int32 (the Python
+    back end's check, same words).
+
+    Raises
+    ------
+    PlantError
+        For what :func:`~plant_emulators.plant.integer_value` refuses, and for a whole number
+        outside ``INT32_RANGE`` (ctypes would wrap it: 2**31 would be set as -2**31).
+    """
+    number = integer_value(plant, name, value)
+    lo, hi = INT32_RANGE
+    if not lo <= number <= hi:
+        raise PlantError(f"{plant}: Integer parameter {name} = {number!r} is outside the Int32 range [{lo}, {hi}]")
+    return number
+
+
 def _extract(path: Path) -> str:
+    """Unpack ``path`` (what an importer needs) into a fresh folder under the bench's temporary
+    root (:mod:`.extract_root`: a killed run's folder is removed by the next run)."""
     try:
-        return fmpy.extract(str(path), include=_needed)
+        return fmpy.extract(str(path), unzipdir=fresh_folder("fmu", prefix=f"{path.stem}-"), include=_needed)
     except (zipfile.BadZipFile, OSError) as exc:
         raise FmuFileError(f"{path}: cannot unpack the FMU: {exc}") from exc
 

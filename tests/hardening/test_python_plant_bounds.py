@@ -47,3 +47,15 @@ def test_an_integer_parameter_beyond_int32_is_refused(seed):
     plant = make_plant("RotaryPendulum", backend="python")
     with pytest.raises(PlantError, match="seed .* outside the Int32 range"):
         plant.reset({"seed": seed})
+
+
+@pytest.mark.parametrize("backend", ["fmu2", "fmu3"])
+@pytest.mark.parametrize("seed", [2**31, -(2**31) - 1, 2**32 + 5])
+def test_an_integer_parameter_beyond_int32_is_refused_by_the_fmus_too_not_wrapped(backend, seed):
+    plant = make_plant("RotaryPendulum", backend=backend)
+    try:
+        with pytest.raises(PlantError, match=rf"RotaryPendulum: Integer parameter seed = {seed} is outside the Int32 range"):
+            plant.reset({"seed": seed})
+        plant.reset({"seed": 2**31 - 1})  # the edge is taken
+    finally:
+        plant.close()
