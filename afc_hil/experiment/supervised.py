@@ -31,11 +31,11 @@ import shutil
 import signal
 import subprocess
 import sys
-import tempfile
 from collections.abc import Mapping, Sequence
 from multiprocessing.connection import Connection
 from pathlib import Path
 
+from plant_emulators.fmu.extract_root import fresh_folder
 from plant_emulators.plant import ParameterValues, PlantError
 
 __all__ = ["FMI_CALLS", "FmuCrashed", "SupervisedFmuPlant", "serve"]
@@ -112,7 +112,7 @@ class SupervisedFmuPlant:
         self._closed = False
         self._open_args = (name, self.fmi_version, str(self.path),
                            {k: dict(getattr(names, k)) for k in ("inputs", "outputs", "parameters")})
-        self._tmp = tempfile.mkdtemp(prefix="afc-hil-fmu-host-")
+        self._tmp = fresh_folder("fmu", prefix="afc-hil-fmu-host-")  # a killed run's: removed by the next
         try:
             self._open()
         except BaseException:

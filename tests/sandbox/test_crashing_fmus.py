@@ -90,19 +90,17 @@ def test_a_crashing_fmu_is_one_line_naming_it_and_the_call_and_the_session_reads
     assert not (out / "metrics.json").exists()
 
 
-def test_a_crash_leaves_no_fmu_host_and_no_unpacked_folder(tmp_path, crashing_fmu, monkeypatch):
-    import tempfile
-
+def test_a_crash_leaves_no_fmu_host_and_no_unpacked_folder(tmp_path, crashing_fmu):
     from afc_hil.experiment.loading import load_experiment
     from afc_hil.experiment.runner import run_experiment
     from afc_hil.loop.master import RunError
+    from plant_emulators.fmu.extract_root import process_folder
 
-    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
     exp = load_experiment(experiment(tmp_path, crashing_fmu("segv", 2)))
-    before = set(tmp_path.iterdir())
+    before = set(process_folder("fmu").iterdir())  # the host's folder is made in there
     with pytest.raises(RunError, match=r"crashed in fmi2DoStep"):
         run_experiment(exp, "ideal")
-    assert set(tmp_path.iterdir()) == before  # the host's temporary folder is gone
+    assert set(process_folder("fmu").iterdir()) == before  # the host's temporary folder is gone
 
 
 
