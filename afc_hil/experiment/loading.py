@@ -40,7 +40,7 @@ from afc_hil.loop.references import ReferenceError, build_reference
 
 BACKENDS = ("python", "fmu2", "fmu3")
 _TOP = ("name", "description", "paper_figure", "duration_s", "seed", "plant", "controller", "reference",
-        "conditions", "disturbances", "logging", "panels", "faults")
+        "conditions", "disturbances", "logging", "panels", "faults", "run")
 
 
 #: The largest experiment file read (bytes): the bench's own are under 5 kB.

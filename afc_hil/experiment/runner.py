@@ -24,7 +24,7 @@ from plant_emulators.instruments.nonlinear import Saturation
 from plant_emulators.plant import Plant, make_plant
 
 from afc_hil.experiment.conditions import Condition, released_initial
-from afc_hil.experiment.loading import Experiment, ExperimentError, make_controller
+from afc_hil.experiment.loading import Experiment, ExperimentError, check_duration, make_controller
 from afc_hil.experiment.schema import SchemaError
 from afc_hil.experiment.user_models import StopSignalExit
 from afc_hil.loop.deadline import DEFAULT_TICK_DEADLINE_S, TickDeadline, TickWatchdog
@@ -104,6 +104,8 @@ def tick_deadline(exp: Experiment, override: float | None = None) -> TickDeadlin
         table = getattr(exp, "run", None)
         if table is None:
             table = tomllib.loads(exp.text).get("run", {}) if "run" in exp.text else {}
+        if not isinstance(table, dict) or set(table) - {"tick_deadline_s"}:
+            raise ExperimentError(f"{exp.path}: [run] must be a table with only tick_deadline_s, got {table!r}")
         value, where = table.get("tick_deadline_s", DEFAULT_TICK_DEADLINE_S), f"{exp.path}: [run] tick_deadline_s"
     try:
         return TickDeadline(value)
@@ -168,8 +170,7 @@ def prepared_run(exp: Experiment, conditions: str = "implementation", disturbanc
     dist = exp.disturbance(disturbance, conditions)
     duration = exp.duration if duration is None else duration
     seed = exp.seed if seed is None else seed
-    if not (duration > 0 and math.isfinite(duration)):
-        raise ExperimentError(f"{exp.path}: duration must be > 0 s, got {duration!r}")
+    check_duration(exp, duration, "duration")  # > 0, finite, at most MAX_TICKS ticks: as afc-hil run's
     check_seed(seed, ExperimentError, f"{exp.path}: ")
     backend = backend or exp.plant_config.backend
     try:

@@ -120,3 +120,22 @@ def test_run_tick_deadline_option_stops_a_stalled_controller_in_one_line_exit_2(
     assert len(lines) == 1 and "tick 2 took more than 0.3 s of wall time" in lines[0], done.stderr
     assert "on the controller side" in lines[0]
     assert len(read_session(tmp_path / "out" / "session.mcap").channels["/control"]["t"]) == 2
+
+
+def test_run_tick_deadline_s_from_the_file_stops_a_stalled_controller(tmp_path, experiment):
+    path = experiment("sleep_s = 30.0\nat_tick = 3")
+    path.write_text(path.read_text() + "\n[run]\ntick_deadline_s = 0.3\n")
+    exp = load_experiment(path)  # [run] is a known table
+    assert tick_deadline(exp).seconds == 0.3
+    with pytest.raises(RunError, match=r"run stopped at tick 3 .* more than 0.3 s of wall time") as info:
+        run_experiment(exp, "ideal")
+    assert isinstance(info.value.__cause__, DeadlineExceeded)
+
+
+@pytest.mark.parametrize("table, wrong", [("tick_deadline_s = -1.0", "tick_deadline_s must be a number"),
+                                          ("tick_deadline = 1.0", "only tick_deadline_s")])
+def test_a_bad_run_table_in_the_file_is_one_line(tmp_path, experiment, table, wrong):
+    path = experiment("sleep_s = 0.0")
+    path.write_text(path.read_text() + f"\n[run]\n{table}\n")
+    with pytest.raises(ExperimentError, match=rf"misbehaving.toml: \[run\].*{wrong}"):
+        run_experiment(load_experiment(path), "ideal")
