@@ -167,6 +167,11 @@ static Status check_step(ModelInstance *m, double t, double h) {
     return OK;
 }
 
+/* No state may leave [-FW_STATE_BOUND, FW_STATE_BOUND] (its SI unit): far beyond anything the
+ * bench's plants reach, so a state beyond it means the run diverged (e.g. 1e300 V into the ideal
+ * plant). The Python back end's twin: STATE_BOUND in plant_emulators/models/base.py. */
+#define FW_STATE_BOUND 1e9
+
 Status fw_do_step(ModelInstance *m, double t, double h) {
     const double hs = m->v.substep;
     long n, i;
@@ -184,9 +189,9 @@ Status fw_do_step(ModelInstance *m, double t, double h) {
     model_update_outputs(m);
     m->time = t + h;
     for (k = 0; k < N_STATES; k++) {
-        if (!isfinite(m->x[k])) {
-            logError(m, "%s: state x[%d] = %.17g is not finite at t = %.17g s (the integration "
-                     "diverged; a smaller substep or a different input may help)",
+        if (!(fabs(m->x[k]) <= FW_STATE_BOUND)) { /* NaN fails the comparison too */
+            logError(m, "%s: state x[%d] = %.17g is beyond the bound of 1e+09 at t = %.6g s (the run "
+                     "diverged: the input or a parameter is beyond what the plant takes)",
                      MODEL_IDENTIFIER_STRING, k, m->x[k], m->time);
             return Error;
         }
