@@ -15,13 +15,15 @@ import pytest
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
 import reliability  # noqa: E402
 
-#: The kinds that break a frame in a way the codec must always catch (the CRC-8 every 1- and
-#: 2-bit error, the length, the id, the flags, a range, the unused bits). The others get
-#: through now and then, and the benchmark counts them: three flipped bits (beyond the CRC's
-#: Hamming distance of 3), and well-formed frames a foreign sender could send (a wrong alive
-#: counter with a right CRC, a replay).
-CORRUPTING = ("bit_flips", "byte_replaced", "length_changed", "id_changed", "flags_set", "tick_out_of_range",
+#: The kinds that break a frame in a way the codec must always catch (CRC-8/AUTOSAR every 1-, 2-
+#: and 3-bit error: its Hamming distance at the Command's 5 bytes is 4; the length, the id, the
+#: flags, the unused bits). The others are well-formed frames a foreign sender could send (a wrong
+#: alive counter or another tick with a right CRC, a replay): the alive window and its tick
+#: cross-check reject nearly all, and the benchmark counts what gets through.
+CORRUPTING = ("bit_flips", "three_bit_flips", "byte_replaced", "length_changed", "id_changed", "flags_set",
               "unused_bits", "random_frame")
+#: Never applied: a replay carries an old 8-bit tick, another tick is not the rig's.
+NEVER_APPLIED = (*CORRUPTING, "replay", "tick_wrong")
 
 
 def test_twenty_thousand_fuzzed_frames_crash_nothing_and_no_corrupted_frame_is_applied():
@@ -31,9 +33,11 @@ def test_twenty_thousand_fuzzed_frames_crash_nothing_and_no_corrupted_frame_is_a
         random.Random(0), 0, 5, (), None).kinds}  # every kind was sent
     assert all(counts.kinds[k] > 1000 for k in counts.kinds)
     assert [k for k in CORRUPTING if counts.reasons[f"decoded:{k}"]] == []
-    assert counts.applied <= counts.decoded < counts.frames // 50
-    # each check did its share: ids, lengths, the CRC, ranges, the alive counter
-    for reason in ("unknown_id", "bad_length", "bad_crc", "out_of_range", "stale_alive"):
+    assert [k for k in NEVER_APPLIED if counts.reasons[f"applied:{k}"]] == []
+    assert counts.applied <= counts.decoded < counts.frames // 500
+    # each check did its share: ids, lengths, the CRC, the unused bits, the alive counter (the
+    # Command's signals span their bits: nothing is out of range)
+    for reason in ("unknown_id", "bad_length", "bad_crc", "stale_alive", "repeated_alive"):
         assert counts.reasons[reason] > 100, counts.reasons
     assert counts.valid_sent > 0 and counts.valid_rejected < counts.valid_sent
 
