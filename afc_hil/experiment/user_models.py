@@ -16,6 +16,7 @@ docs/user_models.md shows both.
 from __future__ import annotations
 
 import importlib
+import importlib.machinery
 import importlib.util
 import sys
 from collections.abc import Mapping
@@ -31,7 +32,7 @@ from afc_hil.registry import UnknownNameError
 from afc_hil.experiment.conditions import CONDITIONS, Condition, Disturbance, PlantConditions, exact, frozen
 from afc_hil.experiment.schema import SchemaError, check_keys, get_number, get_str, get_table
 
-__all__ = ["StopSignalExit", "checked_fmu", "commands_in_order", "controller_class", "import_class", "make_mapped_plant",
+__all__ = ["StopSignalExit", "check_not_only_in_working_folder", "checked_fmu", "commands_in_order", "controller_class", "import_class", "make_mapped_plant",
            "mapped_conditions"]
 
 
@@ -74,8 +75,59 @@ def import_class(class_path: str, search_dir: Path | None = None) -> type[Contro
     return cls
 
 
+def check_not_only_in_working_folder(name: str) -> None:
+    """Refuse a module (named without ``python_path``) that only the working folder holds.
+
+    Without ``python_path`` a module is imported from the Python path: installed packages and
+    ``PYTHONPATH``, folders the user named. The working folder is on ``sys.path`` only
+    implicitly (``python -m afc_hil.cli`` puts it first, the ``afc-hil`` script does not), and a
+    user's module is loaded only from a path the user names; so a top-level package found only
+    through that entry (``""``, ``"."`` or the current folder) is refused, naming the fix.
+
+    Raises
+    ------
+    SchemaError
+        Naming the module, the folder and ``python_path``.
+    """
+    top = name.partition(".")[0]
+    if top in sys.modules or _spec_outside_working_folder(top) is not None:
+        return
+    try:
+        anywhere = importlib.util.find_spec(top)
+    except (ImportError, ValueError):
+        return  # import_module gives its own error
+    if anywhere is not None:
+        raise SchemaError(f"[controller] module {top!r} is found only in the working folder ({Path.cwd()}), "
+                          "which is not searched for a user's module: name its folder with [controller] "
+                          "python_path (relative to the experiment file)")
+
+
+def _spec_outside_working_folder(top: str):
+    """The spec of top-level module ``top`` as the import system finds it with the working
+    folder's entries left out of ``sys.path``, or None."""
+    path = [entry for entry in sys.path if not _is_working_folder(entry)]
+    for finder in sys.meta_path:
+        find = getattr(finder, "find_spec", None)
+        if find is None:
+            continue
+        spec = find(top, path) if finder is importlib.machinery.PathFinder else find(top, None)
+        if spec is not None:
+            return spec
+    return None
+
+
+def _is_working_folder(entry: str) -> bool:
+    if entry in ("", "."):
+        return True
+    try:
+        return Path(entry).resolve() == Path.cwd().resolve()
+    except OSError:
+        return False
+
+
 def _import_module(name: str, search_dir: Path | None):
     if search_dir is None:
+        check_not_only_in_working_folder(name)
         try:
             return importlib.import_module(name)
         except ImportError as exc:
