@@ -51,7 +51,7 @@ class OutOfRangeError(FrameError):
 
 
 class StaleAliveError(FrameError):
-    """The alive counter jumped by something other than +1 (mod 16)."""
+    """The alive counter is behind, or further ahead than the window (or a Command's tick step) allows."""
 
     reason = "stale_alive"
 

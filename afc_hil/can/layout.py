@@ -9,7 +9,7 @@ little-endian integer ``w``; a signal of length ``n`` at start bit ``s`` is
 .. math:: r = \\lfloor w / 2^s \\rfloor \\bmod 2^n,
           \\qquad v = r - 2^n [\\text{signed and } r \\ge 2^{n-1}]
 
-and the last byte is the CRC-8 SAE J1850 of the payload.
+and the last byte is the CRC-8/AUTOSAR (:func:`afc_hil.can.crc.frame_crc`) of the payload.
 """
 
 from __future__ import annotations
