@@ -43,9 +43,12 @@ def bits(metrics) -> dict[str, object]:
 def test_points_on_a_reused_instance_equal_points_on_new_ones():
     # A disturbance (set mid-run), a plant parameter override, then points with neither: the
     # reset must bring back every default the previous point changed.
+    # 3 s: since every run starts with the seeded release from [plant.initial] (982d5ca), a
+    # 1.5 s nominal point has iae 0 whatever its seed, and the points would not differ.
     friction = (("plant.params.coulomb_friction", 0.01),)
-    points = [point(LQR, 3, "bolts"), point(LQR, 4, overrides=friction), point(LQR, 5), point(LQR, 5, "bolts"),
-              point(LQR, 6), point(LQR, 4, overrides=friction)]
+    points = [point(LQR, 3, "bolts", duration_s=3.0), point(LQR, 4, overrides=friction, duration_s=3.0),
+              point(LQR, 5, duration_s=3.0), point(LQR, 5, "bolts", duration_s=3.0), point(LQR, 6, duration_s=3.0),
+              point(LQR, 4, overrides=friction, duration_s=3.0)]
     tasks = [PointTask(p, (parse_rule("keeps_balance", KEEPS_BALANCE),)) for p in points]
     cache = PointCache()
     cached = [run_point(t, cache) for t in tasks]
