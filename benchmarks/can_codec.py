@@ -11,7 +11,7 @@ import statistics
 import time
 
 from afc_hil.can.codec import PlantCodec
-from afc_hil.can.crc import crc8_j1850
+from afc_hil.can.crc import frame_crc
 from afc_hil.can.dbc import PLANT_DBCS, dbc_path
 
 N_CALLS = 20_000
@@ -48,7 +48,7 @@ def bench_frame(plant: str, frame: str, signals: dict) -> dict:
     return {
         "encode_us": per_call_us(lambda: sender.encode(frame, signals)),
         "decode_us": per_call_us(lambda: receiver.decode(msg)),
-        "crc8_us": per_call_us(lambda: crc8_j1850(msg.data[:-1])),
+        "crc8_us": per_call_us(lambda: frame_crc(msg.data[:-1])),
         "cantools_encode_us": per_call_us(lambda: db.encode_message(frame, full)),
         "cantools_decode_us": per_call_us(lambda: message.decode(msg.data, decode_choices=False)),
     }

@@ -9,7 +9,7 @@ Fields (targets in brackets):
   the rig's decoder (the rig node's :class:`~afc_hil.can.codec.PlantCodec`, node ``RIG``), in
   process, interleaved with the valid commands of a running controller: valid ``Command``
   frames with one field broken (bits flipped, a byte replaced, the length, the id, the frame
-  flags; three bits flipped, beyond the CRC-8's Hamming distance of 3; a signal out of range,
+  flags; three bits flipped, within CRC-8/AUTOSAR's Hamming distance of 4; another tick,
   unused bits set or a stale alive counter *with the CRC made right again*; a replay), and random frames (random id, length, payload; half of them on the
   ``Command`` id). *Applied*: accepted by the codec as a ``Command`` answering the current
   tick, which is what the rig would apply; *decoded* (also given): accepted at all. A crash is
@@ -88,7 +88,7 @@ class FrameFuzzer:
                  layout) -> None:
         self.rng, self.command_id, self.length, self.other_ids, self.layout = rng, command_id, length, other_ids, layout
         self.kinds = (self.bit_flips, self.three_bit_flips, self.byte_replaced, self.length_changed, self.id_changed, self.flags_set,
-                      self.tick_out_of_range, self.unused_bits, self.alive_wrong, self.replay, self.random_frame)
+                      self.tick_wrong, self.unused_bits, self.alive_wrong, self.replay, self.random_frame)
         self.history: list[bytes] = []
 
     def mutate(self, valid):
@@ -106,14 +106,14 @@ class FrameFuzzer:
                            check=False, **flags)
 
     def bit_flips(self, valid, n_bits: int | None = None):
-        """1 or 2 bits flipped: within the CRC-8's Hamming distance (3 at this length), always caught."""
+        """1 or 2 bits flipped: within the CRC-8's Hamming distance (4 at this length), always caught."""
         data = bytearray(valid.data)
         for bit in self.rng.sample(range(8 * len(data)), n_bits or self.rng.randint(1, 2)):
             data[bit // 8] ^= 1 << (bit % 8)
         return self._msg(data)
 
     def three_bit_flips(self, valid):
-        """3 bits flipped: about 0.5 % of these patterns keep the CRC-8 right (its Hamming distance is 3)."""
+        """3 bits flipped: CRC-8/AUTOSAR catches every one at this length (Hamming distance 4)."""
         return self.bit_flips(valid, 3)
 
     def byte_replaced(self, valid):
@@ -137,10 +137,10 @@ class FrameFuzzer:
         return self._msg(valid.data, **{flag: True})
 
     def _with_crc(self, payload_word: int):
-        from afc_hil.can.crc import crc8_j1850
+        from afc_hil.can.crc import frame_crc
 
         payload = payload_word.to_bytes(self.length - 1, "little")
-        return self._msg(payload + bytes((crc8_j1850(payload),)))
+        return self._msg(payload + bytes((frame_crc(payload),)))
 
     def _word(self, valid) -> int:
         return int.from_bytes(bytes(valid.data[:-1]), "little")
@@ -148,10 +148,12 @@ class FrameFuzzer:
     def _field(self, name: str):
         return next(f for f in self.layout.fields if f.name == name)
 
-    def tick_out_of_range(self, valid):
+    def tick_wrong(self, valid):
+        """The Command's tick (its full 8 bits: none is out of range) set to another tick, CRC right."""
         f = self._field("tick")
-        word = self._word(valid) & ~(f.mask << f.start)
-        return self._with_crc(word | (self.rng.randint(f.maximum + 1, f.mask) << f.start))
+        tick = (self._word(valid) >> f.start) & f.mask
+        wrong = self.rng.choice([t for t in range(f.maximum + 1) if t != tick])
+        return self._with_crc(self._word(valid) & ~(f.mask << f.start) | (wrong << f.start))
 
     def unused_bits(self, valid):
         bits = [b for b in range(8 * (self.length - 1)) if self.layout.unused_mask >> b & 1]
@@ -200,7 +202,7 @@ def fuzz_decoder(n_frames: int, seed: int, plant: str = PLANT, per_tick: int = 4
     counts = FuzzCounts()
     k = 0
     while counts.frames < n_frames:
-        tick = k % 16
+        tick = k % 256  # the Command's 8-bit tick
         valid = controller.encode("Command", dict(dac_code=rng.randrange(65536), tick=tick, rearm=0))
         fuzzed = [fuzzer.mutate(valid) for _ in range(min(per_tick, n_frames - counts.frames))]
         split = rng.randint(0, len(fuzzed))
@@ -261,7 +263,7 @@ def fuzz_over_slcan(n_frames: int, seed: int, plant: str = PLANT) -> dict:
         rig.wait_peer(10.0)
         k = 0
         while sent < n_frames:
-            tick = k % 16
+            tick = k % 256  # the Command's 8-bit tick
             valid = controller.codec.encode("Command", dict(dac_code=k % 65536, tick=tick, rearm=0))
             batch = [fuzzer.mutate(valid)[1] for _ in range(3)] + [valid]
             for msg in batch:
