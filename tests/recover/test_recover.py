@@ -98,7 +98,7 @@ def test_recover_refuses_what_is_not_a_session_and_the_session_itself_in_one_lin
 def test_a_run_killed_with_its_writer_leaves_a_partial_session_that_recovers(tmp_path):
     out = tmp_path / "run"
     proc = subprocess.Popen([sys.executable, "-m", "afc_hil.cli", "run", str(EXPERIMENT), "--out", str(out),
-                             "--duration", "100000", "--backend", "python"], cwd=tmp_path, start_new_session=True,
+                             "--duration", "5000", "--backend", "python"], cwd=tmp_path, start_new_session=True,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         assert wait_until(lambda: sum(p.stat().st_size for p in out.glob(".session*")) > 150_000, 300)
