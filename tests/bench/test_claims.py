@@ -10,7 +10,7 @@ from afc_hil.reproduction.claims import BOLTS, CLAIMS, IDEAL, PUMP, WATER, Run, 
 
 CLAIM = {c.id: c for c in CLAIMS}
 
-GOOD_BALANCE = {"balanced": True, "saturated_fraction": 0.0, "base_drift": 0.1, "base_excursion_final": 0.05, "all_finite": 1.0,
+GOOD_BALANCE = {"balanced": True, "saturated_fraction": 0.0, "base_drift": 0.1, "base_excursion_final": 0.05, "all_finite": 1.0, "falls": 0.0,
                 "mean_u": 0.05, "base_rate_final": 0.01, "time_to_first_saturation": math.nan}
 
 
