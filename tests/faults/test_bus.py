@@ -42,14 +42,17 @@ def test_bit_flips_are_rejected_by_the_crc_and_counted(request):
     arrived = _ticks(rig, ctl, 20)
     reasons = [f[4] for f in rig.frames if f[4].startswith("rejected: ")]
     assert reasons.count("rejected: bad_crc") == 10     # every corrupted frame, and only those
-    assert all(not a for a in arrived[5:15]) and all(a for a in arrived[:5] + arrived[16:])
-    assert rig.rejected == len(reasons)                 # counted (the first after the gap: the alive check's)
+    # a gap of 10 is beyond the alive window (3): the receiver re-adopts the sender's counter from
+    # an in-sequence pair, whose frames are rejected too (docs/rig.md, the alive rule)
+    assert reasons.count("rejected: stale_alive") == 2
+    assert all(not a for a in arrived[5:17]) and all(a for a in arrived[:5] + arrived[17:])
+    assert rig.rejected == len(reasons) == 12           # counted
     assert [e[:2] for e in log] == [(5 * DT, "start"), (15 * DT, "end")]
 
 
-# The first command after a gap is rejected too (the codec's alive check: "stale_alive"), so a
-# burst of 2 lost frames already makes 3 ticks without a valid command; 1 makes 2.
-@pytest.mark.parametrize("burst, trips", [(3, 1), (2, 1), (1, 0)])
+# The alive check accepts jumps within the watchdog's 3 ticks, so N < 3 lost commands cost only
+# N ticks; 3 lost make 3 ticks without a valid command and trip it.
+@pytest.mark.parametrize("burst, trips", [(4, 1), (3, 1), (2, 0), (1, 0)])
 def test_a_burst_beyond_the_watchdog_limit_trips_it(request, burst, trips):
     rig, ctl, _ = _links([make_fault("bus_drop", "Command", 4 * DT, params={"burst": burst})], request.node.name)
     watchdog = Watchdog(safe_command=0)
@@ -60,15 +63,15 @@ def test_a_burst_beyond_the_watchdog_limit_trips_it(request, burst, trips):
 def test_delay_duplicate_reorder_and_stop(request):
     rig, ctl, _ = _links([make_fault("bus_delay", "Command", 2 * DT, 2 * DT, {"delay_s": 2 * DT})], request.node.name + "d")
     arrived = _ticks(rig, ctl, 6)
-    assert arrived[2] == [] and arrived[3] == [] and arrived[4] == [1002]   # two ticks late
-    assert rig.rejected > 0                             # the frames overtaken by it fail the alive check
+    assert arrived[2] == [] and arrived[3] == [] and arrived[4] == [1002, 1004]  # two ticks late, then tick 4's
+    assert arrived[5] == [1005] and rig.rejected == 1   # 1003, late behind 1004: the alive check
     rig, ctl, _ = _links([make_fault("bus_duplicate", "Command", 1 * DT, 1 * DT)], request.node.name + "u")
     assert _ticks(rig, ctl, 3) == [[1000], [1001], [1002]] and rig.rejected == 1  # the copy: stale alive
     rig, ctl, _ = _links([make_fault("bus_reorder", "Command", 1 * DT, 2 * DT)], request.node.name + "r")
     arrived = _ticks(rig, ctl, 4)
     assert arrived[1] == [] and rig.rejected >= 1       # held back, then out of order: the alive check
     rig, ctl, _ = _links([make_fault("bus_stop", "controller", 1 * DT, 2 * DT)], request.node.name + "s")
-    assert _ticks(rig, ctl, 5) == [[1000], [], [], [], [1004]]   # the first after: alive check
+    assert _ticks(rig, ctl, 5) == [[1000], [], [], [1003], [1004]]  # a jump of 3: within the alive window
 
 
 def test_a_babbling_node_floods_the_rig_and_is_rejected(request):
