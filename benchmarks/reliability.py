@@ -448,6 +448,9 @@ def hil_kill(out: Path, rng: random.Random, duration_s: float = 6.0) -> dict:
         result.update(readable=True, lost_s=max(raw, 0.0), lost_s_raw=raw, ticks=len(woke))
     except Exception as exc:
         result.update(readable=False, error=f"{type(exc).__name__}: {exc}")
+    # the nodes run in their own sessions and end by themselves after their parent's death (their
+    # grace), removing their session locks: the files are judged once they have
+    _wait_until(lambda: not list((out / "nodes").glob(".*.lock")), 15)
     result["partial_files"] = partial_files(out)
     return result
 
@@ -460,7 +463,11 @@ def partial_files(folder: Path) -> list[str]:
     bad = []
     for path in sorted(p for p in Path(folder).rglob("*") if p.is_file()):
         name = str(path.relative_to(folder))
-        if is_partial(path.name) or path.stat().st_size == 0:
+        try:
+            size = path.stat().st_size
+        except FileNotFoundError:  # removed while we looked (a node ending): not left behind
+            continue
+        if is_partial(path.name) or size == 0:
             bad.append(name)
             continue
         try:

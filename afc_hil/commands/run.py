@@ -168,7 +168,7 @@ def run(args: argparse.Namespace) -> int:
         exp = cosim_faults(load_experiment(args.experiment), args.fault)
         exp.disturbance(args.disturbance, args.conditions)  # both known, and allowed together
         if args.duration is not None:
-            check_duration(exp, args.duration)  # what a run holds (docs/experiments.md, "Bounds")
+            check_duration(exp, args.duration, conditions=args.conditions)  # what a run holds (docs/experiments.md, "Bounds")
         out = output_folder(args, exp)
         check_output_folder(out, "--out" if args.out is not None else "[logging] out_dir")
         session = out / "session.mcap"

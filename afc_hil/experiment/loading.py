@@ -291,9 +291,10 @@ def _name(data: Mapping[str, Any]) -> str:
     return name
 
 
-def _check_duration(duration: float, pc: PlantConditions, what: str) -> None:
-    """``duration`` (s) fits :data:`MAX_TICKS` ticks in every condition of ``pc``."""
-    for cond in pc.conditions.values():
+def _check_duration(duration: float, pc: PlantConditions, what: str, conditions: str | None = None) -> None:
+    """``duration`` (s) fits :data:`MAX_TICKS` ticks in condition ``conditions`` of ``pc``
+    (every condition if None: the file's ``duration_s`` serves them all)."""
+    for cond in (pc.conditions.values() if conditions is None else (pc.condition(conditions),)):
         ticks = duration / cond.period_s
         if ticks > MAX_TICKS:
             raise SchemaError(f"{what} = {duration:.6g} s is {ticks:.3g} ticks of {cond.period_s:g} s in {cond.name!r}: "
@@ -301,13 +302,14 @@ def _check_duration(duration: float, pc: PlantConditions, what: str) -> None:
                               f"({MAX_TICKS * cond.period_s:.6g} s at this period)")
 
 
-def check_duration(exp: Experiment, duration: float, what: str = "--duration") -> None:
+def check_duration(exp: Experiment, duration: float, what: str = "--duration", conditions: str | None = None) -> None:
     """Raise :class:`ExperimentError` if ``duration`` (s, e.g. ``--duration``) is not > 0 and
-    finite or is more ticks than a run holds (:data:`MAX_TICKS`) in a condition of ``exp``."""
+    finite or is more ticks than a run holds (:data:`MAX_TICKS`) in the run's condition
+    ``conditions`` of ``exp`` (in every condition if None)."""
     if not (isinstance(duration, (int, float)) and 0 < duration < float("inf")):
         raise ExperimentError(f"{exp.path}: {what} must be > 0 s and finite, got {duration!r}")
     try:
-        _check_duration(duration, exp.plant_conditions, what)
+        _check_duration(duration, exp.plant_conditions, what, conditions)
     except SchemaError as exc:
         raise ExperimentError(f"{exp.path}: {exc}") from None
 

@@ -170,7 +170,7 @@ def prepared_run(exp: Experiment, conditions: str = "implementation", disturbanc
     dist = exp.disturbance(disturbance, conditions)
     duration = exp.duration if duration is None else duration
     seed = exp.seed if seed is None else seed
-    check_duration(exp, duration, "duration")  # > 0, finite, at most MAX_TICKS ticks: as afc-hil run's
+    check_duration(exp, duration, "duration", conditions)  # > 0, finite, at most MAX_TICKS ticks: as afc-hil run's
     check_seed(seed, ExperimentError, f"{exp.path}: ")
     backend = backend or exp.plant_config.backend
     try:

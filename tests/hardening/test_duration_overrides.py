@@ -26,3 +26,15 @@ def test_a_duration_override_beyond_what_a_run_holds_is_one_line(duration, wrong
 def test_a_duration_override_within_the_cap_runs():
     data = run_experiment(load_experiment(EXPERIMENTS / "p97_rip_lqr.toml"), duration=0.05)
     assert len(data.channels["/control"]["t"]) == 5
+
+
+def test_an_override_is_bounded_in_the_run_s_own_condition_only():
+    """1e5 s is 1e7 ticks at the implementation's 10 ms (the most a run holds) but 1e8 at the
+    ideal 1 ms: a run of the implementation is not refused for the ideal condition's period."""
+    exp = load_experiment(EXPERIMENTS / "p97_rip_iafc.toml")
+    duration = MAX_TICKS * 0.01
+    with prepared_run(exp, conditions="implementation", duration=duration) as (loop, _):
+        assert loop.n_ticks == MAX_TICKS
+    with pytest.raises(ExperimentError, match=r"ticks of 0.001 s in 'ideal'"):
+        with prepared_run(exp, conditions="ideal", duration=duration):
+            pass
