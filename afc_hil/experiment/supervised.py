@@ -36,6 +36,7 @@ from multiprocessing.connection import Connection
 from pathlib import Path
 
 from plant_emulators.fmu.extract_root import fresh_folder
+from plant_emulators.fmu.plant_common import FmuPlantCommon
 from plant_emulators.plant import ParameterValues, PlantError
 
 __all__ = ["FMI_CALLS", "FmuCrashed", "SupervisedFmuPlant", "serve"]
@@ -73,7 +74,7 @@ class _Marker:
         return FMI_CALLS[self.call.value] if 0 <= self.call.value < len(FMI_CALLS) else "?", self.time.value
 
 
-class SupervisedFmuPlant:
+class SupervisedFmuPlant(FmuPlantCommon):
     """A user's FMU in an FMU host process: the Plant protocol, each call a request on a pipe.
 
     Parameters
@@ -119,16 +120,7 @@ class SupervisedFmuPlant:
             self.close()
             raise
 
-    # --- the Plant protocol ------------------------------------------------------------------
-    @property
-    def time(self) -> float:
-        return self._time
-
-    @property
-    def fmi3(self) -> bool:
-        """True for an FMI 3.0 FMU (the session metadata's ``plant_backend``)."""
-        return self.fmi_version == 3
-
+    # --- the Plant protocol (time, fmi3, with/__del__: FmuPlantCommon) ---------------------
     def reset(self, params: ParameterValues | None = None, x0: Mapping[str, float] | None = None) -> None:
         """As FmuPlant.reset, in the host."""
         self._outputs, self._deferred = self._call("reset", (dict(params or {}), dict(x0 or {})), "reset")
@@ -165,18 +157,6 @@ class SupervisedFmuPlant:
             if self._tmp is not None:
                 shutil.rmtree(self._tmp, ignore_errors=True)
                 self._tmp = None
-
-    def __enter__(self) -> "SupervisedFmuPlant":
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-    def __del__(self) -> None:
-        try:
-            self.close()
-        except Exception:
-            pass
 
     # --- the host ----------------------------------------------------------------------------
     def _start_host(self) -> None:

@@ -42,6 +42,7 @@ from .extract_root import fresh_folder
 from .locate import fmu_path
 from .model_check import check_model_description
 from .name_map import BoundNames, NameMap, bind_names, own_names
+from .plant_common import FmuPlantCommon
 
 __all__ = ["INT32_RANGE", "FmuFileError", "FmuPlant", "NameMap", "fmu2_plant", "fmu3_plant", "int32_value"]
 
@@ -64,7 +65,7 @@ class _LogCollector:
         return text
 
 
-class FmuPlant:
+class FmuPlant(FmuPlantCommon):
     """A plant implemented by an FMU (the Plant protocol of plant_emulators/plant.py).
 
     Parameters
@@ -124,16 +125,7 @@ class FmuPlant:
             self.close()
             raise
 
-    # --- the Plant protocol ------------------------------------------------------------------
-    @property
-    def time(self) -> float:
-        return self._time
-
-    @property
-    def fmi3(self) -> bool:
-        """True for an FMI 3.0 FMU (the session metadata's ``plant_backend``)."""
-        return self.fmi_version == 3
-
+    # --- the Plant protocol (time, fmi3, with/__del__: FmuPlantCommon) ---------------------
     def reset(self, params: ParameterValues | None = None, x0: Mapping[str, float] | None = None) -> None:
         """Start again at t = 0: (re)instantiate or fmiReset, set ``params`` and the initial
         values ``x0`` (an ``<output>_0`` parameter, or a start value on the FMU's own
@@ -199,18 +191,6 @@ class FmuPlant:
                 self._unzip_dir = None
         if refused:
             raise PlantError(f"{self._who}: terminate failed: {refused}")
-
-    def __enter__(self) -> FmuPlant:
-        return self
-
-    def __exit__(self, *exc) -> None:
-        self.close()
-
-    def __del__(self) -> None:
-        try:
-            self.close()
-        except Exception:  # interpreter shutdown: nothing left to free safely
-            pass
 
     # --- the per-step path -------------------------------------------------------------------
     def _step_inputs(self, u: Sequence[float], dt: float) -> None:
