@@ -22,29 +22,15 @@ import subprocess
 import sys
 from pathlib import Path
 
+from tick_sample import SAMPLE_PRELUDE  # benchmarks/ (the script's folder)
+
 FILES = ("p97_rip_lqr.toml", "p97_rip_iafc_known.toml", "p97_rip_iafc.toml", "p97_rip_dafc_lqr.toml")
 
-SAMPLE = r"""
-import json, sys, time
-from pathlib import Path
-from afc_hil.experiment.loading import load_experiment
-from afc_hil.experiment.runner import _loop, _make_plant, make_controller
-from afc_hil.loop.master import run_loop
-from afc_hil.sessions.data import Recorder
-root, loops, files = Path(sys.argv[1]), int(sys.argv[2]), sys.argv[3:]
+SAMPLE = SAMPLE_PRELUDE + r"""
 out = {}
-for name in files:
-    exp = load_experiment(root / "experiments" / name)
-    cond, dist = exp.condition("implementation"), exp.disturbance("nominal", "implementation")
-    plant, _ = _make_plant(exp, "fmu2")
-    loop = _loop(exp, cond, dist, plant, make_controller(exp, "implementation"), exp.duration, exp.seed)
-    best = float("inf")
-    for _ in range(loops):
-        t0 = time.process_time()
-        run_loop(loop, [Recorder()], {})
-        best = min(best, time.process_time() - t0)
+for name, plant, loop in experiment_loops(root, files):
+    out[name] = best(loop, loops)
     plant.close()
-    out[name] = 1e6 * best / loop.n_ticks
 print(json.dumps(out))
 """
 

@@ -34,15 +34,11 @@ import subprocess
 import sys
 from pathlib import Path
 
+from tick_sample import SAMPLE_PRELUDE  # benchmarks/ (the script's folder)
+
 FILES = ("p97_rip_iafc_known.toml", "p97_rip_lqr.toml")
 
-SAMPLE = r'''
-import dataclasses, json, sys, time
-from pathlib import Path
-from afc_hil.experiment.loading import load_experiment
-from afc_hil.experiment.runner import _loop, _make_plant, make_controller
-from afc_hil.loop.master import run_loop
-from afc_hil.sessions.data import Recorder
+SAMPLE = SAMPLE_PRELUDE + r'''
 
 
 class ReplayPlant:
@@ -71,22 +67,8 @@ class ReplayController:
         return self._diags[self._k]
 
 
-def best(loop, loops):
-    b = float("inf")
-    for _ in range(loops):
-        t0 = time.process_time()
-        run_loop(loop, [Recorder()], {})
-        b = min(b, time.process_time() - t0)
-    return 1e6 * b / loop.n_ticks
-
-
-root, loops, files = Path(sys.argv[1]), int(sys.argv[2]), sys.argv[3:]
 out = {}
-for name in files:
-    exp = load_experiment(root / "experiments" / name)
-    cond, dist = exp.condition("implementation"), exp.disturbance("nominal", "implementation")
-    plant, _ = _make_plant(exp, "fmu2")
-    loop = _loop(exp, cond, dist, plant, make_controller(exp, "implementation"), exp.duration, exp.seed)
+for name, plant, loop in experiment_loops(root, files):
     rec = Recorder()
     run_loop(loop, [rec], {})
     data = rec.data()

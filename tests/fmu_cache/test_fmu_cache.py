@@ -95,6 +95,17 @@ def test_a_replaced_fmu_under_an_intact_stamp_is_not_up_to_date_and_is_rebuilt(b
         assert "documentation/planted.txt" not in zf.namelist()
 
 
+def _run_from_read_only(folder: Path, tmp_path: Path) -> subprocess.CompletedProcess:
+    """``afc-hil run`` (1 s, out in ``tmp_path/run``) with ``folder`` made read-only as the FMU
+    folder, by a child that file permissions bind; ``tmp_path`` writable again afterwards."""
+    _read_only(folder)
+    try:
+        return _cli_without_privileges("run", str(EXPERIMENT), "--out", str(tmp_path / "run"), "--duration", "1",
+                                       env={**os.environ, FMU_DIR_ENV: str(folder)})
+    finally:
+        _writable(tmp_path)
+
+
 def test_a_stamp_in_the_old_one_line_format_is_not_trusted(built, tmp_path):
     folder = _copy(built, tmp_path / "fmus")
     fmu = fmu_file(folder, PLANT, 2)
@@ -106,12 +117,7 @@ def test_a_stamp_in_the_old_one_line_format_is_not_trusted(built, tmp_path):
 def test_a_read_only_up_to_date_folder_serves_a_run_and_nothing_is_written_into_it(built, tmp_path):
     folder = _copy(built, tmp_path / "fmus")
     before = sorted(p.relative_to(folder) for p in folder.rglob("*"))
-    _read_only(folder)
-    try:
-        done = _cli_without_privileges("run", str(EXPERIMENT), "--out", str(tmp_path / "run"), "--duration", "1",
-                                       env={**os.environ, FMU_DIR_ENV: str(folder)})
-    finally:
-        _writable(tmp_path)
+    done = _run_from_read_only(folder, tmp_path)
     assert done.returncode == 0, done.stderr
     assert "Traceback" not in done.stderr
     assert sorted(p.relative_to(folder) for p in folder.rglob("*")) == before  # no lock file, no stamp rewritten
@@ -122,12 +128,7 @@ def test_a_read_only_folder_holding_a_replaced_fmu_refuses_the_run_in_one_line(b
     folder = _copy(built, tmp_path / "fmus")
     fmu = fmu_file(folder, PLANT, 2)
     _replace_with_a_changed_archive(fmu)
-    _read_only(folder)
-    try:
-        done = _cli_without_privileges("run", str(EXPERIMENT), "--out", str(tmp_path / "run"), "--duration", "1",
-                                       env={**os.environ, FMU_DIR_ENV: str(folder)})
-    finally:
-        _writable(tmp_path)
+    done = _run_from_read_only(folder, tmp_path)
     assert done.returncode == 2, done.stderr
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and str(fmu) in lines[0] and "sha256 differs" in lines[0], done.stderr

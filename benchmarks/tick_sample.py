@@ -1,0 +1,43 @@
+"""The part of a tick-timing sample that :mod:`tick_ab` and :mod:`tick_breakdown` share: the
+source text a fresh process in one checkout runs (``python -c``) to build each experiment's tick
+loop (implementation, FMU back end) and time :func:`~afc_hil.loop.master.run_loop` in CPU time.
+
+The text is source, not an import, so that it runs against the checkout on ``PYTHONPATH``
+(A or B), not this one. It defines ``best(loop, loops)`` (the fastest of ``loops`` runs in
+``time.process_time``, us per tick) and ``experiment_loops(root, files)`` (yields
+``(name, plant, loop)`` per experiment file), and reads ``root, loops, files`` from ``sys.argv``.
+"""
+
+from __future__ import annotations
+
+__all__ = ["SAMPLE_PRELUDE"]
+
+SAMPLE_PRELUDE = r'''
+import dataclasses, json, sys, time
+from pathlib import Path
+from afc_hil.experiment.loading import load_experiment
+from afc_hil.experiment.runner import _loop, _make_plant, make_controller
+from afc_hil.loop.master import run_loop
+from afc_hil.sessions.data import Recorder
+
+
+def best(loop, loops):
+    b = float("inf")
+    for _ in range(loops):
+        t0 = time.process_time()
+        run_loop(loop, [Recorder()], {})
+        b = min(b, time.process_time() - t0)
+    return 1e6 * b / loop.n_ticks
+
+
+def experiment_loops(root, files):
+    for name in files:
+        exp = load_experiment(root / "experiments" / name)
+        cond, dist = exp.condition("implementation"), exp.disturbance("nominal", "implementation")
+        plant, _ = _make_plant(exp, "fmu2")
+        yield name, plant, _loop(exp, cond, dist, plant, make_controller(exp, "implementation"),
+                                 exp.duration, exp.seed)
+
+
+root, loops, files = Path(sys.argv[1]), int(sys.argv[2]), sys.argv[3:]
+'''
