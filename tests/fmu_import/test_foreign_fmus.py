@@ -21,6 +21,7 @@ from plant_emulators.fmu.backend import FmuPlant, NameMap
 from plant_emulators.fmu.name_map import FmuMapError
 from plant_emulators.plant import PlantError
 
+from tests.user_experiment import write_toy_experiment
 from toy_fmus import STATE_SPACE
 
 VERSIONS = (2, 3)
@@ -34,36 +35,7 @@ WRONG_INPUTS = [("Int32_input", "Int32", VERSIONS), ("Boolean_input", "Boolean",
 
 
 def _experiment(tmp_path: Path, fmu: Path, map_text: str, extra: str = "") -> Path:
-    path = tmp_path / "toy.toml"
-    path.write_text(f'''
-name = "toy"
-paper_figure = "none"
-duration_s = 0.2
-seed = 1
-
-[plant]
-name = "Toy"
-fmu = "{fmu}"
-{extra}
-
-[plant.map]
-period_s = 0.01
-{map_text}
-
-[controller]
-class = "user_controller_example:UserPd"
-python_path = "{Path(__file__).resolve().parent.parent / "bench"}"
-
-[controller.params]
-kp = 1.0
-kd = 0.0
-sensor = "y"
-
-[reference]
-kind = "constant"
-value = 0.0
-''')
-    return path
+    return write_toy_experiment(tmp_path / "toy.toml", fmu, duration_s=0.2, map_text=map_text, plant_extra=extra)
 
 
 @pytest.mark.parametrize("version", VERSIONS)
@@ -124,9 +96,8 @@ def test_the_float64_pair_runs_and_an_int32_parameter_is_set(toy_fmu, version):
 def test_after_a_failed_step_the_first_error_is_shown_and_everything_is_released(tmp_path, toy_fmu, version,
                                                                                  monkeypatch):
     fmu = toy_fmu("StateSpace2", version)
-    unzip_root = tmp_path / "tmp"
-    unzip_root.mkdir()
-    monkeypatch.setattr(tempfile, "tempdir", str(unzip_root))  # fmpy unpacks into a mkdtemp() folder
+    unzip_root = process_folder("fmu")  # the back end unpacks under this process's bench folder
+    before = set(unzip_root.iterdir())
     path = _experiment(tmp_path, fmu, 'input = { u = "u1" }\noutputs = { y = "y1", v = "y2" }',
                        extra="[plant.params]\nfail_after = 0.05")
     exp = load_experiment(path)
@@ -135,16 +106,15 @@ def test_after_a_failed_step_the_first_error_is_shown_and_everything_is_released
     message = str(info.value)
     assert "the model fails after t = 0.05 s" in message and "doStep" in message
     assert "terminate" not in message and "terminate" not in repr(info.value.__context__)
-    assert list(unzip_root.iterdir()) == []  # the unpacked FMU is gone
+    assert set(unzip_root.iterdir()) == before  # the unpacked FMU is gone
 
 
 @pytest.mark.parametrize("version", VERSIONS)
 def test_close_after_a_failed_step_frees_without_terminate(tmp_path, toy_fmu, version, monkeypatch):
-    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
     names = NameMap(inputs={"u1": "u1", "u2": "u2"}, outputs={"y1": "y1", "y2": "y2"})
     plant = FmuPlant("StateSpace2", path=toy_fmu("StateSpace2", version), names=names)
     unzip = Path(plant._unzip_dir)
-    assert unzip.parent == tmp_path and unzip.is_dir()
+    assert unzip.parent == process_folder("fmu") and unzip.is_dir()
     plant.reset({"fail_after": 0.0})
     with pytest.raises(PlantError, match=r"doStep\(t = 0.0, h = 0.01\) failed: the model fails after t = 0 s"):
         plant.step((0.0, 0.0), 0.01)

@@ -6,16 +6,14 @@ from __future__ import annotations
 
 import os
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 
 from afc_hil.sessions.mcap_log import read_session
 from plant_emulators.plant import PlantError
+from tests.user_experiment import run_cli, write_toy_experiment
 
-BENCH = Path(__file__).resolve().parent.parent / "bench"
 #: mode -> (the call named, how the process ended, the ticks recorded before the crash or None)
 CASES = {
     "segv": ("DoStep", r"killed by signal 11 \(SIGSEGV\)", 6),
@@ -28,40 +26,7 @@ CASES = {
 
 def experiment(tmp_path: Path, fmu: Path) -> Path:
     """A 0.2 s run of ``fmu`` (the crash comes in the doStep ending after 0.05 s, tick 5)."""
-    path = tmp_path / "crash.toml"
-    path.write_text(f'''
-name = "crash"
-paper_figure = "none"
-duration_s = 0.2
-seed = 1
-
-[plant]
-name = "Toy"
-fmu = "{fmu}"
-
-[plant.map]
-period_s = 0.01
-input = {{ u = "u1" }}
-outputs = {{ y = "y1", v = "y2" }}
-
-[controller]
-class = "user_controller_example:UserPd"
-python_path = "{BENCH}"
-
-[controller.params]
-kp = 1.0
-kd = 0.0
-sensor = "y"
-
-[reference]
-kind = "constant"
-value = 0.0
-''')
-    return path
-
-
-def run_cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "afc_hil.cli", *args], capture_output=True, text=True, timeout=120)
+    return write_toy_experiment(tmp_path / "crash.toml", fmu, duration_s=0.2)
 
 
 @pytest.mark.parametrize("version", (2, 3))

@@ -5,8 +5,6 @@ controller, and the session so far reads back."""
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -16,6 +14,7 @@ from afc_hil.experiment.runner import run_experiment, tick_deadline
 from afc_hil.loop.deadline import DeadlineExceeded
 from afc_hil.loop.master import RunError
 from afc_hil.sessions.mcap_log import McapSessionWriter, read_session
+from tests.user_experiment import run_cli, write_toy_experiment
 
 HERE = Path(__file__).resolve().parent
 
@@ -27,40 +26,10 @@ def experiment(tmp_path: Path, crashing_fmu):
     fmu = crashing_fmu("working", 2)
 
     def write(params: str, class_path: str = "misbehaving.controllers:Misbehaving") -> Path:
-        path = tmp_path / "misbehaving.toml"
-        path.write_text(f'''
-name = "misbehaving"
-paper_figure = "none"
-duration_s = 0.5
-seed = 1
-
-[plant]
-name = "Toy"
-fmu = "{fmu}"
-
-[plant.map]
-period_s = 0.01
-input = {{ u = "u1" }}
-outputs = {{ y = "y1", v = "y2" }}
-
-[controller]
-class = "{class_path}"
-python_path = "{HERE}"
-
-[controller.params]
-{params}
-
-[reference]
-kind = "constant"
-value = 0.0
-''')
-        return path
+        return write_toy_experiment(tmp_path / "misbehaving.toml", fmu, duration_s=0.5,
+                                    controller_class=class_path, python_path=HERE, params=params)
 
     return write
-
-
-def run_cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run([sys.executable, "-m", "afc_hil.cli", *args], capture_output=True, text=True, timeout=120)
 
 
 def test_sys_exit_in_compute_is_one_line_exit_2_naming_the_module_and_the_call(tmp_path, experiment):
