@@ -6,7 +6,6 @@ values on the FMU's own variables, several inputs and outputs, ``fmus inspect``.
 from __future__ import annotations
 
 import re
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +17,7 @@ from afc_hil.experiment.runner import run_experiment
 from afc_hil.experiment.user_models import commands_in_order
 from afc_hil.loop.master import RunError
 from plant_emulators.fmu.backend import FmuPlant, NameMap
+from plant_emulators.fmu.extract_root import process_folder
 from plant_emulators.fmu.name_map import FmuMapError
 from plant_emulators.plant import PlantError
 
@@ -93,8 +93,7 @@ def test_the_float64_pair_runs_and_an_int32_parameter_is_set(toy_fmu, version):
 
 
 @pytest.mark.parametrize("version", VERSIONS)
-def test_after_a_failed_step_the_first_error_is_shown_and_everything_is_released(tmp_path, toy_fmu, version,
-                                                                                 monkeypatch):
+def test_after_a_failed_step_the_first_error_is_shown_and_everything_is_released(tmp_path, toy_fmu, version):
     fmu = toy_fmu("StateSpace2", version)
     unzip_root = process_folder("fmu")  # the back end unpacks under this process's bench folder
     before = set(unzip_root.iterdir())
@@ -110,7 +109,7 @@ def test_after_a_failed_step_the_first_error_is_shown_and_everything_is_released
 
 
 @pytest.mark.parametrize("version", VERSIONS)
-def test_close_after_a_failed_step_frees_without_terminate(tmp_path, toy_fmu, version, monkeypatch):
+def test_close_after_a_failed_step_frees_without_terminate(tmp_path, toy_fmu, version):
     names = NameMap(inputs={"u1": "u1", "u2": "u2"}, outputs={"y1": "y1", "y2": "y2"})
     plant = FmuPlant("StateSpace2", path=toy_fmu("StateSpace2", version), names=names)
     unzip = Path(plant._unzip_dir)
