@@ -48,6 +48,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+
+from process_tree import children, group, wait_until  # noqa: E402  (benchmarks/, the script's folder)
+
 EXPERIMENTS = ROOT / "experiments"
 #: The experiment of the rig runs: the pendulum's known-parameter indirect AFC (tests/rig).
 RIG_EXPERIMENT = EXPERIMENTS / "p97_rip_iafc_known.toml"
@@ -320,43 +323,6 @@ def _cli(args: list[str], cwd: Path) -> subprocess.Popen:
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-def _wait_until(condition, timeout_s: float) -> bool:
-    deadline = time.monotonic() + timeout_s
-    while not condition():
-        if time.monotonic() > deadline:
-            return False
-        time.sleep(0.02)
-    return True
-
-
-def _group(pgid: int) -> list[int]:
-    """Live members of process group ``pgid`` (from /proc, zombies aside)."""
-    found = []
-    for entry in filter(str.isdigit, os.listdir("/proc")):
-        try:
-            with open(f"/proc/{entry}/stat") as f:
-                fields = f.read().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        if int(fields[2]) == pgid and fields[0] != "Z":
-            found.append(int(entry))
-    return found
-
-
-def _children(pid: int) -> dict[int, str]:
-    """Direct children of ``pid``: their command lines."""
-    found = {}
-    for entry in filter(str.isdigit, os.listdir("/proc")):
-        try:
-            stat = Path(f"/proc/{entry}/stat").read_text()
-            cmdline = Path(f"/proc/{entry}/cmdline").read_bytes().replace(b"\0", b" ").decode()
-        except OSError:
-            continue
-        if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
-            found[int(entry)] = cmdline
-    return found
-
-
 def _reap(proc: subprocess.Popen, timeout_s: float = 60.0) -> str:
     """Wait for ``proc`` (SIGKILL its group after ``timeout_s``); its stderr's last line."""
     try:
@@ -364,7 +330,7 @@ def _reap(proc: subprocess.Popen, timeout_s: float = 60.0) -> str:
     except subprocess.TimeoutExpired:
         os.killpg(proc.pid, signal.SIGKILL)
         _, err = proc.communicate()
-    _wait_until(lambda: not _group(proc.pid), 10)
+    wait_until(lambda: not group(proc.pid), 10)
     lines = [line for line in (err or "").splitlines() if line.strip()]
     return lines[-1] if lines else ""
 
@@ -376,8 +342,8 @@ def _hil(out: Path, duration_s: float, *extra: str) -> subprocess.Popen:
 
 def _running(proc: subprocess.Popen, out: Path, timeout_s: float = 180.0) -> bool:
     """Both nodes ready (the first tick follows half a second later)."""
-    return _wait_until(lambda: proc.poll() is not None or (out / "nodes" / "controller.ready.json").exists(),
-                       timeout_s) and proc.poll() is None
+    return wait_until(lambda: proc.poll() is not None or (out / "nodes" / "controller.ready.json").exists(),
+                      timeout_s) and proc.poll() is None
 
 
 def controller_kill(out: Path, rng: random.Random, duration_s: float = 6.0) -> dict:
@@ -392,9 +358,9 @@ def controller_kill(out: Path, rng: random.Random, duration_s: float = 6.0) -> d
         if not _running(proc, out):
             return {"error": f"hil did not start: {_reap(proc)}"}
         time.sleep(0.5 + rng.uniform(0.5, duration_s - 2.5))
-        pids = [pid for pid, cmd in _children(proc.pid).items() if " controller " in f" {cmd} "]
+        pids = [pid for pid, cmd in children(proc.pid).items() if " controller " in f" {cmd} "]
         if len(pids) != 1:
-            return {"error": f"controller node not found among {_children(proc.pid)}"}
+            return {"error": f"controller node not found among {children(proc.pid)}"}
         os.kill(pids[0], signal.SIGKILL)
         last_line = _reap(proc)
     finally:
@@ -431,12 +397,12 @@ def hil_kill(out: Path, rng: random.Random, duration_s: float = 6.0) -> dict:
         killed_ns = time.monotonic_ns()
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait()
-        _wait_until(lambda: not _group(proc.pid), 15)
+        wait_until(lambda: not group(proc.pid), 15)
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
-    left = _group(proc.pid)
+    left = group(proc.pid)
     if left:
         os.killpg(proc.pid, signal.SIGKILL)
     result = {"processes_left": len(left)}
@@ -450,7 +416,7 @@ def hil_kill(out: Path, rng: random.Random, duration_s: float = 6.0) -> dict:
         result.update(readable=False, error=f"{type(exc).__name__}: {exc}")
     # the nodes run in their own sessions and end by themselves after their parent's death (their
     # grace), removing their session locks: the files are judged once they have
-    _wait_until(lambda: not list((out / "nodes").glob(".*.lock")), 15)
+    wait_until(lambda: not list((out / "nodes").glob(".*.lock")), 15)
     result["partial_files"] = partial_files(out)
     return result
 
@@ -505,7 +471,7 @@ def sigint_run(name: str, args: list[str], out: Path, started, cwd: Path, timeou
     """Start ``afc-hil <args>``, wait for ``started()``, Ctrl-C the group: time to exit, files left half-written."""
     proc = _cli(args, cwd)
     try:
-        if not _wait_until(lambda: proc.poll() is not None or started(), timeout_s) or proc.poll() is not None:
+        if not wait_until(lambda: proc.poll() is not None or started(), timeout_s) or proc.poll() is not None:
             return {"command": name, "error": f"did not get going: {_reap(proc, 5)}"}
         sent = time.monotonic()
         os.killpg(proc.pid, signal.SIGINT)
@@ -516,7 +482,7 @@ def sigint_run(name: str, args: list[str], out: Path, started, cwd: Path, timeou
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
     return {"command": name, "exit": proc.returncode, "stop_s": round(stopped_s, 3), "message": last_line,
-            "processes_left": len(_group(proc.pid)), "partial_files": partial_files(out) if out.exists() else []}
+            "processes_left": len(group(proc.pid)), "partial_files": partial_files(out) if out.exists() else []}
 
 
 def sigint_fields(workdir: Path) -> dict:

@@ -1,5 +1,6 @@
-"""For the tests that interrupt or kill a command: its process group read from /proc, waiting for
-a condition, and a Ctrl-C as a terminal sends it (to the whole group), timed."""
+"""For the tests that interrupt or kill a command: its process group and children read from /proc
+and waiting for a condition (benchmarks/process_tree.py, shared with the benchmarks), and a
+Ctrl-C as a terminal sends it (to the whole group), timed."""
 
 from __future__ import annotations
 
@@ -8,29 +9,9 @@ import signal
 import subprocess
 import time
 
+from benchmarks.process_tree import children, group, wait_until
 
-def group(pgid: int) -> list[int]:
-    """Live processes (zombies aside) of process group ``pgid``, from /proc."""
-    found = []
-    for entry in filter(str.isdigit, os.listdir("/proc")):
-        try:
-            with open(f"/proc/{entry}/stat") as f:
-                fields = f.read().rsplit(")", 1)[1].split()
-        except OSError:
-            continue
-        if int(fields[2]) == pgid and fields[0] != "Z":
-            found.append(int(entry))
-    return found
-
-
-def wait_until(condition, timeout_s: float) -> bool:
-    """Poll ``condition()`` every 20 ms until it holds (True) or ``timeout_s`` passes (False)."""
-    deadline = time.monotonic() + timeout_s
-    while not condition():
-        if time.monotonic() > deadline:
-            return False
-        time.sleep(0.02)
-    return True
+__all__ = ["children", "group", "interrupt_group", "wait_until"]
 
 
 def interrupt_group(proc: subprocess.Popen, timeout_s: float) -> tuple[str, float]:

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from hil_helpers import EXPERIMENTS, ROOT
+from tests.process_groups import children
 from afc_hil.sessions.mcap_log import read_session
 
 EXPERIMENT = EXPERIMENTS / "p97_rip_iafc_known.toml"
@@ -38,21 +39,6 @@ def test_twenty_seconds_in_real_time(tmp_path: Path) -> None:
     assert (out / "metrics.json").exists() and (out / "figure.png").exists()
 
 
-def _children(pid: int) -> dict[int, str]:
-    found = {}
-    for entry in os.listdir("/proc"):
-        if not entry.isdigit():
-            continue
-        try:
-            stat = Path(f"/proc/{entry}/stat").read_text()
-            cmdline = Path(f"/proc/{entry}/cmdline").read_bytes().replace(b"\0", b" ").decode()
-        except OSError:
-            continue
-        if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
-            found[int(entry)] = cmdline
-    return found
-
-
 def test_controller_killed_leaves_the_rig_safe_within_three_ticks(tmp_path: Path) -> None:
     out = tmp_path / "hil"
     hil = subprocess.Popen([sys.executable, "-m", "afc_hil.cli", "hil", str(EXPERIMENT), "--duration", "10",
@@ -64,7 +50,7 @@ def test_controller_killed_leaves_the_rig_safe_within_three_ticks(tmp_path: Path
             assert hil.poll() is None and time.monotonic() < deadline, hil.stdout.read() if hil.poll() else "timeout"
             time.sleep(0.05)
         time.sleep(3.0)  # the run is going
-        controller = [pid for pid, cmd in _children(hil.pid).items() if " controller " in f" {cmd} "]
+        controller = [pid for pid, cmd in children(hil.pid).items() if " controller " in f" {cmd} "]
         assert len(controller) == 1
         os.kill(controller[0], signal.SIGKILL)
         output, _ = hil.communicate(timeout=120)
@@ -73,7 +59,7 @@ def test_controller_killed_leaves_the_rig_safe_within_three_ticks(tmp_path: Path
             hil.kill()
     assert hil.returncode == 3, output
     assert "controller" in output.splitlines()[-1]
-    assert _children(hil.pid) == {}
+    assert children(hil.pid) == {}
     rig = read_session(out / "nodes" / "rig.mcap").channel("/rig/actuator")
     arrived, tripped = rig["command_arrived"], rig["watchdog_tripped"]
     last = int(np.nonzero(arrived)[0][-1])
