@@ -61,11 +61,16 @@ def test_controller_killed_leaves_the_rig_safe_within_three_ticks(tmp_path: Path
     assert "controller" in output.splitlines()[-1]
     assert children(hil.pid) == {}
     rig = read_session(out / "nodes" / "rig.mcap").channel("/rig/actuator")
+    # by tick number, not by row: under load the writer queue may drop a record (counted), so a
+    # row index is not a tick
+    ticks = np.rint(rig["t"] / 0.01).astype(int)
     arrived, tripped = rig["command_arrived"], rig["watchdog_tripped"]
-    last = int(np.nonzero(arrived)[0][-1])
-    assert tripped[last + 3] == 1 and not tripped[last + 2]  # safe on the third tick without a command
-    assert np.all(tripped[last + 3:] == 1)
-    assert np.all(rig["command"][last + 3:] == rig["command"][last + 3])  # the safe code, held
+    last = int(ticks[np.nonzero(arrived)[0][-1]])
+    at = {k: i for i, k in enumerate(ticks)}
+    assert tripped[at[last + 3]] == 1 and (last + 2 not in at or not tripped[at[last + 2]])  # safe on the 3rd tick
+    after = ticks >= last + 3
+    assert np.all(tripped[after] == 1)
+    assert np.all(rig["command"][after] == rig["command"][at[last + 3]])  # the safe code, held
     merged = read_session(out / "session.mcap")
     # readable up to the controller's death, less what its writer had not been handed yet
     # (a batch is at most half a chunk, 0.5 s of experiment: docs/review.md)
