@@ -405,6 +405,10 @@ def hil_kill(out: Path, rng: random.Random, duration_s: float = 6.0) -> dict:
     left = group(proc.pid)
     if left:
         os.killpg(proc.pid, signal.SIGKILL)
+    # the nodes run in their own sessions and end by themselves after their parent's death (their
+    # grace), renaming their sessions into place and removing their locks: the files are judged
+    # once they have
+    wait_until(lambda: not list((out / "nodes").glob(".*.lock")), 15)
     result = {"processes_left": len(left)}
     try:
         rig = read_session(out / "nodes" / "rig.mcap")
@@ -414,9 +418,6 @@ def hil_kill(out: Path, rng: random.Random, duration_s: float = 6.0) -> dict:
         result.update(readable=True, lost_s=max(raw, 0.0), lost_s_raw=raw, ticks=len(woke))
     except Exception as exc:
         result.update(readable=False, error=f"{type(exc).__name__}: {exc}")
-    # the nodes run in their own sessions and end by themselves after their parent's death (their
-    # grace), removing their session locks: the files are judged once they have
-    wait_until(lambda: not list((out / "nodes").glob(".*.lock")), 15)
     result["partial_files"] = partial_files(out)
     return result
 
