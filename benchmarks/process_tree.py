@@ -56,3 +56,13 @@ def wait_until(condition: Callable[[], bool], timeout_s: float) -> bool:
             return False
         time.sleep(0.02)
     return True
+
+
+def ctrl_c_as_in_a_terminal() -> None:
+    """``preexec_fn`` for a command that is to be interrupted: SIGINT back to its default, as a
+    command started from a terminal has it. A non-interactive shell starts background jobs
+    (``cmd &``, e.g. a CI script) with SIGINT ignored, and an ignored signal is inherited, so
+    without this a Ctrl-C sent by a test would never reach the command."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)

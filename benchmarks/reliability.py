@@ -49,7 +49,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from process_tree import children, group, wait_until  # noqa: E402  (benchmarks/, the script's folder)
+from process_tree import children, ctrl_c_as_in_a_terminal, group, wait_until  # noqa: E402  (benchmarks/, the script's folder)
 
 EXPERIMENTS = ROOT / "experiments"
 #: The experiment of the rig runs: the pendulum's known-parameter indirect AFC (tests/rig).
@@ -319,7 +319,7 @@ def fuzz_fields(n_frames: int, transport_frames: int, seed: int) -> dict:
 
 # --- processes killed and interrupted -------------------------------------------------------------
 def _cli(args: list[str], cwd: Path) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "afc_hil.cli", *args], cwd=cwd, start_new_session=True,
+    return subprocess.Popen([sys.executable, "-m", "afc_hil.cli", *args], cwd=cwd, start_new_session=True, preexec_fn=ctrl_c_as_in_a_terminal,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 

@@ -9,9 +9,9 @@ import signal
 import subprocess
 import time
 
-from benchmarks.process_tree import children, group, wait_until
+from benchmarks.process_tree import children, ctrl_c_as_in_a_terminal, group, wait_until
 
-__all__ = ["children", "group", "interrupt_group", "wait_until"]
+__all__ = ["children", "ctrl_c_as_in_a_terminal", "group", "interrupt_group", "wait_until"]
 
 
 def interrupt_group(proc: subprocess.Popen, timeout_s: float) -> tuple[str, float]:

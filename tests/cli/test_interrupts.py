@@ -12,14 +12,14 @@ from pathlib import Path
 import numpy as np
 
 from afc_hil.sessions.mcap_log import read_session_status
-from tests.process_groups import group, interrupt_group, wait_until
+from tests.process_groups import ctrl_c_as_in_a_terminal, group, interrupt_group, wait_until
 
 EXPERIMENTS = Path(__file__).resolve().parents[2] / "experiments"
 BOUND_S = 10.0  # generous: Ctrl-C is meant to stop it within 2 s (the measured figure is printed)
 
 
 def _cli(*args: str, cwd: Path) -> subprocess.Popen:
-    return subprocess.Popen([sys.executable, "-m", "afc_hil.cli", *args], cwd=cwd, start_new_session=True,
+    return subprocess.Popen([sys.executable, "-m", "afc_hil.cli", *args], cwd=cwd, start_new_session=True, preexec_fn=ctrl_c_as_in_a_terminal,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 

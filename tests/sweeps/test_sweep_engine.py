@@ -17,7 +17,7 @@ from afc_hil.sweeps.executors import ExecutorOptions
 from afc_hil.sweeps.spec import load_sweep
 from afc_hil.sweeps.table import read_table
 
-from tests.process_groups import group, interrupt_group, wait_until
+from tests.process_groups import ctrl_c_as_in_a_terminal, group, interrupt_group, wait_until
 from tests.sweeps.helpers import EXPERIMENTS, KEEPS_BALANCE, same, write_sweep
 
 BOUND_S = 10.0  # generous: Ctrl-C is meant to stop a sweep within 2 s (the measured figure is printed)
@@ -67,7 +67,7 @@ def test_ctrl_c_keeps_the_finished_points_and_resume_runs_only_the_others(tmp_pa
             f'[rules]\nkeeps_balance = "{KEEPS_BALANCE}"\n')
     sweep, out = write_sweep(tmp_path, body), tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "afc_hil.cli", "sweep", str(sweep), "--out", str(out), "--workers", "2"],
-                            cwd=tmp_path, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            cwd=tmp_path, start_new_session=True, preexec_fn=ctrl_c_as_in_a_terminal, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     assert wait_until(lambda: len(_journal(out)) >= 2, 300)
     err, stopped_s = interrupt_group(proc, 120)
     print(f"sweep stopped {stopped_s:.2f} s after Ctrl-C")
