@@ -54,7 +54,7 @@ def test_a_killed_run_leaves_its_session_readable_no_writer_and_none_of_the_old_
     proc = _cli("run", str(EXPERIMENTS / "p97_rip_iafc.toml"), "--out", str(out), "--duration", "5000",
                 cwd=tmp_path)
     try:  # well into the run: its session has several chunks under the temporary name
-        assert wait_until(lambda: sum(p.stat().st_size for p in out.glob(".session*")) > 200_000, 300)
+        assert wait_until(lambda: sum(p.stat().st_size for p in out.glob(".session*")) > 400_000, 300)
         assert _files(out) != sorted(["metrics.json", "figure.png", "session.mcap"])
         members = group(proc.pid)
         assert len(members) >= 3  # the run, the writer server, the writer
