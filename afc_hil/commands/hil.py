@@ -93,7 +93,6 @@ def hil_command(args: argparse.Namespace) -> int:
             data = read_session(session)
             record_rig_faults(data, session, exp.faults)  # the /faults channel (docs/faults.md)
             metrics, metrics_path, figure_path = _write_outputs(data, out)
-            metrics = _with_safe_state(data, metrics, metrics_path)
     except (*bench_errors(), *live_errors(), LinkError) as exc:
         raise UserError(str(exc)) from exc
     from afc_hil.review.outputs import metrics_table
@@ -109,13 +108,6 @@ def hil_command(args: argparse.Namespace) -> int:
     for path in (session, metrics_path, figure_path):
         console.print(f"wrote {path}")
     return 0
-
-
-def _with_safe_state(data, metrics: dict, metrics_path: Path) -> dict:
-    """The metrics with ``safe_state_s`` (the watchdog tripped, after arming; docs/faults.md's
-    metric, computed the same way) even for a run without faults; metrics.json rewritten."""
-    if "safe_state_s" in metrics:
-        return metrics
     from afc_hil.review.fault_metrics import _safe_s
     from afc_hil.review.metrics import metrics_json
     from afc_hil.sessions.atomic import atomic_write_text

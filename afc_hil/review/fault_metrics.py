@@ -1,8 +1,10 @@
 """The metrics a fault adds (docs/faults.md, "Metrics"): how soon the bench saw it, how long
 the rig sat in its safe state, how soon the loop was back.
 
-Computed only for a session whose metadata names faults (``faults``, JSON): a run with no
-faults gets none of them, so its metrics are what they were.
+Computed for a session whose metadata names faults (``faults``, JSON); a rig session (one with
+``/rig/actuator``) gets ``safe_state_s`` with or without faults (a trip after arming, say from a
+late controller, is worth seeing in every hil run). A co-simulated run with no faults gets none
+of them, so its metrics are what they were.
 
 * ``fault_start_s``: the earliest fault's start (s);
 * ``time_to_detect_s``: from it to the first watchdog trip (the tick ``/rig/actuator``
@@ -31,16 +33,15 @@ MIN_RECOVERY_BAND = 1e-3
 
 
 def fault_metrics(data) -> dict[str, float]:
-    """The fault metrics of ``data`` (a SessionData); {} when it has no faults."""
-    text = data.metadata.get("faults", "")
-    if not text:
-        return {}
-    faults = json.loads(text)
+    """The fault metrics of ``data`` (a SessionData); {} for a co-simulated run without faults,
+    only ``safe_state_s`` for a rig session without faults."""
+    dt = float(data.metadata.get("period_s", "nan"))
+    rig = {"safe_state_s": _safe_s(data, dt)} if "/rig/actuator" in data.channels else {}
+    faults = json.loads(data.metadata.get("faults", "") or "[]")
     if not faults:
-        return {}
+        return rig
     start = min(float(f["start_s"]) for f in faults)
     ends = [float(f["start_s"]) + float(f["duration_s"]) for f in faults]
-    dt = float(data.metadata.get("period_s", "nan"))
     return {"fault_start_s": start, "time_to_detect_s": _detect(data, start) - start,
             "safe_state_s": _safe_s(data, dt), "recovery_time_s": _recovery(data, start, max(ends))}
 
