@@ -110,8 +110,8 @@ class PythonPlant:
         return self.output_values()
 
     def _check_state(self) -> None:
-        """PlantError if a state is NaN or beyond :data:`STATE_BOUND` (the C framework checks
-        only finiteness; the bound is the Python back end's own)."""
+        """PlantError if a state is NaN or beyond :data:`STATE_BOUND` (the C framework's
+        ``FW_STATE_BOUND`` is the same bound, with the same message: fmus/framework/framework.c)."""
         bound = STATE_BOUND
         for i, v in enumerate(self.x):
             if not -bound <= v <= bound:
