@@ -14,13 +14,17 @@ point (``first``: the experiment loaded, the FMU unpacked and instantiated; not 
 of imports a worker does when it starts, which are in ``first_point_s``) and the median of
 the others (``warm``: everything reused).
 
-Dask's whole call includes starting the LocalCluster (``dask_cluster_start_s``, about 2 s:
-the scheduler, two nannies, two spawned worker processes that import distributed and the run
-path). ``points_per_s_dask_2_workers_running`` is the same sweep sent to a LocalCluster that
-was started (and its two workers connected) before the clock started, through
-``ExecutorOptions(scheduler=...)``: what a sweep on an existing cluster sees, and what
-``dask_over_local_2_running`` compares with the local pool's whole call (whose fork server, with
-the run path preloaded, is also already running by then: the 1-worker call started it).
+The fork server the local workers come from is started (and waited for) before any call is
+timed (``fork_server_start_s``), as ``afc-hil sweep`` starts it before it reads the sweep file:
+so the 1-worker and the 2-worker calls pay the same fixed costs (an earlier version let the
+1-worker call start it and the 2-worker call reuse it, which flattered the speed-up).
+
+Dask's whole call includes starting the LocalCluster (``dask_cluster_start_s``: the scheduler,
+two nannies, two worker processes forked from the same server, which import ``distributed``
+when that server was not started for Dask). ``points_per_s_dask_2_workers_running`` is the
+same sweep sent to a LocalCluster that was started (and its two workers connected) before the
+clock started, through ``ExecutorOptions(scheduler=...)``: what a sweep on an existing cluster
+sees, and what ``dask_over_local_2_running`` compares with the local pool's whole call.
 
     .venv/bin/python benchmarks/sweep_scaling.py [--points 200] [--cpu-points 40]
 
@@ -44,7 +48,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from afc_hil.sweeps.engine import run_sweep
-from afc_hil.sweeps.executors import ExecutorOptions
+from afc_hil.sweeps.executors import ExecutorOptions, dask_client, warm_up
 from afc_hil.sweeps.point_run import PointTask
 from afc_hil.sweeps.points import plan_points
 from afc_hil.sweeps.pool import run_in_pool
@@ -86,25 +90,17 @@ def points_per_s(sweep, out: Path, executor: str, workers: int) -> Rate:
 
 
 def running_cluster_rate(sweep, out: Path, workers: int) -> tuple[Rate, float]:
-    """The sweep on a LocalCluster started beforehand (not timed); and its start-up, s."""
-    import logging
-
-    from distributed import Client, LocalCluster
-
+    """The sweep on a LocalCluster started beforehand (not timed), as ``--executor dask``
+    starts one (:func:`~afc_hil.sweeps.executors.dask_client`); and its start-up, s."""
     start = time.perf_counter()
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
-    try:
-        with Client(cluster) as client:
-            client.wait_for_workers(workers)
-            started = time.perf_counter() - start
-            finished: list[float] = []
-            begin = time.perf_counter()
-            outcome = run_sweep(sweep, out, "dask", ExecutorOptions(workers=workers, scheduler=cluster.scheduler_address),
-                                progress=lambda done, total: finished.append(time.perf_counter()))
-            elapsed = time.perf_counter() - begin
-    finally:
-        cluster.close(timeout=5)
+    with dask_client(ExecutorOptions(workers=workers)) as client:
+        client.wait_for_workers(workers)
+        started = time.perf_counter() - start
+        finished: list[float] = []
+        begin = time.perf_counter()
+        outcome = run_sweep(sweep, out, "dask", ExecutorOptions(workers=workers, scheduler=client.scheduler.address),
+                            progress=lambda done, total: finished.append(time.perf_counter()))
+        elapsed = time.perf_counter() - begin
     first, last = finished[1], finished[-1]
     warm = (len(finished) - 2) / (last - first) if last > first else float("nan")
     return Rate(outcome.points / elapsed, first - begin, warm, outcome.failed), started
@@ -130,6 +126,17 @@ def worker_cpu_ms(tasks: list[PointTask]) -> list[float]:
     return times
 
 
+def fork_server_start() -> float:
+    """Start the workers' fork server as ``afc-hil sweep`` does before it loads the sweep, and
+    wait until it serves (a one-item pool); seconds. Every timed call then starts from a
+    running server, as a sweep command's does, and the 1-worker and 2-worker calls pay the
+    same fixed costs (their pool, their workers' first experiment and FMU)."""
+    start = time.perf_counter()
+    warm_up("processes", ExecutorOptions())
+    run_in_pool(abs, [0], lambda i, result: None, workers=1)
+    return time.perf_counter() - start
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--points", type=int, default=200)
@@ -139,6 +146,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
         sweep = load_sweep(sweep_file(folder, args.points))
+        server_start = fork_server_start()
         one = points_per_s(sweep, folder / "one", "processes", 1)
         two = points_per_s(sweep, folder / "two", "processes", 2)
         dask = points_per_s(sweep, folder / "dask", "dask", 2)
@@ -153,7 +161,7 @@ def main() -> None:
         "dask_over_local_2": round(dask.points_per_s / two.points_per_s, 3),
         "points_per_s_dask_2_workers_running": round(running.points_per_s, 3),
         "dask_over_local_2_running": round(running.points_per_s / two.points_per_s, 3),
-        "dask_cluster_start_s": round(cluster_start, 3),
+        "dask_cluster_start_s": round(cluster_start, 3), "fork_server_start_s": round(server_start, 3),
         "first_point_s": {k: round(r.first_point_s, 3) for k, r in rates},
         "warm_points_per_s": {k: round(r.warm_points_per_s, 3) for k, r in rates},
         "warm_speedup_2_over_1": round(two.warm_points_per_s / one.warm_points_per_s, 3),

@@ -47,7 +47,7 @@ class RateColumn(ProgressColumn):
 
 def sweep_command(args: argparse.Namespace) -> int:
     from afc_hil.sweeps.engine import run_sweep
-    from afc_hil.sweeps.executors import ExecutorOptions
+    from afc_hil.sweeps.executors import ExecutorOptions, warm_up
     from afc_hil.sweeps.figures import draw_figures
     from afc_hil.sweeps.spec import SweepError, load_sweep
     from afc_hil.sessions.out_lock import FolderInUseError, OutputLock
@@ -55,12 +55,13 @@ def sweep_command(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise UserError(f"--workers must be >= 1, got {args.workers}")
     check_output_folder(args.out)
+    executor = "dask" if args.scheduler is not None else args.executor
+    options = ExecutorOptions(args.workers, args.scheduler)
+    warm_up(executor, options)  # the workers' fork server imports while the sweep file loads
     try:
         sweep = load_sweep(args.sweep)
     except SweepError as exc:
         raise UserError(str(exc)) from exc
-    executor = "dask" if args.scheduler is not None else args.executor
-    options = ExecutorOptions(args.workers, args.scheduler)
     console = Console(stderr=True)
     try:  # one command per folder, held to the last rename (docs/review.md, "Output folders")
         lock = OutputLock(args.out).acquire()

@@ -5,11 +5,13 @@ point, with the worker's cache of experiments and FMU instances) and calls
 ``on_result(result)`` in this process as each point finishes (in any order; the table is
 put in point order afterwards, so every executor gives the same table row for row).
 
-* ``processes`` (default): :func:`~afc_hil.sweeps.pool.run_in_pool`, one worker per core;
+* ``processes`` (default): :func:`~afc_hil.sweeps.pool.run_in_pool`, one worker per core, a
+  task a chunk of up to :data:`POOL_CHUNK` points (the parent's CPU per point, taken from the
+  workers on two cores, was 1.3–2.8 ms with one-point tasks and 0.9–1.1 ms in chunks of 4);
 * ``dask``: a ``distributed.LocalCluster`` of ``workers`` single-threaded worker processes
   bound to 127.0.0.1, started for the sweep and closed after it; or, given ``scheduler``
   (``tcp://HOST:PORT``), the workers of an existing cluster. A Dask task is a chunk of up to
-  :data:`DASK_CHUNK` points (:func:`dask_chunk_size`): the scheduler's and client's work, in
+  :data:`DASK_CHUNK` points (:func:`chunk_size`): the scheduler's and client's work, in
   this process on a LocalCluster, was 3.7 ms of CPU per one-point task and 0.9 ms per point
   in chunks of 8, and the warm rate on 2 workers 54–59 points/s against 66.
 
@@ -41,17 +43,33 @@ class ExecutorOptions:
 
 #: The most points in one Dask task.
 DASK_CHUNK = 8
+#: The most points in one task of the local pool.
+POOL_CHUNK = 4
+#: What a LocalCluster's workers need besides the sweep worker: Dask's own worker.
+LOCAL_CLUSTER_PRELOAD = ("distributed",)
 
 Executor = Callable[[Sequence[PointTask], OnResult, ExecutorOptions], None]
 EXECUTORS: Registry[Executor] = Registry("executor")
+#: Per executor, what starts its workers' parent ahead of the sweep (the bench's fork server,
+#: its imports preloaded): :func:`warm_up`.
+WARM_UPS: Registry[Callable[[ExecutorOptions], None]] = Registry("executor warm-up")
 
 
 @EXECUTORS.register("processes")
 def run_on_processes(tasks: Sequence[PointTask], on_result: OnResult, options: ExecutorOptions) -> None:
-    """The points over a local process pool."""
+    """The points over a local process pool, in chunks of :func:`chunk_size` points per task."""
+    import os
+
     from afc_hil.sweeps.pool import run_in_pool
 
-    run_in_pool(run_point_in_worker, tasks, lambda i, result: on_result(result), options.workers)
+    size = chunk_size(len(tasks), options.workers or os.cpu_count() or 1, POOL_CHUNK)
+    chunks = [list(tasks[i:i + size]) for i in range(0, len(tasks), size)]
+    run_in_pool(run_points_in_worker, chunks, lambda i, results: _each(results, on_result), options.workers)
+
+
+def _each(results: Sequence[PointResult], on_result: OnResult) -> None:
+    for result in results:
+        on_result(result)
 
 
 @EXECUTORS.register("dask")
@@ -62,7 +80,7 @@ def run_on_dask(tasks: Sequence[PointTask], on_result: OnResult, options: Execut
     if not tasks:
         return
     with dask_client(options) as client:
-        size = dask_chunk_size(len(tasks), options.workers or len(client.scheduler_info()["workers"]))
+        size = chunk_size(len(tasks), options.workers or len(client.scheduler_info()["workers"]), DASK_CHUNK)
         chunks = [list(tasks[i:i + size]) for i in range(0, len(tasks), size)]
         futures = client.map(run_points_in_worker, chunks, pure=False,
                              key=[f"sweep-points-{c[0].point.key}-{c[0].point.index}-{len(c)}" for c in chunks])
@@ -75,29 +93,62 @@ def run_on_dask(tasks: Sequence[PointTask], on_result: OnResult, options: Execut
             raise
 
 
-def dask_chunk_size(n_tasks: int, workers: int) -> int:
-    """Points per Dask task: at least four tasks per worker (the load stays balanced), at most
-    :data:`DASK_CHUNK` points (a result reaches the journal at most a chunk late)."""
-    return max(1, min(DASK_CHUNK, n_tasks // (4 * max(workers, 1))))
+def warm_up(executor: str, options: ExecutorOptions) -> None:
+    """Start what ``executor``'s workers fork from now (see :data:`WARM_UPS`), so that it
+    loads while the caller reads the sweep file."""
+    if executor in WARM_UPS:
+        WARM_UPS.get(executor)(options)
+
+
+@WARM_UPS.register("processes")
+def _warm_up_pool(options: ExecutorOptions) -> None:
+    from afc_hil.sweeps.pool import start_server
+
+    start_server(run_points_in_worker)
+
+
+@WARM_UPS.register("dask")
+def _warm_up_local_cluster(options: ExecutorOptions) -> None:
+    """A LocalCluster's workers fork from the same server (an existing cluster needs nothing)."""
+    from afc_hil.sweeps.pool import start_server
+
+    if options.scheduler is None:
+        start_server(run_points_in_worker, also=LOCAL_CLUSTER_PRELOAD)
+
+
+def chunk_size(n_tasks: int, workers: int, most: int) -> int:
+    """Points per task: at least four tasks per worker (the load stays balanced), at most
+    ``most`` points (a result reaches the journal at most a chunk late)."""
+    return max(1, min(most, n_tasks // (4 * max(workers, 1))))
 
 
 @contextmanager
 def dask_client(options: ExecutorOptions):
     """A ``distributed.Client``: of ``options.scheduler``, else of a LocalCluster started here
     (every socket on 127.0.0.1, the HTTP server on a free port, ``options.workers``
-    single-threaded worker processes)."""
+    single-threaded worker processes).
+
+    The LocalCluster's workers are forks of the bench's fork server
+    (:func:`~afc_hil.sweeps.pool.start_server`, with the sweep worker and ``distributed``
+    preloaded) instead of Dask's default of spawning a fresh interpreter that imports both
+    (about 1.2 s of CPU per worker before its first point)."""
     import logging
     import os
 
+    import dask
     from distributed import Client, LocalCluster
+
+    from afc_hil.sweeps.pool import start_server
 
     if options.scheduler is not None:
         with Client(options.scheduler, timeout="10s") as client:
             yield client
         return
     workers = options.workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
-                           dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
+    with dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"}):
+        start_server(run_points_in_worker, also=LOCAL_CLUSTER_PRELOAD)
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
+                               dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
     try:
         with Client(cluster) as client:
             yield client
@@ -105,4 +156,4 @@ def dask_client(options: ExecutorOptions):
         cluster.close(timeout=5)
 
 
-__all__ = ["DASK_CHUNK", "EXECUTORS", "ExecutorOptions", "dask_chunk_size", "dask_client", "run_on_dask", "run_on_processes"]
+__all__ = ["DASK_CHUNK", "EXECUTORS", "POOL_CHUNK", "ExecutorOptions", "chunk_size", "dask_client", "run_on_dask", "run_on_processes", "WARM_UPS", "warm_up"]

@@ -68,9 +68,10 @@ def run_in_pool(fn: Callable[[Any], Any], items: Sequence[Any], on_result: Calla
 PRELOADED_PACKAGES = ("afc_hil.", "plant_emulators.")
 
 
-def start_server(fn: Callable[[Any], Any]) -> BaseContext:
+def start_server(fn: Callable[[Any], Any], also: Sequence[str] = ()) -> BaseContext:
     """Start the workers' fork server now if it is not running, preloading ``fn``'s module
-    (see the module docstring); returns the context pools are made from.
+    and the modules named in ``also`` (see the module docstring); returns the context pools
+    are made from. A server already running keeps what it preloaded.
 
     It returns at once: the server imports while the caller goes on, and the first worker
     waits for it. Calling it early (before loading a sweep) hides most of the start-up.
@@ -79,8 +80,9 @@ def start_server(fn: Callable[[Any], Any]) -> BaseContext:
     if context.get_start_method() != "forkserver":
         return context
     module = getattr(fn, "__module__", None) or ""
-    if module.startswith(PRELOADED_PACKAGES):
-        context.set_forkserver_preload([module])
+    preload = [module] if module.startswith(PRELOADED_PACKAGES) else []
+    if preload or also:
+        context.set_forkserver_preload([*preload, *also])
     from multiprocessing import forkserver
 
     with _environment(OPENBLAS_NUM_THREADS="1"):

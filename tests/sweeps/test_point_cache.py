@@ -122,10 +122,10 @@ def test_pool_workers_give_afc_hil_runs_metrics_json(tmp_path):
 
 
 def test_dask_chunks_of_points_give_the_numbers_of_points_run_alone():
-    from afc_hil.sweeps.executors import dask_chunk_size
+    from afc_hil.sweeps.executors import DASK_CHUNK, chunk_size
 
     tasks = [PointTask(point(LQR, seed, "bolts", index=i)) for i, seed in enumerate(range(20, 28))]
-    assert dask_chunk_size(len(tasks), 1) == 2  # one worker: tasks of two points
+    assert chunk_size(len(tasks), 1, DASK_CHUNK) == 2  # one worker: tasks of two points
     results = []
     EXECUTORS.get("dask")(tasks, results.append, ExecutorOptions(workers=1))
     got = {r.key: bits(r.metrics) for r in results}

@@ -68,3 +68,20 @@ def test_a_module_outside_the_bench_is_imported_afresh_by_each_pool(tmp_path):
     """)
     assert [g["version"] for g in got] == [1, 2]
     assert all(g["server_threads"] == 1 and not g["server_has_numpy"] for g in got)
+
+
+def test_a_local_clusters_workers_fork_from_the_server_with_the_run_path_loaded(tmp_path):
+    """Dask's default would spawn fresh interpreters, which import the run path at their first
+    point; forked from the bench's server, a worker has it before any task."""
+    got = _run(tmp_path, """
+        import json, sys
+        from afc_hil.sweeps.executors import ExecutorOptions, dask_client
+
+        def loaded():
+            return {"worker_module": "afc_hil.sweeps.worker" in sys.modules, "numpy": "numpy" in sys.modules}
+
+        if __name__ == "__main__":
+            with dask_client(ExecutorOptions(workers=2)) as client:
+                print(json.dumps(sorted(client.run(loaded).values(), key=str)))
+    """)
+    assert got == [[{"worker_module": True, "numpy": True}, {"worker_module": True, "numpy": True}]]
