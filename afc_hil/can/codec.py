@@ -1,29 +1,32 @@
 """The codec both nodes use: CAN messages to checked signal values and back, from one DBC.
 
-Encoding fills the ``alive`` counter (one :class:`AliveCounter` per frame) and the CRC;
-every signal is range-checked against the DBC, never clipped or wrapped. Decoding
-checks, in this order, the id (and that this node receives it), the length, the CRC,
-the unused bits and every signal's range, then the alive counter (with a ``tick`` signal, the
-Command's, cross-checked against its step: :mod:`afc_hil.can.alive`); a frame failing any
-check raises a :class:`FrameError` and is counted under its ``reason`` in
-:attr:`PlantCodec.rejected`. Layouts are compiled once from the cantools database
-(:mod:`afc_hil.can.layout`); tests show the bytes equal cantools' ``encode_message``.
+Encoding fills the ``alive`` counter and the CRC: the alive value is the next of the frame's
+:class:`AliveCounter`, or, for a frame with a ``tick`` signal (the Command), ``tick mod 16``
+(:func:`~afc_hil.can.alive.bound_alive`: the caller cannot make the two drift apart). Every
+signal is range-checked against the DBC, never clipped or wrapped. Decoding checks, in this
+order, the id (and that this node receives it), the length, the CRC, the unused bits and every
+signal's range, then the alive counter (with a ``tick``: bound to it, and the window on the
+tick; :mod:`afc_hil.can.alive`); a frame failing any check raises a :class:`FrameError` and is
+counted under its ``reason`` in :attr:`PlantCodec.rejected`. Layouts are compiled once from the
+cantools database (:mod:`afc_hil.can.layout`); tests show the bytes equal cantools'
+``encode_message``.
 """
 
 from __future__ import annotations
 
 from collections import Counter
 from collections.abc import Mapping
+from operator import index
 from os import PathLike
 
 import can
 import cantools.database
 
-from afc_hil.can.alive import AliveCheck, AliveCounter
+from afc_hil.can.alive import ALIVE_MODULUS, AliveCheck, AliveCounter, bound_alive
 from afc_hil.can.errors import BadLengthError, FrameError, UnknownIdError
-from afc_hil.can.layout import ALIVE, FrameLayout, compile_layout
+from afc_hil.can.layout import ALIVE, FrameLayout, LayoutError, compile_layout
 
-#: The signal a frame's alive step is cross-checked with (the Command's answered tick).
+#: The wider sequence number a frame's alive counter is bound to (the Command's answered tick).
 TICK = "tick"
 
 
@@ -71,6 +74,8 @@ class PlantCodec:
             lay.frame_id: lay for lay in self.layouts.values() if node is None or node in lay.receivers
         }
         self._tx_counters = {name: AliveCounter() for name in self.layouts}
+        #: The modulus of each frame's ``tick`` (2^bits), for the frames that have one.
+        self._tick_modulus = {name: _tick_modulus(lay) for name, lay in self.layouts.items() if TICK in lay.signal_names}
         self.alive_check = AliveCheck()
         self.rejected: Counter[str] = Counter()
         self.refused: Counter[str] = Counter()
@@ -120,8 +125,18 @@ class PlantCodec:
             extra = ", ".join(sorted(set(signals) - expected)) or "none"
             raise SignalSetError(name, f"missing signals: {missing}; unknown signals: {extra}")
         values = dict(signals)
-        values[ALIVE] = self._tx_counters[name].value
+        values[ALIVE] = self._alive_to_send(name, signals)
         return layout, values
+
+    def _alive_to_send(self, name: str, signals: Mapping[str, int]) -> int:
+        """``tick mod 16`` for a frame with a tick, else the frame's counter (a tick that is no
+        integer gets the counter's value here and is refused by the range check)."""
+        if name in self._tick_modulus:
+            try:
+                return bound_alive(index(signals[TICK]))
+            except TypeError:
+                pass
+        return self._tx_counters[name].value
 
     def decode(self, msg: can.Message) -> tuple[str, dict[str, int]]:
         """Frame name and checked signal values (``alive`` included, ``crc`` not) of ``msg``.
@@ -140,13 +155,10 @@ class PlantCodec:
             raise
         return layout.name, values
 
-    @staticmethod
-    def _sequence(layout: FrameLayout, values: dict[str, int]) -> tuple[int, int] | None:
-        """The frame's ``tick`` and its modulus (the Command's), cross-checked with its alive step."""
-        if TICK not in values:
-            return None
-        field = next(f for f in layout.fields if f.name == TICK)
-        return values[TICK], field.mask + 1
+    def _sequence(self, layout: FrameLayout, values: dict[str, int]) -> tuple[int, int] | None:
+        """The frame's ``tick`` and its modulus (the Command's), which its alive is bound to."""
+        modulus = self._tick_modulus.get(layout.name)
+        return None if modulus is None else (values[TICK], modulus)
 
     def _rx_layout(self, msg: can.Message) -> FrameLayout:
         if msg.is_extended_id or msg.is_error_frame or msg.is_fd:
@@ -161,3 +173,13 @@ class PlantCodec:
     def resync(self) -> None:
         """Forget every received alive counter: the next frame of each id is accepted as a first."""
         self.alive_check.resync()
+
+
+def _tick_modulus(layout: FrameLayout) -> int:
+    """2^bits of the frame's unsigned ``tick`` from 0; a multiple of 16, or the binding would jump at its wrap."""
+    f = next(f for f in layout.fields if f.name == TICK)
+    modulus = f.mask + 1
+    if f.signed or f.minimum != 0 or f.maximum != f.mask or modulus % ALIVE_MODULUS:
+        raise LayoutError(f"frame {layout.name}: its tick must be an unsigned signal of 4 or more bits over its "
+                          f"whole range (the alive counter is tick mod {ALIVE_MODULUS})")
+    return modulus

@@ -51,15 +51,21 @@ class OutOfRangeError(FrameError):
 
 
 class StaleAliveError(FrameError):
-    """The alive counter is behind, or further ahead than the window (or a Command's tick step) allows."""
+    """The frame's counter (its alive value, or a Command's tick) is behind, or further ahead than the window allows."""
 
     reason = "stale_alive"
 
 
 class RepeatedAliveError(FrameError):
-    """The alive counter repeats the previous frame's value."""
+    """The frame's counter (its alive value, or a Command's tick) repeats the previous frame's."""
 
     reason = "repeated_alive"
+
+
+class AliveNotTickError(FrameError):
+    """A frame with a wider sequence number (the Command's tick) whose alive is not that number mod 16."""
+
+    reason = "alive_not_tick"
 
 
 FRAME_ERRORS: tuple[type[FrameError], ...] = (
@@ -69,6 +75,7 @@ FRAME_ERRORS: tuple[type[FrameError], ...] = (
     OutOfRangeError,
     StaleAliveError,
     RepeatedAliveError,
+    AliveNotTickError,
 )
 """Every kind of rejection, one per ``reason``."""
 

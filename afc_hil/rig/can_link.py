@@ -3,7 +3,8 @@
 The ``Sensors`` frame's signals (all but ``alive`` and ``crc``, in the DBC's bit order) carry the
 measurement's raw readings in sensor order; the ``Command`` frame carries the DAC code, the
 tick k mod 256 of the ``Sensors`` frame it answers (``tick``, 8 bits: a command replayed from
-16 ticks ago does not match the rig's tick) and the re-arm flag. Tick 0's
+16 ticks ago does not match the rig's tick; the codec sets the frame's alive counter to tick mod 16,
+so a lost Sensors frame moves both on alike) and the re-arm flag. Tick 0's
 calibration goes first, as ``Calibration`` frames (each float64 constant as two 32-bit words).
 Every frame passes the codec's checks (CRC-8/AUTOSAR, alive counter, length, id, ranges) before
 it is used; a rejected frame is counted and dropped, never applied. The rig's codec accepts

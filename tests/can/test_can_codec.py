@@ -1,5 +1,6 @@
 """PlantCodec: round trips, the fast path against cantools, and each kind of rejected frame."""
 
+import copy
 import functools
 
 import can
@@ -13,6 +14,7 @@ from afc_hil.can.codec import PlantCodec, SignalSetError
 from afc_hil.can.crc import frame_crc
 from afc_hil.can.dbc import dbc_path
 from afc_hil.can.errors import FrameError, OutOfRangeError
+from afc_hil.can.layout import LayoutError
 
 APP_SIGNALS = {"alive", "crc"}
 
@@ -47,19 +49,21 @@ def test_fast_path_equals_cantools_encode_and_decode(plant, data):
 @settings(max_examples=8, deadline=None)
 @given(data=st.data())
 def test_round_trip_between_the_nodes(plant, data):
-    """Each node encodes what it sends; the other decodes it to the same values, alive counting up."""
+    """Each node encodes what it sends; the other decodes it to the same values, alive counting up
+    (a Command's: its tick mod 16, whatever tick the first one answers)."""
     nodes = {"RIG": PlantCodec(dbc_path(plant), "RIG"), "CONTROLLER": PlantCodec(dbc_path(plant), "CONTROLLER")}
     other = {"RIG": "CONTROLLER", "CONTROLLER": "RIG"}
     for message in nodes["RIG"].database.messages:
         sender = message.senders[0]
         for alive in range(18):
             values = data.draw(signal_values(message, skip=APP_SIGNALS))
-            if "tick" in values:  # a controller answers each tick once: its tick moves on with alive
-                values["tick"] = (values["tick"] % 200) if alive == 0 else (tick + 1) % 256
+            if "tick" in values:  # a controller answers each tick once: its tick moves on by 1
+                values["tick"] = values["tick"] if alive == 0 else (tick + 1) % 256
                 tick = values["tick"]
             msg = nodes[sender].encode(message.name, values)
             name, got = nodes[other[sender]].decode(msg)
-            assert (name, got) == (message.name, {**values, "alive": alive % 16})
+            expected_alive = values["tick"] % 16 if "tick" in values else alive % 16
+            assert (name, got) == (message.name, {**values, "alive": expected_alive})
             assert len(msg.data) == message.length and not msg.is_extended_id
     assert nodes["RIG"].rejected_total == nodes["CONTROLLER"].rejected_total == 0
 
@@ -155,11 +159,12 @@ def test_a_foreign_pair_in_sequence_never_gets_in_and_the_real_sender_keeps_its_
     rig, ctl = pendulum
     assert ctl.decode(sensors(rig))[1]["alive"] == 0
     expect_rejected(ctl, foreign(rig, 9), "stale_alive")
-    expect_rejected(ctl, foreign(rig, 10), "stale_alive")  # the pair: adopted, but not accepted
-    # the real sender's next frame is now behind the foreign reference: it starts its own pair
-    expect_rejected(ctl, sensors(rig), "stale_alive")
-    expect_rejected(ctl, sensors(rig), "stale_alive")
-    assert ctl.decode(sensors(rig))[1]["alive"] == 3
+    err = expect_rejected(ctl, foreign(rig, 10), "stale_alive")  # the pair: adopted, but not accepted
+    assert "new reference, beside the accepted one" in str(err)
+    # the accepted reference is kept beside the adopted one: the real sender's next frame gets in
+    assert ctl.decode(sensors(rig))[1]["alive"] == 1
+    expect_rejected(ctl, foreign(rig, 11), "stale_alive")  # and the adopted one is gone with it
+    assert ctl.decode(sensors(rig))[1]["alive"] == 2
 
 
 def test_a_foreign_frame_between_real_ones_is_rejected_and_costs_them_nothing(pendulum):
@@ -246,18 +251,38 @@ def command(ctl: PlantCodec, tick: int) -> can.Message:
     return ctl.encode("Command", {"dac_code": 1000 + tick, "tick": tick, "rearm": 0})
 
 
-def test_a_command_s_alive_step_may_not_exceed_its_tick_step(pendulum):
+def forged_command(ctl: PlantCodec, tick: int, alive: int, dac_code: int = 9) -> can.Message:
+    """A well-formed Command (right CRC) with a tick and an alive counter of the sender's choosing."""
+    return can.Message(arbitration_id=0x080, is_extended_id=False, data=ctl.layouts["Command"].pack(
+        {"dac_code": dac_code, "tick": tick, "rearm": 0, "alive": alive}))
+
+
+def test_a_command_s_alive_is_its_tick_mod_16_and_a_frame_that_breaks_it_changes_nothing(pendulum):
     rig, ctl = pendulum
     assert rig.decode(command(ctl, 0))[1]["tick"] == 0
-    genuine = command(ctl, 1)  # alive 1
-    forged = can.Message(arbitration_id=0x080, is_extended_id=False, data=ctl.layouts["Command"].pack(
-        {"dac_code": 9, "tick": 1, "rearm": 0, "alive": 3}))  # the current tick, the counter shifted ahead
-    err = expect_rejected(rig, forged, "stale_alive")
-    assert "tick's step (1, at most 3)" in str(err)
-    assert rig.decode(genuine)[1]["dac_code"] == 1001  # the reference was kept
-    command(ctl, 2)  # alive 2: lost on the bus
-    assert rig.decode(command(ctl, 3))[1]["alive"] == 3  # alive and tick both moved on by 2
-    assert rig.decode(command(ctl, 5))[1]["alive"] == 4  # a Sensors frame lost: tick +2, alive +1
+    genuine = command(ctl, 1)
+    state = copy.deepcopy(rig.alive_check.tracks)
+    err = expect_rejected(rig, forged_command(ctl, 1, 3), "alive_not_tick")  # the current tick, another counter
+    assert "alive counter 3 is not tick 1 mod 16 (1)" in str(err)
+    expect_rejected(rig, forged_command(ctl, 2, 3), "alive_not_tick")  # the next tick, the counter of the one after
+    assert rig.alive_check.tracks == state  # neither became a candidate
+    assert rig.decode(genuine)[1]["dac_code"] == 1001
+    # the sender binds it, not the caller: answers to ticks 2 and 5 (a Sensors frame lost between)
+    assert [command(ctl, t).data[3] & 0x0F for t in (2, 5, 37, 255)] == [2, 5, 5, 15]
+
+
+def test_lost_commands_and_lost_sensors_frames_cost_only_themselves(pendulum):
+    rig, ctl = pendulum
+    assert rig.decode(command(ctl, 0))[1]["alive"] == 0
+    command(ctl, 1)  # lost on the bus
+    assert rig.decode(command(ctl, 2))[1]["alive"] == 2  # 1 lost: tick and alive both moved on by 2
+    command(ctl, 3), command(ctl, 4)  # 2 lost
+    assert rig.decode(command(ctl, 5))[1]["alive"] == 5
+    # Sensors frames 6 and 8 lost: the controller answered neither, its ticks move on by 2
+    assert [rig.decode(command(ctl, t))[1]["tick"] for t in (7, 9, 10)] == [7, 9, 10]
+    assert rig.rejected_total == 0
+    err = expect_rejected(rig, command(ctl, 14), "stale_alive")  # 3 lost: beyond the watchdog's limit
+    assert "tick 14, expected 11..13" in str(err)
 
 
 def test_a_command_replayed_from_sixteen_ticks_ago_carries_another_tick():
@@ -269,3 +294,12 @@ def test_a_command_replayed_from_sixteen_ticks_ago_carries_another_tick():
     assert sent[0].data[3] & 0x0F == sent[16].data[3] & 0x0F
     expect_rejected(rig, sent[0], "stale_alive")  # its tick is 15 behind: no step of a live sender
     assert rig.decode(sent[16])[1]["tick"] == 16
+
+
+def test_a_tick_that_cannot_carry_the_alive_counter_is_refused_at_load(tmp_path):
+    """The alive is tick mod 16: a tick of fewer than 4 bits would break the binding at its wrap."""
+    text = dbc_path("RotaryPendulum").read_text().replace(" SG_ tick : 16|8@1+ (1,0) [0|255]", " SG_ tick : 16|3@1+ (1,0) [0|7]")
+    assert "16|3@1+" in text
+    (tmp_path / "short_tick.dbc").write_text(text)
+    with pytest.raises(LayoutError, match="frame Command: its tick must be an unsigned signal of 4 or more bits"):
+        PlantCodec(tmp_path / "short_tick.dbc")

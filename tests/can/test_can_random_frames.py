@@ -27,9 +27,8 @@ class Oracle:
     def __init__(self, db: cantools.database.Database, node: str) -> None:
         self.db = db
         self.rx = {m.frame_id: m for m in db.messages if any(node in s.receivers for s in m.signals)}
-        self.last_alive: dict[int, int] = {}
-        self.remembered: dict[int, int] = {}
-        self.last_tick: dict[int, int] = {}
+        #: per frame id: [last accepted, adopted, remembered] counters (the alive value, or a Command's tick)
+        self.counters: dict[int, list[int | None]] = {}
 
     def valid(self, msg: can.Message) -> dict | None:
         """The frame's values if it is valid (alive rule applied), else None."""
@@ -46,29 +45,25 @@ class Oracle:
         return self._alive_ok(msg.arbitration_id, values)
 
     def _alive_ok(self, frame_id: int, values: dict) -> dict | None:
-        """The contract (docs/rig.md): steps 1..3 ahead pass (a Command's: alive step <= tick
-        step <= 3); a repeat keeps the reference; any
-        other value is remembered, and the one right after a remembered value moves the
-        reference there (that frame still rejected)."""
-        previous, alive = self.last_alive.get(frame_id), values["alive"]
-        tick, tick_before = values.get("tick"), self.last_tick.get(frame_id)
-        tick_step = None if tick is None or tick_before is None else (tick - tick_before) % 256
-        if previous is None or (1 <= (alive - previous) % 16 <= 3 and (tick is None or tick_before is None
-                                                                      or (alive - previous) % 16 <= tick_step <= 3)):
-            self._take(frame_id, alive, tick)
+        """The contract (docs/rig.md): a Command's alive must be its tick mod 16, and its tick is
+        then the counter (mod 256; else the alive value, mod 16). Steps 1..3 ahead of the last
+        accepted or of the adopted counter pass; a repeat of either changes nothing; any other
+        value is remembered, and the one right after a remembered value is adopted (that frame
+        still rejected)."""
+        if "tick" in values and values["alive"] != values["tick"] % 16:
+            return None
+        counter, modulus = (values["tick"], 256) if "tick" in values else (values["alive"], 16)
+        last, adopted, remembered = self.counters.setdefault(frame_id, [None, None, None])
+        ahead = [r is not None and 1 <= (counter - r) % modulus <= 3 for r in (last, adopted)]
+        if last is None or ahead[0] or (ahead[1] and counter != last):
+            self.counters[frame_id] = [counter, None, None]
             return {k: v for k, v in values.items() if k != "crc"}
-        if alive != previous:
-            if self.remembered.get(frame_id) == (alive - 1) % 16:
-                self._take(frame_id, alive, tick)
+        if counter not in (last, adopted):
+            if remembered is not None and counter == (remembered + 1) % modulus:
+                self.counters[frame_id] = [last, counter, None]
             else:
-                self.remembered[frame_id] = alive
+                self.counters[frame_id] = [last, adopted, counter]
         return None
-
-    def _take(self, frame_id: int, alive: int, tick: int | None) -> None:
-        self.last_alive[frame_id] = alive
-        self.remembered.pop(frame_id, None)
-        if tick is not None:
-            self.last_tick[frame_id] = tick
 
 
 def valid_frames(sender: PlantCodec, receiver_node: str) -> st.SearchStrategy[can.Message]:

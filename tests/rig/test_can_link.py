@@ -60,6 +60,25 @@ def test_malformed_commands_are_rejected_counted_and_never_applied(link_pair, ma
     assert rig.rejected == before + 1
 
 
+def test_after_lost_sensors_frames_the_command_s_alive_is_still_its_tick_mod_16(link_pair) -> None:
+    """The controller answers only the Sensors frames it got; its Command's alive counter is the
+    codec's tick mod 16, not a count of the commands sent, so the rig takes every answer."""
+    rig, controller, raw = link_pair
+    taken, alive = [], []
+    for k in range(40):
+        if k % 5 in (1, 2):  # two Sensors frames of every five lost on the bus
+            rig.codec.encode("Sensors", {name: 0 for name in rig.readings})
+            continue
+        rig.send_measurement(k, (k, -k))
+        got_k, _ = controller.receive_measurement(1.0)
+        controller.send_command(got_k, 1000 + k, False)
+        alive.append((got_k % 16, controller.frames[-1][3]))
+        taken += [(c.tick, c.value) for c in rig.wait_command(1.0)]
+    assert taken == [(k, 1000 + k) for k in range(40) if k % 5 not in (1, 2)]
+    assert all(int(data[6:8], 16) & 0x0F == tick for tick, data in alive)  # byte 3's low nibble
+    assert rig.rejected == 0
+
+
 def test_floats_cross_as_two_words_bit_for_bit() -> None:
     for value in (3.141592653589793, -0.0, 5e-324, 1.7976931348623157e308):
         assert words_float(*float_words(value)) == value
