@@ -1,7 +1,8 @@
 """The bench's own reliability, measured (issue 11): each figure from a real run; prints JSON.
 
     .venv/bin/python benchmarks/reliability.py [--frames 1000000] [--transport-frames 2000]
-        [--kills 20] [--hil-kills 20] [--files 1000] [--seed 1] [--only fuzz,kills,hil,files,sigint]
+        [--forged-frames 100000] [--kills 20] [--hil-kills 20] [--files 1000] [--seed 1]
+        [--only fuzz,kills,files,sigint]
 
 Fields (targets in brackets):
 
@@ -13,8 +14,15 @@ Fields (targets in brackets):
   unused bits set or a stale alive counter *with the CRC made right again*; a replay), and random frames (random id, length, payload; half of them on the
   ``Command`` id). *Applied*: accepted by the codec as a ``Command`` answering the current
   tick, which is what the rig would apply; *decoded* (also given): accepted at all. A crash is
-  any exception other than the codec's ``FrameError``. ``transport_*``: a smaller number of the
-  mutated frames sent over a real slcan pty to the rig's adapter and link.
+  any exception other than the codec's ``FrameError``. ``fuzz_outcomes_by_kind``: each kind's
+  rejection reasons, ``decoded`` and ``applied``; ``valid_commands_rejected``: the genuine
+  commands among them that the decoder rejected (a fuzzed frame before one moved its state).
+  ``transport_*``: a smaller number of the mutated frames sent over a real slcan pty to the
+  rig's adapter and link.
+* ``forged_*`` (no target): the same, with frames that are not broken but forged, well-formed
+  frames of another sender with every field consistent (another tick with its alive counter,
+  or another command value with the genuine tick and alive, the CRC right); what the counter
+  rule can and cannot tell from the real sender's frames (docs/rig.md, "The alive counter").
 * ``controller_kills``, ``safe_within_3_ticks`` [20, 20]: ``afc-hil hil`` in real time, the
   controller node SIGKILLed at a random time; from the rig's session, the tick the safe state
   began minus the last tick with a valid command.
@@ -71,10 +79,12 @@ class FuzzCounts:
     valid_rejected: int = 0
     kinds: Counter = None
     reasons: Counter = None
+    #: kind -> Counter of its outcomes (a rejection's reason, ``decoded``, ``applied``)
+    by_kind: dict = None
     crash_examples: list = None
 
     def __post_init__(self) -> None:
-        self.kinds, self.reasons, self.crash_examples = Counter(), Counter(), []
+        self.kinds, self.reasons, self.by_kind, self.crash_examples = Counter(), Counter(), {}, []
 
 
 class FrameFuzzer:
@@ -92,11 +102,19 @@ class FrameFuzzer:
         self.rng, self.command_id, self.length, self.other_ids, self.layout = rng, command_id, length, other_ids, layout
         self.kinds = (self.bit_flips, self.three_bit_flips, self.byte_replaced, self.length_changed, self.id_changed, self.flags_set,
                       self.tick_wrong, self.unused_bits, self.alive_wrong, self.replay, self.random_frame)
+        #: Not broken but forged: every field consistent with every other, the CRC right (a
+        #: well-formed frame of another sender); measured apart (``forged_*``), not in the fuzz.
+        self.forged_kinds = (self.tick_and_alive_moved, self.payload_resealed)
         self.history: list[bytes] = []
 
     def mutate(self, valid):
         """One fuzzed frame (kind, can.Message) derived from the valid message ``valid``, never equal to it."""
         kind = self.rng.choice(self.kinds)
+        return kind.__name__, kind(valid)
+
+    def forge(self, valid):
+        """One forged frame (kind, can.Message) derived from ``valid``, never equal to it."""
+        kind = self.rng.choice(self.forged_kinds)
         return kind.__name__, kind(valid)
 
     # each kind: a can.Message
@@ -171,6 +189,23 @@ class FrameFuzzer:
         wrong = self.rng.choice([a for a in range(16) if a != alive])
         return self._with_crc(self._word(valid) & ~(f.mask << f.start) | (wrong << f.start))
 
+    def tick_and_alive_moved(self, valid):
+        """Two fields broken consistently: another tick, and the alive counter its tick mod 16, CRC right."""
+        f, a = self._field("tick"), self._field("alive")
+        word = self._word(valid)
+        tick = (word >> f.start) & f.mask
+        wrong = self.rng.choice([t for t in range(f.maximum + 1) if t != tick])
+        word = word & ~(f.mask << f.start) & ~(a.mask << a.start) | (wrong << f.start) | ((wrong % 16) << a.start)
+        return self._with_crc(word)
+
+    def payload_resealed(self, valid):
+        """The command's value changed, tick and alive those of the genuine frame, CRC right: a masquerade."""
+        f = self._field("dac_code")
+        word = self._word(valid)
+        value = (word >> f.start) & f.mask
+        wrong = (value + self.rng.randint(1, f.mask)) & f.mask
+        return self._with_crc(word & ~(f.mask << f.start) | (wrong << f.start))
+
     def replay(self, valid):
         old = [h for h in self.history[-64:] if h != bytes(valid.data)]
         return self._msg(self.rng.choice(old)) if old else self.bit_flips(valid)
@@ -192,9 +227,10 @@ def _codecs(plant: str = PLANT):
     return PlantCodec(dbc, node="RIG"), PlantCodec(dbc, node="CONTROLLER")
 
 
-def fuzz_decoder(n_frames: int, seed: int, plant: str = PLANT, per_tick: int = 4) -> FuzzCounts:
+def fuzz_decoder(n_frames: int, seed: int, plant: str = PLANT, per_tick: int = 4, forged: bool = False) -> FuzzCounts:
     """Send ``n_frames`` fuzzed frames at the rig's decoder, in process, ``per_tick`` of them
-    around each valid command of a controller running through the ticks (before or after it)."""
+    around each valid command of a controller running through the ticks (before or after it);
+    with ``forged``, the forged kinds (:meth:`FrameFuzzer.forge`) instead of the mutations."""
     from afc_hil.can.errors import FrameError
 
     rig, controller = _codecs(plant)
@@ -207,7 +243,8 @@ def fuzz_decoder(n_frames: int, seed: int, plant: str = PLANT, per_tick: int = 4
     while counts.frames < n_frames:
         tick = k % 256  # the Command's 8-bit tick
         valid = controller.encode("Command", dict(dac_code=rng.randrange(65536), tick=tick, rearm=0))
-        fuzzed = [fuzzer.mutate(valid) for _ in range(min(per_tick, n_frames - counts.frames))]
+        make = fuzzer.forge if forged else fuzzer.mutate
+        fuzzed = [make(valid) for _ in range(min(per_tick, n_frames - counts.frames))]
         split = rng.randint(0, len(fuzzed))
         for kind, msg in fuzzed[:split]:
             _offer(rig, msg, kind, tick, counts, FrameError)
@@ -227,19 +264,24 @@ def fuzz_decoder(n_frames: int, seed: int, plant: str = PLANT, per_tick: int = 4
 def _offer(rig, msg, kind: str, tick: int, counts: FuzzCounts, frame_error) -> None:
     counts.frames += 1
     counts.kinds[kind] += 1
+    outcomes = counts.by_kind.setdefault(kind, Counter())
     try:
         name, values = rig.decode(msg)
     except frame_error as exc:
         counts.reasons[exc.reason] += 1
+        outcomes[exc.reason] += 1
         return
     except Exception as exc:  # the decoder itself failed
         counts.crashes += 1
+        outcomes["crash"] += 1
         if len(counts.crash_examples) < 5:
             counts.crash_examples.append(f"{kind}: {type(exc).__name__}: {exc}")
         return
     counts.decoded += 1
     counts.reasons[f"decoded:{kind}"] += 1
-    if name == "Command" and values.get("tick") == tick:
+    applied = name == "Command" and values.get("tick") == tick
+    outcomes["applied" if applied else "decoded"] += 1
+    if applied:
         counts.applied += 1
         counts.reasons[f"applied:{kind}"] += 1
 
@@ -261,7 +303,7 @@ def fuzz_over_slcan(n_frames: int, seed: int, plant: str = PLANT) -> dict:
     fuzzer = FrameFuzzer(random.Random(seed), layout.frame_id, layout.length,
                          tuple(lay.frame_id for lay in controller.codec.layouts.values() if lay.name != "Command"),
                          layout)
-    sent = applied = crashes = unsendable = valid_taken = 0
+    sent = applied = crashes = unsendable = valid_sent = valid_taken = 0
     try:
         rig.wait_peer(10.0)
         k = 0
@@ -276,6 +318,7 @@ def fuzz_over_slcan(n_frames: int, seed: int, plant: str = PLANT) -> dict:
                     unsendable += msg is not valid
                     continue
                 sent += msg is not valid
+                valid_sent += msg is valid
             deadline = time.monotonic() + 0.5
             taken = []
             while time.monotonic() < deadline:
@@ -298,17 +341,25 @@ def fuzz_over_slcan(n_frames: int, seed: int, plant: str = PLANT) -> dict:
         rig.close()
     return {"transport": "slcan", "transport_frames": sent, "transport_frames_applied": applied,
             "transport_decoder_crashes": crashes, "transport_frames_unsendable": unsendable,
-            "transport_valid_commands_taken": valid_taken}
+            "transport_valid_commands_sent": valid_sent, "transport_valid_commands_taken": valid_taken}
 
 
-def fuzz_fields(n_frames: int, transport_frames: int, seed: int) -> dict:
+def fuzz_fields(n_frames: int, transport_frames: int, seed: int, forged_frames: int = 0) -> dict:
     counts = fuzz_decoder(n_frames, seed)
     fields = {"fuzzed_frames": counts.frames, "fuzzed_frames_applied": counts.applied,
               "decoder_crashes": counts.crashes, "fuzzed_frames_decoded": counts.decoded,
               "fuzz_kinds": dict(counts.kinds), "fuzz_outcomes": dict(counts.reasons),
+              "fuzz_outcomes_by_kind": {k: dict(v) for k, v in sorted(counts.by_kind.items())},
               "valid_commands_sent": counts.valid_sent, "valid_commands_rejected": counts.valid_rejected}
     if counts.crash_examples:
         fields["decoder_crash_examples"] = counts.crash_examples
+    if forged_frames:
+        forged = fuzz_decoder(forged_frames, seed, forged=True)
+        fields.update(forged_frames=forged.frames, forged_frames_applied=forged.applied,
+                      forged_frames_decoded=forged.decoded, forged_decoder_crashes=forged.crashes,
+                      forged_outcomes_by_kind={k: dict(v) for k, v in sorted(forged.by_kind.items())},
+                      forged_valid_commands_sent=forged.valid_sent,
+                      forged_valid_commands_rejected=forged.valid_rejected)
     if transport_frames:
         try:
             fields.update(fuzz_over_slcan(transport_frames, seed))
@@ -532,6 +583,8 @@ def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--frames", type=int, default=1_000_000, help="fuzzed frames at the decoder, in process")
     p.add_argument("--transport-frames", type=int, default=2000, help="fuzzed frames over slcan")
+    p.add_argument("--forged-frames", type=int, default=100_000,
+                   help="forged frames at the decoder (well-formed frames of another sender), apart from the fuzz")
     p.add_argument("--kills", type=int, default=20, help="controller nodes SIGKILLed")
     p.add_argument("--hil-kills", type=int, default=20, help="afc-hil hil SIGKILLed")
     p.add_argument("--files", type=int, default=1000, help="mutated experiment files")
@@ -544,7 +597,7 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory(prefix="afc-hil-reliability-") as tmp:
         work = Path(tmp)
         if "fuzz" in only:
-            fields.update(fuzz_fields(args.frames, args.transport_frames, args.seed))
+            fields.update(fuzz_fields(args.frames, args.transport_frames, args.seed, args.forged_frames))
         if "kills" in only:
             fields.update(kill_fields(args.kills, args.hil_kills, args.seed, work / "kills"))
         if "files" in only:

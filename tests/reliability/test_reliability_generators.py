@@ -18,12 +18,13 @@ import reliability  # noqa: E402
 #: The kinds that break a frame in a way the codec must always catch (CRC-8/AUTOSAR every 1-, 2-
 #: and 3-bit error: its Hamming distance at the Command's 5 bytes is 4; the length, the id, the
 #: flags, the unused bits). The others are well-formed frames a foreign sender could send (a wrong
-#: alive counter or another tick with a right CRC, a replay): the alive window and its tick
-#: cross-check reject nearly all, and the benchmark counts what gets through.
+#: alive counter or another tick with a right CRC, a replay): the alive counter bound to the tick
+#: and the window on the tick reject them, and the benchmark counts what gets through.
 CORRUPTING = ("bit_flips", "three_bit_flips", "byte_replaced", "length_changed", "id_changed", "flags_set",
               "unused_bits", "random_frame")
-#: Never applied: a replay carries an old 8-bit tick, another tick is not the rig's.
-NEVER_APPLIED = (*CORRUPTING, "replay", "tick_wrong")
+#: Never applied: a replay carries an old 8-bit tick, another tick is not the rig's, a stale alive
+#: counter with the current tick is not that tick mod 16.
+NEVER_APPLIED = (*CORRUPTING, "replay", "tick_wrong", "alive_wrong")
 
 
 def test_twenty_thousand_fuzzed_frames_crash_nothing_and_no_corrupted_frame_is_applied():
@@ -34,12 +35,26 @@ def test_twenty_thousand_fuzzed_frames_crash_nothing_and_no_corrupted_frame_is_a
     assert all(counts.kinds[k] > 1000 for k in counts.kinds)
     assert [k for k in CORRUPTING if counts.reasons[f"decoded:{k}"]] == []
     assert [k for k in NEVER_APPLIED if counts.reasons[f"applied:{k}"]] == []
-    assert counts.applied <= counts.decoded < counts.frames // 500
+    assert counts.applied == 0 and counts.decoded < counts.frames // 5000
     # each check did its share: ids, lengths, the CRC, the unused bits, the alive counter (the
     # Command's signals span their bits: nothing is out of range)
-    for reason in ("unknown_id", "bad_length", "bad_crc", "stale_alive", "repeated_alive"):
+    for reason in ("unknown_id", "bad_length", "bad_crc", "stale_alive", "alive_not_tick"):
         assert counts.reasons[reason] > 100, counts.reasons
-    assert counts.valid_sent > 0 and counts.valid_rejected < counts.valid_sent
+    assert counts.by_kind["alive_wrong"] == {"alive_not_tick": counts.kinds["alive_wrong"]}
+    # no rejected fuzzed frame moved the decoder off the real controller's place
+    assert counts.valid_sent == 5000 and counts.valid_rejected == 0
+
+
+def test_forged_frames_show_what_a_counter_rule_cannot_tell_apart():
+    """Well-formed frames of another sender (every field consistent, the CRC right): another tick
+    with its alive counter is never applied (not the rig's tick); another command value with the
+    genuine tick and alive is applied whenever it comes first (the genuine one is then a repeat):
+    only authenticating the sender would stop it."""
+    counts = reliability.fuzz_decoder(4000, seed=11, forged=True)
+    assert counts.crashes == 0 and set(counts.kinds) == {"tick_and_alive_moved", "payload_resealed"}
+    assert counts.by_kind["tick_and_alive_moved"]["applied"] == 0
+    resealed = counts.by_kind["payload_resealed"]
+    assert resealed["applied"] == counts.applied > 0 and resealed["repeated_alive"] > 0
 
 
 def test_the_same_seed_gives_the_same_frames_and_outcomes():
