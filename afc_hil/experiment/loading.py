@@ -30,6 +30,7 @@ from afc_hil.experiment.schema import (
     check_keys,
     get_int,
     get_number,
+    get_path_str,
     get_str,
     get_table,
     known_names,
@@ -353,7 +354,7 @@ def _plant(data: Mapping[str, Any], path: Path) -> PlantConfig:
     backend = get_str(table, "backend", "[plant]")
     if backend is not None and backend not in BACKENDS:
         raise SchemaError(f"[plant] backend {backend!r} is not one of {', '.join(BACKENDS)}")
-    fmu = get_str(table, "fmu", "[plant]")
+    fmu = get_path_str(table, "fmu", "[plant]")
     mapping = table.get("map")
     if (fmu is None) != (mapping is None):
         raise SchemaError("[plant] 'fmu' and [plant.map] go together: a user FMU needs its mapping")
@@ -429,7 +430,7 @@ def _controller(table: Mapping[str, Any], path: Path) -> ControllerConfig:
     cid, cls = get_str(table, "id", "[controller]"), get_str(table, "class", "[controller]")
     if (cid is None) == (cls is None):
         raise SchemaError("[controller] needs exactly one of 'id' (a registered controller) or 'class' ('package.module:Class')")
-    pp = get_str(table, "python_path", "[controller]")
+    pp = get_path_str(table, "python_path", "[controller]")
     prior = table.get("prior")
     if prior is not None and not isinstance(prior, Mapping):
         raise SchemaError(f"[controller] 'prior' must be a table, got {prior!r}")
@@ -501,7 +502,8 @@ def _disturbance_override(name: str, base: Disturbance | None, over: Any, conds:
     spec = _spec_or_none(plant.name) if plant.fmu is None else None
     if spec is not None:
         check_plant_values(spec, params, f"[disturbances.{name}.params]")
-    at = get_number(over, "at_s", where, base.at_s if base else 0.0, minimum=0.0)
+    longest_s = max(MAX_TICKS * c.period_s for c in conds.values())  # no run holds more
+    at = get_number(over, "at_s", where, base.at_s if base else 0.0, minimum=0.0, maximum=longest_s)
     where_allowed = over.get("conditions")
     if base is None and where_allowed is None:
         raise SchemaError(f"{where} is a new disturbance: say in which 'conditions' it may act")
@@ -522,7 +524,7 @@ def _logging(table: Mapping[str, Any]) -> dict[str, Any]:
     """``[logging]``: ``out_dir``, the folder ``afc-hil run`` writes its run folders into when
     no ``--out`` is given (``<out_dir>/<conditions>-<disturbance>``; None: ``runs/<name>-...``)."""
     check_keys(table, "[logging]", ("out_dir",))
-    out_dir = get_str(table, "out_dir", "[logging]")
+    out_dir = get_path_str(table, "out_dir", "[logging]")
     if out_dir is not None and not out_dir.strip():
         raise SchemaError("[logging] out_dir must not be empty")
     return {"out_dir": out_dir}

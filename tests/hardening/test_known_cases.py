@@ -150,6 +150,19 @@ def test_a_disturbance_at_a_non_finite_time_is_refused(tmp_path, capsys, value):
     refused(tmp_path, capsys, path, "[disturbances.bolts]", "'at_s' must be a", "number", extra=("--disturbance", "bolts"))
 
 
+def test_a_disturbance_later_than_any_run_holds_is_refused(tmp_path, capsys):
+    """1e308 s is finite, but in ticks it is not (found by the 1000-file run: an OverflowError)."""
+    path = experiment(tmp_path, "p97_tank_fl.toml", {("disturbances", "pump", "at_s"): 1e308})
+    refused(tmp_path, capsys, path, "[disturbances.pump]", "'at_s' must be <=", extra=("--disturbance", "pump"))
+
+
+@pytest.mark.parametrize("key", [("plant", "fmu"), ("controller", "python_path"), ("logging", "out_dir")])
+def test_a_path_with_a_newline_is_refused_in_one_line(tmp_path, capsys, key):
+    """A path holding a newline made the message naming it two lines (the 1000-file run)."""
+    path = experiment(tmp_path, "p97_tank_fl.toml", {key: "x\n"})
+    refused(tmp_path, capsys, path, f"'{key[1]}'", "is a path and holds a control character")
+
+
 @pytest.mark.parametrize("backend", ["python", "fmu2"])
 def test_a_substep_too_small_for_a_tick_is_refused_on_both_back_ends(tmp_path, capsys, backend):
     path = experiment(tmp_path, "p97_rip_lqr.toml", {("plant", "params", "substep"): 1e-12, ("plant", "backend"): backend})
