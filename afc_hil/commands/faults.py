@@ -355,15 +355,16 @@ def rig_faults(exp, options: list[str], spec, out: Path):
     return with_cli, dataclasses.replace(spec, experiment=copy)
 
 
-def record_rig_faults(data, session: Path, faults) -> None:
+def record_rig_faults(data, session: Path, faults, happened=None) -> None:
     """Add the ``/faults`` channel and ``faults`` metadata to a merged rig session (rewritten in
-    place, under a temporary name); no faults: nothing is touched."""
+    place, under a temporary name); no faults: nothing is touched. ``happened``: the ticks a
+    fault really had, by its index (:func:`afc_hil.faults.record.events`)."""
     from afc_hil.faults.record import annotate
     from afc_hil.sessions.mcap_log import READ_STATUS_KEY, McapSessionWriter
 
     if not faults:
         return
-    annotate(data, faults)
+    annotate(data, faults, happened=happened)
     writer = McapSessionWriter(session)  # written under a temporary name, renamed when done
     names = {n: tuple(f for f in c if f != "t") for n, c in data.channels.items()}
     writer.start({k: v for k, v in data.metadata.items() if k != READ_STATUS_KEY}, names)
@@ -391,4 +392,8 @@ def node_spec(spec, options: list[str], folder: Path):
         exp = load_experiment(spec.experiment)
     except ExperimentError as exc:
         raise UserError(str(exc)) from None
+    restarts = [f.label() for f in cli_faults(exp, options).faults[len(exp.faults):] if f.kind == "controller_restart"]
+    if restarts:
+        raise UserError(f"fault(s) {', '.join(restarts)}: the controller is restarted by 'afc-hil hil', "
+                        "which starts it; a rig node alone cannot")
     return rig_faults(exp, options, spec, folder)[1]

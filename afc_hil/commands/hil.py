@@ -68,12 +68,14 @@ def hil_command(args: argparse.Namespace) -> int:
             paths = HilPaths(out)
             rig = RigConfig(lockstep=args.lockstep, watchdog_ticks=args.watchdog_ticks,
                             start_timeout_s=check_start_timeout(args), max_consecutive_overruns=args.max_overruns)
+            restarts = restart_plan(exp.faults, loop, args)
             console.print(f"{exp.name}: {args.conditions}, {args.disturbance} on the {args.transport} link"
                           f"{', lockstep' if args.lockstep else ', real time'} ({loop.n_ticks} ticks of {loop.period_s:g} s)")
             failure = None
             with hil_live(args.live, loop, console.print) as live:
                 try:
-                    summaries = run_nodes(spec, link, rig, ControllerConfig(rearm=args.rearm), paths)
+                    summaries = run_nodes(spec, link, rig, ControllerConfig(rearm=args.rearm), paths, restarts,
+                                          loop.n_ticks * loop.period_s)
                 except NodeFailed as exc:
                     failure, summaries = exc, {}
                 except KeyboardInterrupt:
@@ -85,13 +87,16 @@ def hil_command(args: argparse.Namespace) -> int:
             hil_meta = {**meta, "mode": "hil", "transport": args.transport, "lockstep": str(args.lockstep),
                         "node_summaries": json.dumps(summaries, sort_keys=True)}
             session = out / "session.mcap"
-            if paths.session("rig").exists() and paths.session("controller").exists():
-                ticks = merge_sessions(paths.session("rig"), paths.session("controller"), session, loop, hil_meta)
-                console.print(f"merged {ticks} ticks into {session}")
+            controllers = paths.controller_sessions(wait_s=10.0 if restarts.controller else 0.0)
+            if paths.session("rig").exists() and controllers:
+                ticks = merge_sessions(paths.session("rig"), controllers, session, loop, hil_meta)
+                console.print(f"merged {ticks} ticks into {session}"
+                              + (f" from {len(controllers)} controller sessions" if len(controllers) > 1 else ""))
             if failure is not None:
                 raise SystemExit(_fail(console, failure))
             data = read_session(session)
-            record_rig_faults(data, session, exp.faults)  # the /faults channel (docs/faults.md)
+            happened = measured_restarts(exp.faults, summaries, loop.period_s)
+            record_rig_faults(data, session, exp.faults, happened)  # the /faults channel (docs/faults.md)
             metrics, metrics_path, figure_path = _write_outputs(data, out)
     except (*bench_errors(), *live_errors(), LinkError) as exc:
         raise UserError(str(exc)) from exc
@@ -108,13 +113,42 @@ def hil_command(args: argparse.Namespace) -> int:
     for path in (session, metrics_path, figure_path):
         console.print(f"wrote {path}")
     return 0
-    from afc_hil.review.fault_metrics import _safe_s
-    from afc_hil.review.metrics import metrics_json
-    from afc_hil.sessions.atomic import atomic_write_text
 
-    metrics = {**metrics, "safe_state_s": _safe_s(data, float(data.metadata.get("period_s", "nan")))}
-    atomic_write_text(metrics_path, metrics_json(metrics) + "\n")
-    return metrics
+
+def restart_plan(faults, loop, args):
+    """The run's process faults as tick windows, checked for this run (one line: UserError)."""
+    from afc_hil.faults import FaultError
+    from afc_hil.rig.can_link import CanLinks
+    from afc_hil.rig.controller_node import ControllerConfig
+    from afc_hil.rig.link import find_link
+    from afc_hil.rig.restarts import RestartPlan, check_plan
+
+    try:
+        plan = RestartPlan.of(faults, loop.period_s)
+        check_plan(plan, loop.n_ticks, loop.period_s, lockstep=args.lockstep,
+                   power_cycles=isinstance(find_link(args.transport), CanLinks),
+                   frame_timeout_s=ControllerConfig().frame_timeout_s)
+    except FaultError as exc:
+        raise UserError(str(exc)) from None
+    return plan
+
+
+def measured_restarts(faults, summaries: dict, period_s: float) -> dict[int, tuple[float, float]]:
+    """Real time: the (start, end) ticks of each controller restart as the hil parent carried it
+    out (the first tick at or after the kill, and after the new controller's start; end inf if
+    none was started), by the fault's index in ``faults``; lockstep: {} (the windows' ticks)."""
+    import math
+
+    from afc_hil.faults.record import first_tick
+
+    done = {r["start_s"]: r for r in summaries.get("controller_restarts", []) if "killed_s" in r}
+    out = {}
+    for i, fault in enumerate(faults):
+        row = done.get(fault.start_s) if fault.kind == "controller_restart" else None
+        if row is not None and row["killed_s"] is not None:
+            end = math.inf if row["started_s"] is None else first_tick(row["started_s"], period_s)
+            out[i] = (first_tick(row["killed_s"], period_s), end)
+    return out
 
 
 def _fail(console: Console, failure) -> int:

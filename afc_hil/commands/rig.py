@@ -91,10 +91,15 @@ def safe_state_warning(summary: dict) -> str | None:
     ticks = summary.get("safe_ticks_after_arming") or 0
     if not ticks:
         return None
+    why = []
+    if summary.get("first_trip_tick") is not None:
+        why.append(f"first trip at tick {summary.get('first_trip_tick')} (t = {summary.get('first_trip_s'):g} s), "
+                   f"{summary.get('watchdog_trips')} trip(s)")
+    if summary.get("rig_restarts"):
+        why.append(f"{summary['rig_restarts']} rig restart(s)")
     return (f"warning: the rig was in the safe state for {ticks} of {summary.get('ticks')} ticks "
             f"({summary.get('safe_s_after_arming'):g} s) after its watchdog armed at tick {summary.get('armed_at_tick')}; "
-            f"first trip at tick {summary.get('first_trip_tick')} (t = {summary.get('first_trip_s'):g} s), "
-            f"{summary.get('watchdog_trips')} trip(s): the controller did not control the plant then")
+            f"{', '.join(why)}: the controller did not control the plant then")
 
 
 @COMMANDS.register("controller")
@@ -103,6 +108,9 @@ def add_controller(sub: argparse._SubParsersAction) -> None:
     _node_arguments(p)
     p.add_argument("--realtime", action="store_true", help="SCHED_FIFO on its own core")
     add_rearm_option(p)
+    p.add_argument("--exit-at-tick", type=int, default=None, metavar="K",
+                   help="die (SIGKILL) on tick K's sensor frame without answering it: a lockstep controller_restart "
+                        "(set by afc-hil hil)")
     p.set_defaults(func=controller_command)
 
 
@@ -146,8 +154,11 @@ def _hooks(args, t0):
         signal.signal(signal.SIGTERM, lambda *_: node.stop())
         signal.signal(signal.SIGINT, lambda *_: node.stop())
 
+    def die() -> None:  # a lockstep controller_restart's kill, at its tick
+        os.kill(os.getpid(), signal.SIGKILL)
+
     live = {} if getattr(args, "live_relay", None) is None else {"live_port": args.live_relay}
-    return NodeHooks(ready=ready, t0=t0, started=started, **live)
+    return NodeHooks(ready=ready, t0=t0, started=started, die=die, **live)
 
 
 def _node_errors():
@@ -215,7 +226,9 @@ def controller_command(args: argparse.Namespace) -> int:
     _die_with_parent(args.parent_pid)
     if args.transport == "slcan" and not args.channel:
         raise UserError("controller: --channel is the rig's slcan pty (the rig prints it when its link is up)")
-    config = ControllerConfig(rearm=args.rearm, realtime=args.realtime, cpu=0)
+    if args.exit_at_tick is not None and args.exit_at_tick < 0:
+        raise UserError(f"--exit-at-tick must be a tick >= 0, got {args.exit_at_tick}")
+    config = ControllerConfig(rearm=args.rearm, realtime=args.realtime, cpu=0, exit_at_tick=args.exit_at_tick)
     try:
         with _session_lock(args):
             summary = run_controller(_spec(args), _link(args), config, args.session, _hooks(args, lambda: None))

@@ -8,8 +8,11 @@ faults has neither, so its session is what it was.
 
 In co-simulation the windows are known before the run (the stages act on exactly the ticks
 ``start_s <= k·dt < start_s + duration_s``), so the events are written as the ticks pass
-(:class:`FaultChannel` around the session writer); a rig run's bus faults are logged by the
-:class:`~afc_hil.faults.bus.FaultyBus` as it acts.
+(:class:`FaultChannel` around the session writer). A rig run's channel is added to its merged
+session afterwards (:func:`annotate`), on the same ticks (the bus faults and the rig's restarts
+act on exactly them), except for a real-time ``controller_restart``, which the hil parent
+carries out by the wall clock: its start is the first tick at or after the kill and its end
+the first at or after the new controller's start, as measured.
 """
 
 from __future__ import annotations
@@ -44,12 +47,15 @@ def message(event: str, fault: FaultSpec) -> dict[str, object]:
             "params": json.dumps(d["params"], sort_keys=True)}
 
 
-def events(faults: Sequence[FaultSpec], period_s: float, n_ticks: int) -> list[tuple[int, dict[str, object]]]:
+def events(faults: Sequence[FaultSpec], period_s: float, n_ticks: int,
+           happened: Mapping[int, tuple[float, float]] | None = None) -> list[tuple[int, dict[str, object]]]:
     """(tick, message) of every start and end within ``n_ticks``, in tick order (a bus fault's
-    window is on the same ticks: the rig's k-th Sensors frame opens tick k)."""
+    window is on the same ticks: the rig's k-th Sensors frame opens tick k). ``happened`` gives,
+    by index in ``faults``, the (start, end) ticks a fault really had (end inf: not reached)."""
     out = []
-    for fault in faults:
-        for event, tick in (("start", first_tick(fault.start_s, period_s)), ("end", first_tick(fault.end_s, period_s))):
+    for i, fault in enumerate(faults):
+        start, end = (happened or {}).get(i, (first_tick(fault.start_s, period_s), first_tick(fault.end_s, period_s)))
+        for event, tick in (("start", start), ("end", end)):
             if tick < n_ticks:
                 out.append((int(tick), message(event, fault)))
     return sorted(out, key=lambda e: e[0])
@@ -95,17 +101,28 @@ def fault_channel(inner, faults: Sequence[FaultSpec]):
     return FaultChannel(inner, faults) if faults else inner
 
 
-def annotate(data, faults: Sequence[FaultSpec], n_ticks: int | None = None) -> None:
+def annotate(data, faults: Sequence[FaultSpec], n_ticks: int | None = None,
+             happened: Mapping[int, tuple[float, float]] | None = None) -> None:
     """Add the ``faults`` metadata and the ``/faults`` channel to a recorded SessionData
-    (what :class:`FaultChannel` puts in the file); no faults: nothing changes."""
+    (what :class:`FaultChannel` puts in the file); no faults: nothing changes. ``happened``: as
+    :func:`events`'."""
     if not faults:
         return
     period = float(data.metadata.get("period_s", "1.0"))
-    n = n_ticks if n_ticks is not None else len(data.channel("/control")["t"])
-    found = events(faults, period, n)
+    n = n_ticks if n_ticks is not None else _ticks_run(data, period)
+    found = events(faults, period, n, happened)
     data.metadata["faults"] = faults_json(faults)
     columns: dict[str, np.ndarray] = {"t": np.asarray([k * period for k, _ in found], dtype=float)}
     for name in FIELDS:
         values = [m[name] for _, m in found]
         columns[name] = np.asarray(values, dtype=float if name == "start_s" else object)
     data.channels[CHANNEL] = columns
+
+
+def _ticks_run(data, period_s: float) -> int:
+    """How many ticks the run had: the rig's (a rig session's standard channels may have a gap
+    where no controller answered), else the ``/control`` rows'."""
+    rig = data.channels.get("/rig/actuator")
+    if rig is not None and len(rig["t"]):
+        return int(round(float(rig["t"][-1]) / period_s)) + 1
+    return len(data.channel("/control")["t"])

@@ -44,7 +44,7 @@ class FaultSpec:
         A registered fault kind (:data:`~afc_hil.faults.kinds.FAULTS`).
     target : str
         A sensor name, ``actuator`` (or a plant input's name), a bus frame (``Command``,
-        ``Sensors``, ``any``), or a node (``controller``).
+        ``Sensors``, ``any``), or a node (``controller``, ``rig``).
     start_s : float
         When it starts (s, experiment time, >= 0).
     duration_s : float
@@ -104,8 +104,28 @@ def make_fault(kind: str, target: str, start_s: object = 0.0, duration_s: object
         raise FaultError(f"{where}: 'start_s' must be >= 0 s and finite, got {start_s!r}")
     if not duration > 0.0:
         raise FaultError(f"{where}: 'duration_s' must be > 0 s (leave it out for ever), got {duration_s!r}")
-    full = check_params(FAULTS.get(kind), dict(params or {}), where)
+    registered = FAULTS.get(kind)
+    problem = registered.cls.check_target(target) if hasattr(registered.cls, "check_target") else None
+    if problem:
+        raise FaultError(f"{where}: {problem}")
+    params = dict(params or {})
+    if registered.family == "process":
+        params, duration = _down_window(registered, params, duration, where)
+    full = check_params(registered, params, where)
     return FaultSpec(kind, target, start, duration, MappingProxyType(full))
+
+
+def _down_window(kind, params: dict, duration: float, where: str) -> tuple[dict, float]:
+    """A process fault's window is its down time: ``duration_s`` = ``down_s`` (either given, or
+    both equal; neither: the kind's default ``down_s``)."""
+    if "down_s" not in params:
+        down = duration if math.isfinite(duration) else kind.parameters()["down_s"]
+        return {**params, "down_s": down}, down
+    down = _number(params["down_s"], f"{where}: 'down_s'")
+    if math.isfinite(duration) and duration != down:
+        raise FaultError(f"{where}: 'duration_s' ({duration:g} s) and 'down_s' ({down:g} s) differ: a process "
+                         "fault lasts its down time, give one of them")
+    return params, down
 
 
 def parse_fault_tables(value: object, where: str = "[[faults]]") -> tuple[FaultSpec, ...]:

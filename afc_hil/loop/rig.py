@@ -139,6 +139,14 @@ class RigSide:
         call, n = operator.call, len(applications)
         return lambda commands, t: tuple(map(call, applications, commands, repeat(t, n)))
 
+    def power_cycle(self) -> None:
+        """A reboot of the rig's electronics: each rig-side sensor instrument's ``power_cycle``
+        (an incremental encoder's counter loses its count); the plant and the actuator chain are
+        not touched (the physics goes on)."""
+        for _, split in self._sensors:
+            for instrument in split.rig_instruments():
+                instrument.power_cycle()
+
     def calibration(self) -> Calibration:
         """Per sensor, its converter's power-on constants (valid after ``measure(0)``)."""
         return tuple(split.reader.calibration() if split.reader is not None else () for _, split in self._sensors)

@@ -3,11 +3,16 @@
 It waits for each Sensors frame, converts the raw readings with the instruments' own
 conversions, computes, and sends the Command frame answering it::
 
-    calibration = link.receive_calibration(...)     tick 0's power-on constants
+    calibration = link.receive_calibration(...)     asks to join; the Join's power-on constants
     loop:
         k, readings = link.receive_measurement()   blocks for the next Sensors frame
+        (a new Join's calibration: side.calibrate)  after the rig restarted
         command, record = side.control(k, readings)
         link.send_command(k, command, rearm)
+
+A controller started mid-run (``controller_restart``) joins the same way: its link asks for a
+Join (CAN: the boot-up frame) and takes k from it, so its first command carries the rig's tick
+(docs/rig.md, "Rejoining"). It re-arms a tripped watchdog only with ``rearm``, as any controller.
 
 Before it waits for the first frame it sets everything up (the controller reset, real-time
 scheduling, the writer thread) and only then calls ``ready()``: the hil parent starts the rig's
@@ -48,6 +53,9 @@ class ControllerConfig:
     realtime : bool
         SCHED_FIFO and a pinned core for the node (off in lockstep).
     cpu : int or None
+    exit_at_tick : int or None
+        Lockstep ``controller_restart``: the node dies on this tick's Sensors frame without
+        answering it, as a kill there would have it (``afc-hil hil`` sets it; None: never).
     """
 
     first_frame_timeout_s: float = 30.0
@@ -56,6 +64,7 @@ class ControllerConfig:
     realtime: bool = True
     cpu: int | None = 0
     queue_size: int = 8192
+    exit_at_tick: int | None = None
 
 
 @dataclass
@@ -74,9 +83,12 @@ class ControllerNode:
     """Runs ``side`` against ``link`` until the rig stops or ``n_ticks`` are done."""
 
     def __init__(self, side: ControllerSide, link, n_ticks: int, n_sensors: int, config: ControllerConfig, sink,
-                 ready: Callable[[], None] = lambda: None) -> None:
+                 ready: Callable[[], None] = lambda: None, die: Callable[[], None] = lambda: None) -> None:
         self.side, self.link, self.n_ticks, self.n_sensors, self.config = side, link, n_ticks, n_sensors, config
         self.ready = ready
+        self.die = die  # at exit_at_tick: a process kills itself (SIGKILL); a thread just ends
+        #: The tick the node died at (exit_at_tick), or None.
+        self.killed_at: int | None = None
         self.records = DropNewestQueue(config.queue_size)
         self.sink = sink
         self.realtime_report = None
@@ -98,6 +110,7 @@ class ControllerNode:
         try:
             self.ready()  # everything is set up: what is left is waiting for the rig's frames
             side.calibrate(link.receive_calibration(self.n_sensors, self.config.first_frame_timeout_s))
+            take_calibration = getattr(link, "take_calibration", lambda: None)  # CAN: a link the rig re-joins
             timeout = self.config.first_frame_timeout_s
             while not self._stop.is_set() and self.ticks < self.n_ticks:
                 got = link.receive_measurement(timeout)
@@ -106,6 +119,12 @@ class ControllerNode:
                 received = time.monotonic_ns()
                 timeout = self.config.frame_timeout_s
                 k, readings = got
+                if self.config.exit_at_tick is not None and k >= self.config.exit_at_tick:
+                    self.killed_at = k
+                    self.die()
+                    break
+                if (calibration := take_calibration()) is not None:  # a Join after the rig restarted
+                    side.calibrate(calibration)
                 command, record = side.control(k, readings)
                 rearm = self.config.rearm and link.status.get("watchdog", 0) == 1
                 link.send_command(k, command, rearm)

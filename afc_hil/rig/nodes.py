@@ -11,12 +11,13 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from afc_hil.faults.rig import arm_rig_link
+from afc_hil.faults.rig import arm_rig_link, faults_of_metadata
 from afc_hil.loop.controller_side import ControllerSide
 from afc_hil.loop.rig import RigSide
 from afc_hil.rig.controller_node import ControllerConfig, ControllerNode
-from afc_hil.rig.link import find_link
+from afc_hil.rig.link import LinkError, find_link
 from afc_hil.rig.node_sessions import ControllerSession, RigSession
+from afc_hil.rig.restarts import RestartPlan
 from afc_hil.rig.rig_node import RigConfig, RigNode
 from afc_hil.rig.setup import RunSpec, node_loop
 
@@ -61,6 +62,9 @@ class NodeHooks:
     t0: Callable[[], int | None] = lambda: None
     started: Callable[[object], None] = lambda node: None
     extra_metadata: dict = field(default_factory=dict)
+    #: What a controller does at its ``exit_at_tick`` (lockstep controller_restart): a process
+    #: SIGKILLs itself (``afc-hil controller``); a thread of this process just ends its node.
+    die: Callable[[], None] = lambda: None
     #: The hil parent's live-view relay port (``afc-hil hil --live``; None: no live view).
     live_port: int | None = field(default_factory=lambda: _environment_live_port())
 
@@ -92,12 +96,13 @@ def run_rig(spec: RunSpec, link_spec: LinkSpec, config: RigConfig, session: Path
         link = link_spec.rig(loop, meta["plant"])
         try:
             arm_rig_link(link, meta, loop.period_s)  # the run's bus faults (docs/faults.md)
+            restarts = rig_restart_plan(link, meta, loop.period_s)  # and its process faults
             meta = {**meta, **hooks.extra_metadata, "node": "rig", "lockstep": str(config.lockstep),
                     "transport": link_spec.transport}
             live = _live_sender("rig", hooks)
             sink = RigSession(session, meta, loop, live)
             with _finishing(sink, live):
-                node = RigNode(rig, link, loop.n_ticks, safe, config, sink)
+                node = RigNode(rig, link, loop.n_ticks, safe, config, sink, restarts=restarts)
                 try:
                     node.prepare()
                     hooks.ready(link_address(link))
@@ -112,9 +117,19 @@ def run_rig(spec: RunSpec, link_spec: LinkSpec, config: RigConfig, session: Path
                     **node.safe_state_summary(),
                     "overruns": node.pacer.overruns, "missed": node.pacer.missed, "queue_drops": node.queue_drops,
                     "rejected_frames": link.rejected, "late_commands": node.late_commands,
+                    **({"rig_restarts": node.reboots} if restarts.rig else {}),
                     "realtime": node.realtime_report.summary() if node.realtime_report else "lockstep: no pacing"}
         finally:
             link.close()
+
+
+def rig_restart_plan(link, meta: dict, period_s: float) -> RestartPlan:
+    """The run's process faults as tick windows; a rig restart needs a link that can power cycle
+    (the CAN links; one line naming the transport otherwise)."""
+    plan = RestartPlan.of(faults_of_metadata(meta), period_s)
+    if plan.rig and not hasattr(link, "power_cycle"):
+        raise LinkError(f"rig_restart needs a CAN link (its Join re-sends the calibration), not {type(link).__name__}")
+    return plan
 
 
 def run_controller(spec: RunSpec, link_spec: LinkSpec, config: ControllerConfig, session: Path,
@@ -135,10 +150,12 @@ def run_controller(spec: RunSpec, link_spec: LinkSpec, config: ControllerConfig,
             sink = ControllerSession(session, meta, loop, tuple(loop.controller.diagnostics()), live)
             with _finishing(sink, live):
                 node = ControllerNode(side, link, loop.n_ticks, len(loop.sensors), config, sink,
-                                      ready=lambda: hooks.ready({}))
+                                      ready=lambda: hooks.ready({}), die=hooks.die)
                 hooks.started(node)
                 ticks = node.run()
-            return {**_live_summary(live), "ticks": ticks, "rejected_frames": link.rejected}
+            killed = {"killed_at_tick": node.killed_at} if node.killed_at is not None else {}
+            return {**_live_summary(live), "ticks": ticks, "rejected_frames": link.rejected,
+                    **({"joins": link.joins} if hasattr(link, "joins") else {}), **killed}
         finally:
             link.close()
 

@@ -4,7 +4,8 @@ One tick k::
 
     wait for the deadline t0 + k·T            (real time; lockstep: no clock)
     readings = rig.measure(k)                 events, y, raw readings
-    tick 0: send the calibration frames
+    tick 0 (and after a restart, or a         send the Join and the calibration frames
+      controller's boot-up)
     send the Sensors frame
     wait for the Command answering it         until t0 + k·T + window (real time);
                                               until it comes (lockstep)
@@ -12,6 +13,12 @@ One tick k::
                                               safe after 3 ticks without one once armed
     u_applied = rig.apply(k, raw); rig.step() the plant over [kT, (k+1)T]
     send the Status frame; hand the tick's record to the writer thread
+
+A rig restart (``rig_restart``, :mod:`afc_hil.rig.restarts`) replaces the ticks of its window by
+ticks of a rebooting rig: the plant measured and stepped with the safe command (the amplifier
+off), nothing sent or taken, mode ``rebooting``; the first tick after it powers the interface
+on again (a fresh link codec, the watchdog unarmed, the encoders' counters restarted if their
+counts are lost) and opens with a Join, as tick 0 does.
 
 Everything is set up (:meth:`RigNode.prepare`: the plant reset, real-time scheduling, the writer
 thread) before the node says it is ready. Until the controller's first valid command the rig is
@@ -33,7 +40,9 @@ from dataclasses import dataclass, field
 from afc_hil.faults.rig import lockstep_losses
 from afc_hil.loop.rig import RigSide
 from afc_hil.realtime import DropNewestQueue, Pacer, PacerConfig, collect_if_idle, realtime_setup
-from afc_hil.rig.link import MODE_HALTED, MODE_RUN, MODE_SAFE, MODE_WAITING, LinkError, ReceivedCommand, RigStatus
+from afc_hil.rig.link import (MODE_HALTED, MODE_REBOOTING, MODE_RUN, MODE_SAFE, MODE_WAITING, LinkError, ReceivedCommand,
+                              RigStatus)
+from afc_hil.rig.restarts import DownWindow, RestartPlan
 from afc_hil.rig.watchdog import WATCHDOG_TICKS, Watchdog
 from afc_hil.rig.writer_thread import WriterThread
 
@@ -101,8 +110,12 @@ class RigNode:
     writer thread. ``safe_command`` is the controller's safe output as a raw command."""
 
     def __init__(self, rig: RigSide, link, n_ticks: int, safe_command: int | float, config: RigConfig,
-                 sink, t0_ns: int | None = None) -> None:
+                 sink, t0_ns: int | None = None, restarts: RestartPlan = RestartPlan()) -> None:
         self.rig, self.link, self.n_ticks, self.config = rig, link, n_ticks, config
+        self.restarts = restarts
+        #: The tick the rig's interface last came up (0; the first tick after a restart).
+        self.booted_at = 0
+        self.reboots = 0
         self.watchdog = Watchdog(safe_command, config.watchdog_ticks)
         self.pacer = Pacer(PacerConfig(period_s=rig.period_s, grace_ticks=config.grace_ticks,
                                        max_consecutive_overruns=config.max_consecutive_overruns))
@@ -133,6 +146,8 @@ class RigNode:
         if self._writer is not None:
             return
         self.rig.reset()
+        if self.restarts.rig:  # a CAN link's codecs for the restarts, loaded now rather than in a tick
+            self.link.prepare_power_cycles(len(self.restarts.rig))
         self._writer = WriterThread(self.records, self.sink, "rig-writer")
         if not self.config.lockstep:
             self.realtime_report = realtime_setup(cpu=self.config.cpu)
@@ -169,9 +184,11 @@ class RigNode:
         rig, link, pacer = self.rig, self.link, self.pacer
         if not self.config.lockstep:
             pacer.wait(k)
+        if self.restarts.rig and self._rebooting(k):
+            return
         readings = rig.measure(k)
-        if k == 0:
-            link.send_calibration(rig.calibration())
+        if self._join_due(k):
+            self._send_join(k)
         link.send_measurement(k, readings)
         sent_ns = time.monotonic_ns()
         command = self._command_for(k)
@@ -179,14 +196,80 @@ class RigNode:
         u_applied = rig.apply(k, raw)
         rig.step()
         timing = pacer.finish(k) if not self.config.lockstep else (k, 0, 0, 0, 0, 0)
-        link.send_status(RigStatus(mode, self.watchdog.tripped, FAULT_OVERRUNS if self.halted_at is not None else FAULT_NONE,
-                                   pacer.overruns, link.rejected))
+        link.send_status(self._status(mode))
         latency = command.received_ns - sent_ns if command else -1
         self.records.put(RigTickRecord(k, rig.outputs, raw, u_applied, self.watchdog.tripped, mode, command is not None,
                                        tuple(timing), latency, link.take_frames()))
         if not self.config.lockstep:
             collect_if_idle(pacer, budget_s=0.002)
             self._check_started(k)
+
+    def _rebooting(self, k: int) -> bool:
+        """A rig restart: tick ``k`` run as a rebooting rig's (True), or the interface powered on
+        at the restart's end (then the tick goes on as usual, False)."""
+        down = self.restarts.rig_down(k)
+        if down is not None:
+            self._down_tick(k, down)
+            return True
+        back = self.restarts.rig_back(k)
+        if back is not None:
+            self._power_on(k, back)
+        return False
+
+    def _down_tick(self, k: int, window: DownWindow) -> None:
+        """The electronics are off: the plant measured (its events) and stepped with the safe
+        command; nothing sent, nothing taken."""
+        rig, safe = self.rig, self.watchdog.safe_command
+        rig.measure(k)
+        u_applied = rig.apply(k, safe)
+        rig.step()
+        timing = self.pacer.finish(k) if not self.config.lockstep else (k, 0, 0, 0, 0, 0)
+        if self.armed_at is not None:
+            self.safe_ticks += 1
+        self.records.put(RigTickRecord(k, rig.outputs, safe, u_applied, False, MODE_REBOOTING, False, tuple(timing), -1,
+                                       self.link.take_frames()))
+
+    def _power_on(self, k: int, window: DownWindow) -> None:
+        """The interface is back at tick ``k``: counters (if lost), link, watchdog as at power-on."""
+        if window.counts_lost:
+            self.rig.power_cycle()
+        self.link.power_cycle(k)  # a CAN link (afc_hil.rig.nodes.rig_restart_plan refuses others)
+        self.watchdog.power_cycle()
+        self.booted_at = k
+        self.reboots += 1
+
+    def _join_due(self, k: int) -> bool:
+        """Open tick ``k`` with a Join: at power-on, and when a controller asked to join (in
+        lockstep only at a controller restart's end, where the rig waits for the new one)."""
+        if k == self.booted_at:
+            return True
+        join_due = getattr(self.link, "join_due", None)
+        if join_due is None:
+            return False
+        if self.config.lockstep and self.restarts.controller_back(k):
+            self.link.wait_join(self.config.lockstep_timeout_s)
+            return True
+        if self.config.lockstep and self.restarts.controller_down(k):
+            return False
+        return join_due()
+
+    def _send_join(self, k: int) -> None:
+        send_join = getattr(self.link, "send_join", None)
+        if send_join is not None:
+            send_join(k, self.rig.calibration(), self._status(self._mode()))
+        else:  # a link whose calibration stays readable (Modbus registers): once
+            self.link.send_calibration(self.rig.calibration())
+
+    def _mode(self) -> int:
+        """The mode the rig is in before this tick's command is decided."""
+        wd = self.watchdog
+        if self.halted_at is not None:
+            return MODE_HALTED
+        return MODE_WAITING if not wd.armed else MODE_SAFE if wd.tripped else MODE_RUN
+
+    def _status(self, mode: int) -> RigStatus:
+        return RigStatus(mode, self.watchdog.tripped, FAULT_OVERRUNS if self.halted_at is not None else FAULT_NONE,
+                         self.pacer.overruns, self.link.rejected)
 
     def _decide(self, k: int, command: ReceivedCommand | None) -> tuple[int | float, int]:
         """The raw command and the mode of tick k; the arming and trip ticks as they happen."""
@@ -196,20 +279,22 @@ class RigNode:
         raw = wd.decide(command.value if command else None, bool(command and command.rearm))
         if wd.armed and self.armed_at is None:
             self.armed_at = k
-        if wd.tripped:
+        if self.armed_at is not None and wd.safe:  # tripped, or unarmed again after a rig restart
             self.safe_ticks += 1
-            if self.first_trip_at is None:
-                self.first_trip_at = k
+        if wd.tripped and self.first_trip_at is None:
+            self.first_trip_at = k
         return raw, MODE_WAITING if not wd.armed else MODE_SAFE if wd.tripped else MODE_RUN
 
     def _check_started(self, k: int, at_end: bool = False) -> None:
         """Real time: stop with an error when the controller's first command is overdue (or the
         run ended, shorter than the start timeout, without one)."""
-        if self.config.lockstep or self.watchdog.armed:
+        if self.config.lockstep or self.watchdog.armed or (at_end and self.armed_at is not None):
             return
-        if at_end or (k + 1) * self.rig.period_s >= self.config.start_timeout_s:
+        since = k + 1 - self.booted_at
+        if at_end or since * self.rig.period_s >= self.config.start_timeout_s:
+            start = "the start" if not self.booted_at else f"the rig's restart at tick {self.booted_at}"
             when = (f"in the whole run ({k + 1} ticks)" if at_end else
-                    f"within {self.config.start_timeout_s:g} s of the start ({k + 1} ticks)")
+                    f"within {self.config.start_timeout_s:g} s of {start} ({since} ticks)")
             raise LinkError(f"no valid command from the controller node {when}; the rig stayed in the safe state, "
                             "waiting: is the controller node running on this bus?")
 
@@ -223,6 +308,9 @@ class RigNode:
     def _command_for(self, k: int) -> ReceivedCommand | None:
         """The valid command answering tick k's Sensors frame, waited for as the mode says."""
         want = k % self.link.tick_modulus
+        if self.config.lockstep and self.restarts.controller_down(k):
+            self.link.poll_commands()  # the controller is down: nothing answers this tick
+            return None
         if self.config.lockstep:
             deadline = time.monotonic() + self.config.lockstep_timeout_s
             lost = self._losses() if self._losses is not None else None

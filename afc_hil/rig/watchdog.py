@@ -54,6 +54,11 @@ class Watchdog:
         if self.last_command is None:
             self.last_command = self.safe_command
 
+    def power_cycle(self) -> None:
+        """The rig's electronics rebooted: unarmed, not tripped, nothing held, as at power-on
+        (``trips`` is the bench's count over the run and is kept)."""
+        self.armed, self.missing, self.tripped, self.last_command = False, 0, False, self.safe_command
+
     @property
     def safe(self) -> bool:
         """The actuator gets the safe command this tick (waiting or tripped)."""

@@ -96,6 +96,10 @@ class Instrument:
     def __call__(self, value: float, t: float) -> float:
         raise NotImplementedError
 
+    def power_cycle(self) -> None:
+        """What a reboot of the rig's electronics does to this instrument's state (nothing here;
+        an incremental encoder's counter loses its count: :class:`~.encoder.OpticalEncoder`)."""
+
     def calibration(self) -> tuple[float, ...]:
         """What :meth:`convert` needs that the rig learns at power-on (plain floats; none here)."""
         return ()

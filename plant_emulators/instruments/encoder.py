@@ -60,6 +60,7 @@ class OpticalEncoder(DigitalInstrument):
         self._origin: float | None = None
         self._zero = 0.0
         self._phase = float(rng.random()) if self.initial_phase == RANDOM_PHASE else float(self.initial_phase)
+        self._cycled_from: tuple[float, float] | None = None
 
     @property
     def phase(self) -> float:
@@ -69,12 +70,36 @@ class OpticalEncoder(DigitalInstrument):
     def read(self, value: float, t: float) -> int:
         """The counter: floor((θ − θ(0))/Δ + φ), an int (the rig's side)."""
         if self._origin is None:
-            self._origin = value
-            self._zero = value if self.start_reading is None else self.start_reading
+            self._start(value)
         try:
             return math.floor((value - self._origin) / self._step + self._phase)
         except (ValueError, OverflowError):
             self._fail(f"angle is {value!r} at t = {t} s")
+
+    def _start(self, value: float) -> None:
+        """The counter's first sample: at power-on it sets θ(0) and y0; after :meth:`power_cycle`
+        it sets θ(0) and φ anew (the same disc and edges) and keeps y0."""
+        if self._cycled_from is None:
+            self._origin = value
+            self._zero = value if self.start_reading is None else self.start_reading
+            return
+        origin, phase = self._cycled_from
+        position = (value - origin) / self._step + phase
+        self._origin, self._phase, self._cycled_from = value, position - math.floor(position), None
+
+    def power_cycle(self) -> None:
+        """The counter loses its count (a reboot of the rig's electronics): from the next sample
+        it counts from zero where the disc stands then, and that reading is the start value y0
+        the rig has always had (its firmware knows no other), so the reading jumps by the count
+        lost. The edges stay where they are on the disc:
+
+            count' = floor((θ − θr)/Δ + φ'),  φ' = frac((θr − θ(0))/Δ + φ),
+
+        with θr the angle at that sample: the count of edges crossed since.
+        """
+        if self._origin is not None:
+            self._cycled_from = (self._origin, self._phase)
+            self._origin = None
 
     def convert(self, raw: int) -> float:
         """y0 + Δ·count (the controller's side; y0 from :meth:`calibration`)."""

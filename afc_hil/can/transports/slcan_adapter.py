@@ -26,13 +26,18 @@ r, R    standard / extended remote frame               ``z`` / ``Z`` + CR
 Frames from the bus (this adapter's :meth:`send`) go to the host as the same ``t``/
 ``T``/``r``/``R`` lines, only while the channel is open; otherwise they are dropped and
 counted in ``tx_dropped``, as is a frame the host does not read fast enough (the pty
-buffer full): the rig's real-time loop never blocks on a slow host.
+buffer full): the rig's real-time loop never blocks on a slow host. Closing the channel
+(``C``) discards what the host has not read yet: a host that went away without closing it
+(a killed controller) leaves frames behind, and the next host to open the pty closes the
+channel first (python-can's slcan does), so it starts with the bus as it is now, not with
+seconds of stale frames.
 """
 
 from __future__ import annotations
 
 import os
 import select
+import termios
 import threading
 import time
 import tty
@@ -166,7 +171,14 @@ class SlcanPtyAdapter(can.BusABC):
         if not self.is_open:
             return BEL
         self.is_open = self.listen_only = False
+        self._discard_unread()
         return CR
+
+    def _discard_unread(self) -> None:
+        """Drop the frames queued for the host and those in the pty it has not read."""
+        with self._out_lock:
+            self._out.clear()
+        termios.tcflush(self._slave, termios.TCIFLUSH)
 
     def _cmd_version(self, line: str) -> bytes:
         return f"{line[0]}1013".encode() + CR
