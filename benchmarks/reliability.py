@@ -1,7 +1,8 @@
 """The bench's own reliability, measured (issue 11): each figure from a real run; prints JSON.
 
     .venv/bin/python benchmarks/reliability.py [--frames 1000000] [--transport-frames 2000]
-        [--kills 20] [--hil-kills 20] [--files 1000] [--seed 1] [--only fuzz,kills,hil,files,sigint]
+        [--kills 20] [--hil-kills 20] [--restarts 10] [--files 1000] [--seed 1]
+        [--only fuzz,kills,restarts,files,sigint]
 
 Fields (targets in brackets):
 
@@ -18,6 +19,11 @@ Fields (targets in brackets):
 * ``controller_kills``, ``safe_within_3_ticks`` [20, 20]: ``afc-hil hil`` in real time, the
   controller node SIGKILLed at a random time; from the rig's session, the tick the safe state
   began minus the last tick with a valid command.
+* ``controller_restarts``, ``restart_safe_within_3_ticks``, ``rejoined``, ``rejoin_s_max``
+  [10, 10, 10, -]: ``afc-hil hil --rearm`` in real time with a ``controller_restart`` at a random
+  time and down time (docs/faults.md): the rig safe within 3 ticks of the kill's tick (the
+  ``/faults`` start), the new controller's commands applied again after the ``end`` (the rig's
+  mode run with a command), ``rejoin_time_s`` (the new process's start-up and join) at most.
 * ``hil_kills``, ``sessions_readable``, ``max_lost_s`` [20, 20, ≤ 1 s]: ``afc-hil hil`` itself
   SIGKILLed at a random time; both node sessions read back; lost: the kill's time minus the
   rig's last recorded tick (its ``woke_ns``, the same monotonic clock).
@@ -422,6 +428,45 @@ def hil_kill(out: Path, rng: random.Random, duration_s: float = 6.0) -> dict:
     return result
 
 
+def controller_restart(out: Path, rng: random.Random, duration_s: float = 10.0) -> dict:
+    """One real-time ``afc-hil hil --rearm`` with a ``controller_restart`` at a random time
+    (1 .. 4 s) and down time (0.1 .. 1 s): the ticks from the kill to the safe state, whether the
+    new controller's commands were applied again, and its rejoin time, from the merged session."""
+    import numpy as np
+
+    from afc_hil.sessions.mcap_log import read_session
+
+    start_s, down_s = round(rng.uniform(1.0, 4.0), 3), round(rng.uniform(0.1, 1.0), 3)
+    proc = _hil(out, duration_s, "--rearm", "--fault", f"controller_restart:controller:start_s={start_s},down_s={down_s}")
+    last_line = _reap(proc, timeout_s=240.0)
+    result = {"exit": proc.returncode, "start_s": start_s, "down_s": down_s, "message": last_line}
+    try:
+        data = read_session(out / "session.mcap")
+        metrics = json.loads((out / "metrics.json").read_text())
+    except Exception as exc:
+        return {**result, "error": f"{type(exc).__name__}: {exc}"}
+    dt = float(data.metadata["period_s"])
+    k_kill, k_started = np.rint(data.channel("/faults")["t"] / dt).astype(int)
+    rig = data.channel("/rig/actuator")
+    ticks = np.rint(rig["t"] / dt).astype(int)
+    trips = ticks[(rig["watchdog_tripped"] > 0) & (ticks >= k_kill - WATCHDOG_TICKS)]
+    applied = (rig["mode"] == 0) & (rig["command_arrived"] > 0) & (ticks >= k_started)
+    return {**result, "kill_tick": int(k_kill), "safe_after_ticks": int(trips[0] - k_kill) if trips.size else None,
+            "rejoined": bool(applied.any()), "applied_after_rejoin": int(applied.sum()),
+            "rejoin_time_s": metrics.get("rejoin_time_s"), "safe_state_s": metrics.get("safe_state_s")}
+
+
+def restart_fields(n: int, seed: int, workdir: Path, duration_s: float = 10.0) -> dict:
+    rng = random.Random(seed)
+    runs = [controller_restart(workdir / f"restart-{i}", rng, duration_s) for i in range(n)]
+    rejoin = [r["rejoin_time_s"] for r in runs if r.get("rejoin_time_s") is not None]
+    return {"controller_restarts": n,
+            "restart_safe_within_3_ticks": sum(r.get("safe_after_ticks") is not None
+                                               and r["safe_after_ticks"] <= WATCHDOG_TICKS for r in runs),
+            "rejoined": sum(bool(r.get("rejoined")) for r in runs),
+            "rejoin_s_max": round(max(rejoin), 3) if rejoin else None, "controller_restart_runs": runs}
+
+
 def partial_files(folder: Path) -> list[str]:
     """Files under ``folder`` left temp-named, empty, or unreadable (an .mcap session, a .json)."""
     from afc_hil.sessions.atomic import is_partial
@@ -525,7 +570,7 @@ def file_fields(n_files: int, seed: int, workdir: Path, jobs: int = 2) -> dict:
     return malformed_experiment_files(n_files, seed, workdir, jobs=jobs)
 
 
-SECTIONS = ("fuzz", "kills", "files", "sigint")
+SECTIONS = ("fuzz", "kills", "restarts", "files", "sigint")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -534,6 +579,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--transport-frames", type=int, default=2000, help="fuzzed frames over slcan")
     p.add_argument("--kills", type=int, default=20, help="controller nodes SIGKILLed")
     p.add_argument("--hil-kills", type=int, default=20, help="afc-hil hil SIGKILLed")
+    p.add_argument("--restarts", type=int, default=10, help="real-time runs with a controller_restart")
     p.add_argument("--files", type=int, default=1000, help="mutated experiment files")
     p.add_argument("--file-jobs", type=int, default=2, help="mutated files run at once")
     p.add_argument("--seed", type=int, default=1)
@@ -547,6 +593,8 @@ def main(argv: list[str] | None = None) -> int:
             fields.update(fuzz_fields(args.frames, args.transport_frames, args.seed))
         if "kills" in only:
             fields.update(kill_fields(args.kills, args.hil_kills, args.seed, work / "kills"))
+        if "restarts" in only:
+            fields.update(restart_fields(args.restarts, args.seed, work / "restarts"))
         if "files" in only:
             (work / "files").mkdir()
             fields.update(file_fields(args.files, args.seed, work / "files", args.file_jobs))
