@@ -134,3 +134,17 @@ def test_in_real_time_the_killed_controller_is_restarted_and_rejoins_over_slcan(
     assert "recovery_time_s" in metrics
     summaries = json.loads(data.metadata["node_summaries"])
     assert summaries["controller_instances"] == 2 and summaries["controller_restarts"][0]["killed_s"] >= 3.0
+
+
+def test_over_modbus_the_restarted_controller_reads_the_registers_and_is_applied_again(tmp_path, capsys):
+    # no Join over Modbus: the rig's registers always hold the calibration and the tick (k mod 2**16)
+    out = tmp_path / "hil"
+    assert main(["hil", str(EXPERIMENTS / "p97_tank_iafc.toml"), "--transport", "modbus", "--lockstep", "--duration", "30",
+                 "--rearm", "--out", str(out), "--fault", "controller_restart:controller:start_s=10,down_s=2"]) == 0
+    rig = read_session(out / "session.mcap").channel("/rig/actuator")
+    applied = (rig["mode"].astype(int) == MODE_RUN) & (rig["command_arrived"] > 0)
+    k_kill, k_back = 40, 48  # 0.25 s ticks
+    assert applied[:k_kill].all() and not applied[k_kill:k_back].any() and applied[k_back:].all()
+    assert np.flatnonzero(rig["watchdog_tripped"] > 0)[0] == k_kill + 2
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["rejoin_time_s"] == 0.0 and metrics["time_to_detect_s"] == pytest.approx(0.5)
