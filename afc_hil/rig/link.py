@@ -52,7 +52,12 @@ class LinkError(RuntimeError):
 class RigLink(Protocol):
     """The rig's end of a link. Never blocks, except ``wait_command`` (it waits at most its
     timeout for the next command: the rig calls it inside the command window, or in lockstep)
-    and ``wait_peer`` (before the first tick). A command's ``tick`` is k mod ``tick_modulus``."""
+    and ``wait_peer`` (before the first tick). A command's ``tick`` is k mod ``tick_modulus``.
+
+    A link whose calibration is a message, not a register (CAN), also has the rejoin protocol
+    (docs/rig.md, "Rejoining"): ``join_due()``, ``wait_join(timeout_s)``, ``send_join(k,
+    calibration, status)`` (the rig node sends it instead of ``send_calibration``), and for a rig
+    restart ``prepare_power_cycles(n)`` and ``power_cycle(k)``; the rig node asks for them by name."""
 
     tick_modulus: int
 
@@ -77,7 +82,8 @@ class RigLink(Protocol):
 
 
 class ControllerLink(Protocol):
-    """The controller's end of a link; ``status`` holds the rig's last Status signals."""
+    """The controller's end of a link; ``status`` holds the rig's last Status signals. A CAN end
+    also has ``take_calibration()``: a new Join's calibration (after a rig restart), once."""
 
     status: dict[str, int]
 

@@ -167,3 +167,27 @@ def test_what_cannot_run_is_refused_in_one_line(tmp_path, capsys):
         assert main([*argv, *out]) == 2, argv
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and says in err[0], (argv, err)
+
+
+def test_an_experiment_files_faults_tables_give_the_same_process_faults(tmp_path):
+    from afc_hil.experiment.loading import load_experiment
+
+    path = tmp_path / "restart.toml"
+    path.write_text(load_experiment(EXPERIMENT).text + '''
+[[faults]]
+kind = "controller_restart"
+target = "controller"
+start_s = 4.0
+down_s = 0.3
+
+[[faults]]
+kind = "rig_restart"
+target = "rig"
+start_s = 6.0
+duration_s = 0.2
+encoder_counts = "kept"
+''')
+    exp = load_experiment(path)
+    assert exp.faults == (parse_fault_option("controller_restart:controller:start_s=4,down_s=0.3"),
+                          parse_fault_option("rig_restart:rig:start_s=6,down_s=0.2,encoder_counts=kept"))
+    assert [(w.first, w.end) for w in RestartPlan.of(exp.faults, DT).rig] == [(600, 620)]
