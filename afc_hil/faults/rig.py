@@ -3,7 +3,8 @@
 The rig node builds its loop from the experiment file (its ``[[faults]]``: sensor and actuator
 stages are in its chains already), and :func:`arm_rig_link` reads the same file's bus faults
 from the session metadata (``experiment_toml``) and wraps the link's bus in a
-:class:`~afc_hil.faults.bus.FaultyBus`. With no bus faults the link is untouched.
+:class:`~afc_hil.faults.bus.FaultyBus`. With no bus faults the link is untouched. The same
+metadata's process faults are the rig node's own tick windows (:mod:`afc_hil.rig.restarts`).
 """
 
 from __future__ import annotations
