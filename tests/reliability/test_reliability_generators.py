@@ -41,8 +41,14 @@ def test_twenty_thousand_fuzzed_frames_crash_nothing_and_no_corrupted_frame_is_a
     for reason in ("unknown_id", "bad_length", "bad_crc", "stale_alive", "alive_not_tick"):
         assert counts.reasons[reason] > 100, counts.reasons
     assert counts.by_kind["alive_wrong"] == {"alive_not_tick": counts.kinds["alive_wrong"]}
-    # no rejected fuzzed frame moved the decoder off the real controller's place
-    assert counts.valid_sent == 5000 and counts.valid_rejected == 0
+    # no rejected fuzzed frame moved the decoder off the real controller's place: a genuine
+    # command is rejected only after an accepted foreign frame, and the only ones accepted are
+    # replays of an old in-sequence run of frames (what a controller restarted at an older tick
+    # sends; no counter rule tells them apart), each costing the 2 genuine commands that take
+    # the reference back (docs/rig.md, "The alive counter")
+    assert counts.valid_sent == 5000
+    assert {k for k, n in counts.reasons.items() if k.startswith("decoded:") and n} <= {"decoded:replay"}
+    assert counts.valid_rejected <= 2 * counts.decoded
 
 
 def test_forged_frames_show_what_a_counter_rule_cannot_tell_apart():
