@@ -187,6 +187,8 @@ class Controller(ABC):
 
 def _finite_command(u) -> bool:
     """A command (a number, or one per plant input as a tuple or a mapping) with every value finite."""
+    if type(u) is float:  # the usual command, without the ABC check of Real (about 0.4 us a tick)
+        return math.isfinite(u)
     if isinstance(u, Real):
         return math.isfinite(u)
     values = u.values() if isinstance(u, Mapping) else u

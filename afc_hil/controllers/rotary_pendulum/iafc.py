@@ -36,6 +36,7 @@ import math
 from dataclasses import dataclass, field, replace
 
 from ..base import ConfigError, register_controller
+from ..compiled import compiled_kernel
 from ..scalar import sgn
 from .adaptive import (
     PendulumBasis,
@@ -116,13 +117,24 @@ class IndirectAdaptiveFuzzy(PendulumController):
     ----------
     A_alpha, A_beta : list[list[float]]
         The adapted matrices (5 x 4): the whole estimate in design 1, the unknown part in
-        design 2.
+        design 2 (on the compiled path a copy of the kernel's arrays).
     known_alpha_row, known_beta_row : list[float]
         alpha_k, beta_k as rows in z (zeros in design 1).
+
+    With ``AFC_HIL_COMPILED=1`` (:mod:`afc_hil.controllers.compiled`) the balancing tick runs in
+    :func:`~.iafc_compiled.balance_tick`, the same law compiled, the same numbers.
     """
 
     Params = IafcParams
     uses_known_part = False
+
+    @property
+    def A_alpha(self) -> list[list[float]]:
+        return self._A_alpha if self._kernel is None else self._kernel[0][0].tolist()
+
+    @property
+    def A_beta(self) -> list[list[float]]:
+        return self._A_beta if self._kernel is None else self._kernel[0][1].tolist()
 
     def reset_law(self) -> None:
         p, prior = self.params, self.prior
@@ -133,8 +145,9 @@ class IndirectAdaptiveFuzzy(PendulumController):
         self.known_beta_row = beta_row if self.uses_known_part else zero
         rules = self.basis.size
         centre = [m - k for m, k in zip(alpha_row, self.known_alpha_row)]
-        self.A_alpha = repeated_rows(centre, rules)
-        self.A_beta = repeated_rows([m - k for m, k in zip(beta_row, self.known_beta_row)], rules)
+        self._kernel = None  # the compiled path's arrays, set at the end (A is read from them then)
+        self._A_alpha = repeated_rows(centre, rules)
+        self._A_beta = repeated_rows([m - k for m, k in zip(beta_row, self.known_beta_row)], rules)
         self.beta0 = p.beta0_fraction * prior.a4
         self._alpha_box = ([c - h for c, h in zip(centre, p.alpha_half_width)],
                            [c + h for c, h in zip(centre, p.alpha_half_width)])
@@ -146,8 +159,17 @@ class IndirectAdaptiveFuzzy(PendulumController):
         self._prior_stars = self._stars(alpha_row, beta_row)  # V's ideal rows: the prior model
         self._constants = _LawConstants.of(p, prior, self.beta0, self.period)
         self._diagnostics: dict[str, float] | None = None  # the law's, until balance runs again
+        self._compiled = compiled_kernel("rotary_pendulum.iafc_compiled")
+        if self._compiled is not None:
+            self._diagnostics = self._law_diagnostics()  # the initial ones, from the lists
+            self._kernel = self._compiled.pack(
+                self._A_alpha, self._A_beta,
+                [self.known_alpha_row, self.known_beta_row, *self._alpha_box, *self._beta_box, *(s[0] for s in self._prior_stars)],
+                self.basis.partition.centres, self._constants.kernel_values(prior))
 
     def balance(self, x: State) -> float:
+        if self._kernel is not None:
+            return self._balance_compiled(x)
         c = self._constants
         x1, x2, _, x4 = x
         sin_x1 = math.sin(x1)
@@ -157,7 +179,7 @@ class IndirectAdaptiveFuzzy(PendulumController):
         e_s = e_dot + c.k0 * e
         ebar_s_dot = c.k0 * e_dot
         nu = c.eta * e_s + ebar_s_dot
-        ts_alpha, ts_beta = ts_values(self.A_alpha, self.A_beta, xi, z)
+        ts_alpha, ts_beta = ts_values(self._A_alpha, self._A_beta, xi, z)
         alpha_hat = _dot(self.known_alpha_row, z) + ts_alpha
         beta_hat = min(_dot(self.known_beta_row, z) + ts_beta, c.minus_beta0)
         u_ce = (-alpha_hat + nu) / beta_hat
@@ -179,8 +201,23 @@ class IndirectAdaptiveFuzzy(PendulumController):
         scale_alpha = c.minus_ts_eta_alpha * e_s
         scale_beta = c.minus_ts_eta_beta * e_s * u_ce
         if math.isfinite(scale_alpha) and math.isfinite(scale_beta):
-            projected_step4(self.A_alpha, xi, z, scale_alpha, *self._alpha_box)
-            projected_step4(self.A_beta, xi, z, scale_beta, *self._beta_box)
+            projected_step4(self._A_alpha, xi, z, scale_alpha, *self._alpha_box)
+            projected_step4(self._A_beta, xi, z, scale_beta, *self._beta_box)
+
+    def _balance_compiled(self, x: State) -> float:
+        """:meth:`balance` and :meth:`_law_diagnostics` in one call of the compiled kernel."""
+        x1, x2, _, x4 = x
+        if not math.isfinite(x1):
+            self.basis.xi(x1)  # the Python path's error for a NaN angle
+        u, e_s, beta_hat, u_ce, u_sd, u_bd, norm_a, norm_b, v = self._compiled.balance_tick(
+            x1, x2, x4, math.sin(x1), *self._kernel)
+        self._last = {"e_s": e_s, "beta_hat": beta_hat, "u_ce": u_ce, "u_sd": u_sd, "u_bd": u_bd}
+        self._diagnostics = {
+            "e_s": e_s, "beta_hat": beta_hat, "u_ce": u_ce, "u_sd": u_sd, "u_bd": u_bd,
+            "u_sd_active": 1.0 if u_sd != 0.0 else 0.0, "u_bd_active": 1.0 if u_bd != 0.0 else 0.0,
+            "A_alpha_norm": norm_a, "A_beta_norm": norm_b, "V": v,
+        }
+        return u
 
     def parameter_matrices(self) -> dict[str, list[list[float]]]:
         """Copies of the adapted matrices, ``{"A_alpha": ..., "A_beta": ...}``."""
@@ -230,8 +267,8 @@ class IndirectAdaptiveFuzzy(PendulumController):
         e_s, u_sd, u_bd = last["e_s"], last["u_sd"], last["u_bd"]
         c = self._constants
         star_a, star_b = self._prior_stars
-        norm_a, distance_a = frobenius_and_distance(self.A_alpha, star_a[0])
-        norm_b, distance_b = frobenius_and_distance(self.A_beta, star_b[0])
+        norm_a, distance_a = frobenius_and_distance(self._A_alpha, star_a[0])
+        norm_b, distance_b = frobenius_and_distance(self._A_beta, star_b[0])
         v = 0.5 * e_s * e_s
         if c.eta_alpha > 0:
             v += distance_a / c.two_eta_alpha
@@ -271,6 +308,13 @@ class _LawConstants:
         return cls(p.k0, p.eta, p.w_alpha, p.w_beta, p.m_e, beta0, -beta0, p.f_alpha_offset,
                    p.f_beta_fraction * prior.a4, p.adapt, -period * p.eta_alpha, -period * p.eta_beta,
                    p.eta_alpha, p.eta_beta, 2.0 * p.eta_alpha, 2.0 * p.eta_beta)
+
+    def kernel_values(self, prior: PendulumPrior) -> list[float]:
+        """The values of :data:`~.iafc_compiled.CONSTANTS`, in its order (the compiled path's ``k``)."""
+        return [self.k0, self.eta, self.w_alpha, self.w_beta, self.m_e, self.beta0, self.minus_beta0,
+                self.f_alpha_offset, self.f_beta, 1.0 if self.adapt else 0.0, self.minus_ts_eta_alpha,
+                self.minus_ts_eta_beta, self.eta_alpha, self.eta_beta, self.two_eta_alpha, self.two_eta_beta,
+                prior.a1, prior.a2, prior.a3, 2.0]
 
 
 def _dot(row: list[float], z: tuple[float, ...]) -> float:
