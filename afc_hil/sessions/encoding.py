@@ -5,7 +5,9 @@ session"). Numbers are written as the shortest round-trip ``repr``, strings with
 ``json.dumps``, and non-finite numbers as ``null`` (JSON has no NaN; the reader turns ``null``
 back into NaN). :class:`ChannelCodec` writes a message given as a dict (the general encoder)
 or as a value tuple in the channel's field order (through :class:`RowTemplate`, a
-precompiled ``%`` format that gives the same bytes in a fraction of the time).
+precompiled ``%`` format that gives the same bytes in a fraction of the time), or a batch of
+those tuples at once (:meth:`ChannelCodec.encode_rows`: one ``%`` of the template repeated,
+split at the newlines no JSON message of the bench contains: the same bytes again).
 """
 
 from __future__ import annotations
@@ -13,7 +15,8 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from itertools import chain
 from math import fsum, isfinite
 
 from afc_hil.sessions.rows import Message as TickMessage
@@ -51,6 +54,8 @@ class RowTemplate:
     template: str
     numbers: Callable[[tuple], tuple] | None  # None: every field is a number
     convert: tuple[Callable[[object], str], ...]
+    #: n -> the template n times, newline-separated (made on first use per batch size).
+    _joined: dict[int, str] = field(default_factory=dict, compare=False, repr=False)
 
     @classmethod
     def of(cls, fields: tuple[str, ...], first: tuple) -> "RowTemplate":
@@ -71,6 +76,30 @@ class RowTemplate:
                 return (self.template % (float.__repr__(t), *map(float.__repr__, row))).encode()
             return (self.template % (float.__repr__(t), *map(_call, self.convert, row))).encode()
         except (TypeError, ValueError, OverflowError):  # a non-number, or inf - inf / overflow in fsum
+            return None
+
+    def encode_many(self, ts: list[float], rows: list[tuple]) -> list[bytes] | None:
+        """:meth:`encode` of every ``(ts[i], rows[i])``, in one ``%`` of the template repeated
+        (split at the newlines: a message has none, its strings are JSON-escaped); None if any
+        row needs the general encoder (then :meth:`encode` row by row says which)."""
+        n = len(rows)
+        joined = self._joined.get(n)
+        if joined is None:
+            joined = self._joined[n] = "\n".join([self.template] * n)
+        try:  # every value finite (a NaN, an inf or an overflow: some row has nulls to write)
+            numeric = rows if self.numbers is None else map(self.numbers, rows)
+            if not isfinite(fsum(chain(ts, chain.from_iterable(numeric)))):
+                return None
+            flat: list = []
+            for t, row in zip(ts, rows):
+                flat.append(t)
+                flat += row
+            if self.numbers is None:
+                texts = tuple(map(float.__repr__, flat))
+            else:
+                texts = tuple(map(_call, (float.__repr__, *self.convert) * n, flat))
+            return (joined % texts).encode().split(b"\n")
+        except (TypeError, ValueError, OverflowError):  # a non-number (or a changed type), inf - inf
             return None
 
 
@@ -109,6 +138,18 @@ class ChannelCodec:
             self.rows = RowTemplate.of(self.fields, row)
         data = self.rows.encode(t, row)
         return data if data is not None else self.encode(t, dict(zip(self.fields, row)))
+
+    def encode_rows(self, ts: list[float], rows: list[tuple]) -> list[bytes]:
+        """:meth:`encode_row` of each ``(ts[i], rows[i])``: the same bytes, the batch in one go
+        when every value is a finite number (or a string where the first row had one)."""
+        if not rows:
+            return []
+        if self.rows is None:
+            self.rows = RowTemplate.of(self.fields, rows[0])
+        if len(rows) != len(ts) or any(len(row) != len(self.fields) for row in rows):
+            return [self.encode_row(t, row) for t, row in zip(ts, rows)]
+        data = self.rows.encode_many(ts, rows)
+        return data if data is not None else [self.encode_row(t, row) for t, row in zip(ts, rows)]
 
 
 def json_schema(channel: str, fields: tuple[str, ...], first: TickMessage) -> dict:

@@ -114,8 +114,30 @@ class SessionSink:
     def write(self, batch: list[tuple[float, object]]) -> None:
         """Add every tick of ``batch`` to the MCAP writer, then flush complete chunks to the OS.
 
-        A channel's schema and channel records go in just before its first message.
+        A channel's schema and channel records go in just before its first message. A batch of
+        row ticks (the master's) is encoded a channel at a time (:meth:`.ChannelCodec.encode_rows`),
+        then added tick by tick as before: the same records in the same order.
         """
+        n = len(self.order)
+        if batch and all(type(payload) is tuple and len(payload) == n for _, payload in batch):
+            self._write_rows(batch)
+        else:
+            self._write_ticks(batch)
+        self.file.flush()  # complete chunks reach the OS: a killed run keeps them
+
+    def _write_rows(self, batch: list[tuple[float, tuple]]) -> None:
+        add, ids, codecs, order = self.writer.add_message, self.channel_ids, self.codecs, self.order
+        ts = [t for t, _ in batch]
+        channels = tuple(zip(*(payload for _, payload in batch)))  # per channel, its rows
+        encoded = [codecs[name].encode_rows(ts, list(rows)) for name, rows in zip(order, channels)]
+        for i, (t, payload) in enumerate(batch):
+            stamp = round(t * 1e9)
+            for name, row, data in zip(order, payload, encoded):
+                cid = ids.get(name) or self._register(name, dict(zip(codecs[name].fields, row)))
+                add(cid, stamp, data[i], stamp, self.ticks)
+            self.ticks += 1
+
+    def _write_ticks(self, batch: list[tuple[float, object]]) -> None:
         add, ids, codecs = self.writer.add_message, self.channel_ids, self.codecs
         for t, payload in batch:
             stamp = round(t * 1e9)
@@ -128,7 +150,6 @@ class SessionSink:
                     cid = ids.get(name) or self._register(name, message)
                     add(cid, stamp, codecs[name].encode(t, message), stamp, self.ticks)
             self.ticks += 1
-        self.file.flush()  # complete chunks reach the OS: a killed run keeps them
 
     def finish(self) -> None:
         """The last chunk, the summary and the footer; close the file."""

@@ -218,6 +218,32 @@ def test_row_template_writes_the_bytes_of_the_general_encoder(ticks):
         assert codec.encode_row(t, tuple(row)) == codec.encode(t, dict(zip(codec.fields, row)))
 
 
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.tuples(st.floats(0, 1e4), st.lists(_FIELD_VALUES, min_size=3, max_size=3)), min_size=1, max_size=6),
+       st.booleans())
+def test_a_batch_of_rows_is_written_as_each_row_alone(ticks, all_floats):
+    """The writer process encodes a batch of a channel's rows at once: the same bytes as row by row."""
+    if all_floats:  # the usual batch (every value a finite float), then the one-format path is taken
+        ticks = [(t, [float(v) if isinstance(v, float) and abs(v) < 1e300 else 0.5 for v in row]) for t, row in ticks]
+    one, batch = ChannelCodec.of(("u", "mode", "e")), ChannelCodec.of(("u", "mode", "e"))
+    ts, rows = [t for t, _ in ticks], [tuple(row) for _, row in ticks]
+    assert batch.encode_rows(ts, rows) == [one.encode_row(t, row) for t, row in zip(ts, rows)]
+    if all_floats:
+        assert batch.rows.encode_many(ts, rows) is not None
+
+
+def test_a_batch_with_strings_a_nan_or_a_short_row_is_written_as_each_row_alone():
+    codec, one = ChannelCodec.of(("u", "mode")), ChannelCodec.of(("u", "mode"))
+    batches = [([0.0, 0.01], [(1e-7, 'sw"ing\n'), (2.5, "run")]), ([0.02, 0.03], [(np.nan, "run"), (1.0, "run")]),
+               ([0.05, 0.06], [(3, "run"), (True, "run")]), ([], [])]
+    for ts, rows in batches:
+        assert codec.encode_rows(ts, rows) == [one.encode_row(t, row) for t, row in zip(ts, rows)]
+    for encode in (lambda: one.encode_row(0.04, (1.0,)), lambda: codec.encode_rows([0.04], [(1.0,)])):
+        with pytest.raises(KeyError, match="mode"):  # a short row: the general encoder's error, both ways
+            encode()
+    assert codec.rows.encode_many([0.0, 0.01], [(1e-7, "a"), (2.5, "b")]) is not None  # the string channel in one go
+
+
 def test_row_template_takes_finite_floats_and_strings_itself():
     odd = ChannelCodec.of(("duty_%", 'say "%s"'))  # '%' and quotes in field names are text
     assert odd.encode_row(0.5, (0.25, 1.5)) == b'{"t":0.5,"duty_%":0.25,"say \\"%s\\"":1.5}'
