@@ -72,13 +72,15 @@ class Recorder:
 
     It keeps each channel's values as a tuple per tick (copied from the messages at
     ``record`` time, so the master may reuse message dicts) and makes the columns in
-    :meth:`data`.
+    :meth:`data`. A tick given as rows is kept as the master's tuple itself (one append a
+    tick) and shared out to the channels when :meth:`data` or :meth:`record` is called.
     """
 
     def __init__(self) -> None:
         self._t: list[float] = []
         self._fields: dict[str, tuple[str, ...]] = {}
         self._rows: dict[str, list[tuple]] = {}
+        self._row_ticks: list[tuple] = []  # record_rows' ticks not yet shared out to _rows
         self._metadata: dict[str, str] = {}
 
     def start(self, metadata: Mapping[str, str], fields: Mapping[str, tuple[str, ...]]) -> None:
@@ -86,23 +88,38 @@ class Recorder:
         self._t = []
         self._fields = {name: tuple(names) for name, names in fields.items()}
         self._rows = {name: [] for name in fields}
-        self._appenders = tuple(rows.append for rows in self._rows.values())
+        self._row_ticks = []
 
     def record(self, t: float, messages: Mapping[str, Message]) -> None:
+        self._share_out()
         self._t.append(t)
         for name, message in messages.items():
             self._rows[name].append(tuple([message[f] for f in self._fields[name]]))
 
     def record_rows(self, t: float, rows: tuple[tuple[float | int | str, ...], ...]) -> None:
         self._t.append(t)
-        for append, row in zip(self._appenders, rows):
-            append(row)
+        self._row_ticks.append(rows)
+
+    def _share_out(self) -> None:
+        """Each kept row tick's rows to their channels, in tick order (a short tick: its first channels)."""
+        ticks, channels = self._row_ticks, tuple(self._rows.values())
+        if not ticks:
+            return
+        if all(len(rows) == len(channels) for rows in ticks):
+            for channel, rows in zip(channels, zip(*ticks)):
+                channel += rows
+        else:  # not the master's rows: each tick as far as it goes
+            for rows in ticks:
+                for channel, row in zip(channels, rows):
+                    channel.append(row)
+        ticks.clear()
 
     def finish(self) -> None:
         pass
 
     def data(self) -> SessionData:
         """The ticks recorded so far, as arrays (string fields become object arrays)."""
+        self._share_out()
         t = np.asarray(self._t, dtype=float)
         channels = {}
         for name, names in self._fields.items():

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import ctypes
 import shutil
+import struct
 import zipfile
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -159,7 +160,8 @@ class FmuPlant(FmuPlantCommon):
             self._fail(f"setting {self._inputs_text} = {u!r}")
         if dt is not self._dt:  # the C double of h, made once for the run's fixed step (the same float object)
             self._dt, self._dt_c = dt, _c_double(dt)
-        if self._step_do(self._c_ptr, _c_double(self._time), self._dt_c, *self._step_tail) > _OK_OR_WARNING:
+        self._time_c.value = self._time  # one C double for t, set each step (passed by value)
+        if self._step_do(self._c_ptr, self._time_c, self._dt_c, *self._step_tail) > _OK_OR_WARNING:
             self._fail(f"doStep(t = {self._time!r}, h = {dt!r})")
         self._time = self._time + dt
 
@@ -167,7 +169,7 @@ class FmuPlant(FmuPlantCommon):
         """The outputs in ``spec.output_names`` order."""
         if self._step_get(*self._get_out_args) > _OK_OR_WARNING:
             self._fail("get outputs")
-        return tuple(self._out[:])
+        return self._unpack_out(self._out)  # the buffer's doubles as a tuple of floats, in one call
 
     def close(self) -> None:
         """Free the instance (terminated first unless it failed), unload the library, delete
@@ -203,7 +205,8 @@ class FmuPlant(FmuPlantCommon):
             self._fail(f"setting {self._inputs_text} = {tuple(u)!r}")
         if dt is not self._dt:
             self._dt, self._dt_c = dt, _c_double(dt)
-        if self._step_do(self._c_ptr, _c_double(self._time), self._dt_c, *self._step_tail) > _OK_OR_WARNING:
+        self._time_c.value = self._time
+        if self._step_do(self._c_ptr, self._time_c, self._dt_c, *self._step_tail) > _OK_OR_WARNING:
             self._fail(f"doStep(t = {self._time!r}, h = {dt!r})")
         self._time = self._time + dt
 
@@ -251,7 +254,9 @@ class FmuPlant(FmuPlantCommon):
         self._n_out = len(outs)
         self._out_vrs = (ctypes.c_uint32 * len(outs))(*outs)
         self._out = (ctypes.c_double * len(outs))()
+        self._unpack_out = struct.Struct(f"{len(outs)}d").unpack  # native doubles, as the buffer holds them
         self._dt, self._dt_c = None, None  # the last step's h, and it as a C double
+        self._time_c = ctypes.c_double()
         if self.fmi_version == 3:
             self._flags = [ctypes.c_bool() for _ in range(3)]
             self._last_time = ctypes.c_double()

@@ -211,8 +211,7 @@ class IndirectAdaptiveFuzzy(PendulumController):
             self.basis.xi(x1)  # the Python path's error for a NaN angle
         u, e_s, beta_hat, u_ce, u_sd, u_bd, norm_a, norm_b, v = self._compiled.balance_tick(
             x1, x2, x4, math.sin(x1), *self._kernel)
-        self._last = {"e_s": e_s, "beta_hat": beta_hat, "u_ce": u_ce, "u_sd": u_sd, "u_bd": u_bd}
-        self._diagnostics = {
+        self._diagnostics = {  # (the Python path's _last is only for its _law_diagnostics)
             "e_s": e_s, "beta_hat": beta_hat, "u_ce": u_ce, "u_sd": u_sd, "u_bd": u_bd,
             "u_sd_active": 1.0 if u_sd != 0.0 else 0.0, "u_bd_active": 1.0 if u_bd != 0.0 else 0.0,
             "A_alpha_norm": norm_a, "A_beta_norm": norm_b, "V": v,
