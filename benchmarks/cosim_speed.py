@@ -14,7 +14,8 @@ The ``*_reused`` figures run on one plant kept open and reset by FMI's reset at 
 every run, as a sweep worker runs (:mod:`afc_hil.sweeps.point_cache`; the same numbers bit for
 bit); ``cpu_s_*`` are the process's CPU time (``time.process_time``) of the same best runs
 (the writer's own process not included), less sensitive to a loaded machine. Run:
-``nice .venv/bin/python benchmarks/cosim_speed.py``.
+``nice .venv/bin/python benchmarks/cosim_speed.py``; with ``AFC_HIL_COMPILED=1`` the IAFC runs
+on its compiled path (numba; ``controller_path`` in the JSON says which).
 """
 
 from __future__ import annotations
@@ -28,6 +29,7 @@ from pathlib import Path
 import numpy as np
 from fmpy import simulate_fmu
 
+from afc_hil.controllers.compiled import compiled_requested
 from afc_hil.experiment.loading import load_experiment
 from afc_hil.sessions.mcap_log import McapSessionWriter
 from afc_hil.experiment.runner import make_run_plant, run_experiment
@@ -78,6 +80,7 @@ def main() -> None:
                                            output_interval=0.01, input=table, start_values={"model": 2}))
     print(json.dumps({
         "experiment": exp.name, "conditions": "implementation", "duration_s": duration,
+        "controller_path": "compiled" if compiled_requested() else "python",
         "ticks": int(len(control["t"])), "fmu": fmu,
         "wall_s_logging_off": t_off, "wall_s_logging_on": t_on, "wall_s_fmpy_simulate_fmu": t_fmpy,
         "real_time_factor_logging_off": duration / t_off, "real_time_factor_logging_on": duration / t_on,

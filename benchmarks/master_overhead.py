@@ -16,6 +16,7 @@ is one run with every stage timed (each timed call adds ~0.3 us of its own), per
   of the bench's own stages.
 
     .venv/bin/python benchmarks/master_overhead.py [--backend fmu2] [--repeat 5]
+    AFC_HIL_COMPILED=1 .venv/bin/python benchmarks/master_overhead.py ...   # the compiled controllers
 
 ``--presplit WORKTREE`` instead compares the tick loop with the pre-split master (a ``git
 worktree`` of commit 8ce315c: its ``afc_hil/loop/master.py`` and its instruments, loaded beside
@@ -40,6 +41,7 @@ import time
 import types
 from pathlib import Path
 
+from afc_hil.controllers.compiled import compiled_requested
 from afc_hil.experiment.loading import load_experiment
 from afc_hil.experiment.runner import _loop, _make_plant, make_controller  # the runner's own wiring
 from afc_hil.loop import master
@@ -285,7 +287,8 @@ def main() -> None:
     timed = min((stages(args.backend, args.file, args.conditions) for _ in range(args.repeat)),
                 key=lambda r: r["loop_s_timed"])
     print(json.dumps({"benchmark": "master_overhead", "backend": args.backend, "file": args.file,
-                      "conditions": args.conditions, "best": {"loop_s": min(runs)}, "loop_s_all": runs,
+                      "conditions": args.conditions, "controller_path": "compiled" if compiled_requested() else "python",
+                      "targets_us_per_tick": {"master": "<= 3", "plant_step + plant_outputs": "<= 3"}, "best": {"loop_s": min(runs)}, "loop_s_all": runs,
                       "stages": timed}, indent=2))
 
 

@@ -9,7 +9,10 @@ figure per checkout is the median of its samples' fastest run, per tick in us. T
 average is printed with them.
 
     git worktree add --detach /tmp/base <commit>
-    .venv/bin/python benchmarks/tick_ab.py --a /tmp/base --b . [--samples 6] [--loops 15]
+    .venv/bin/python benchmarks/tick_ab.py --a /tmp/base --b . [--samples 6] [--loops 15] [--compiled-b]
+
+``--compiled-a``/``--compiled-b`` run that checkout's controllers on the compiled path
+(``AFC_HIL_COMPILED=1``); otherwise both run the Python laws.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from tick_sample import SAMPLE_PRELUDE  # benchmarks/ (the script's folder)
+from tick_sample import SAMPLE_PRELUDE, sample_env  # benchmarks/ (the script's folder)
 
 FILES = ("p97_rip_lqr.toml", "p97_rip_iafc_known.toml", "p97_rip_iafc.toml", "p97_rip_dafc_lqr.toml")
 
@@ -35,8 +38,8 @@ print(json.dumps(out))
 """
 
 
-def sample(checkout: Path, loops: int, files: list[str]) -> dict[str, float]:
-    env = {**os.environ, "PYTHONPATH": str(checkout)}
+def sample(checkout: Path, loops: int, files: list[str], compiled: bool = False) -> dict[str, float]:
+    env = sample_env(checkout, compiled)
     done = subprocess.run([sys.executable, "-c", SAMPLE, str(checkout), str(loops), *files], env=env,
                           capture_output=True, text=True, check=True, cwd=checkout)
     return json.loads(done.stdout)
@@ -49,15 +52,19 @@ def main() -> None:
     p.add_argument("--samples", type=int, default=6)
     p.add_argument("--loops", type=int, default=15)
     p.add_argument("--files", nargs="*", default=list(FILES))
+    p.add_argument("--compiled-a", action="store_true", help="A's controllers on the compiled path (AFC_HIL_COMPILED=1)")
+    p.add_argument("--compiled-b", action="store_true", help="B's controllers on the compiled path")
     args = p.parse_args()
     load = os.getloadavg()
     got: dict[str, list[dict[str, float]]] = {"a": [], "b": []}
     for r in range(args.samples):
         for key in (("a", "b") if r % 2 == 0 else ("b", "a")):
-            got[key].append(sample(getattr(args, key).resolve(), args.loops, args.files))
+            got[key].append(sample(getattr(args, key).resolve(), args.loops, args.files,
+                                   getattr(args, f"compiled_{key}")))
     med = {key: {f: statistics.median(s[f] for s in samples) for f in args.files} for key, samples in got.items()}
     print(json.dumps({
         "benchmark": "tick_ab", "a": str(args.a), "b": str(args.b), "cpu_time": "process_time, run_loop, best of loops",
+        "compiled": {"a": args.compiled_a, "b": args.compiled_b},
         "us_per_tick_median": med, "b_over_a": {f: round(med["b"][f] / med["a"][f], 3) for f in args.files},
         "samples": args.samples, "loops": args.loops,
         "load_average_at_start": [round(x, 2) for x in load],

@@ -21,7 +21,10 @@ Samples alternate between the checkouts A, B, B, A, ...; each figure is the medi
 samples. The load average is printed with them.
 
     git worktree add --detach /tmp/base <commit>
-    .venv/bin/python benchmarks/tick_breakdown.py --a /tmp/base --b . [--samples 4] [--loops 9]
+    .venv/bin/python benchmarks/tick_breakdown.py --a /tmp/base --b . [--samples 4] [--loops 9] [--compiled-b]
+
+``--compiled-a``/``--compiled-b``: that checkout's controllers on the compiled path
+(``AFC_HIL_COMPILED=1``); otherwise both run the Python laws.
 """
 
 from __future__ import annotations
@@ -34,7 +37,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from tick_sample import SAMPLE_PRELUDE  # benchmarks/ (the script's folder)
+from tick_sample import SAMPLE_PRELUDE, sample_env  # benchmarks/ (the script's folder)
 
 FILES = ("p97_rip_iafc_known.toml", "p97_rip_lqr.toml")
 
@@ -97,8 +100,8 @@ print(json.dumps(out))
 '''
 
 
-def sample(checkout: Path, loops: int, files: list[str]) -> dict:
-    env = {**os.environ, "PYTHONPATH": str(checkout)}
+def sample(checkout: Path, loops: int, files: list[str], compiled: bool = False) -> dict:
+    env = sample_env(checkout, compiled)
     done = subprocess.run([sys.executable, "-c", SAMPLE, str(checkout), str(loops), *files], env=env,
                           capture_output=True, text=True, cwd=checkout)
     if done.returncode != 0:
@@ -113,16 +116,20 @@ def main() -> None:
     p.add_argument("--samples", type=int, default=4)
     p.add_argument("--loops", type=int, default=9)
     p.add_argument("--files", nargs="*", default=list(FILES))
+    p.add_argument("--compiled-a", action="store_true", help="A's controllers on the compiled path (AFC_HIL_COMPILED=1)")
+    p.add_argument("--compiled-b", action="store_true", help="B's controllers on the compiled path")
     args = p.parse_args()
     load = os.getloadavg()
     sides = ("a", "b") if args.b is not None else ("a",)
     got: dict[str, list[dict]] = {key: [] for key in sides}
     for r in range(args.samples):
         for key in (sides if r % 2 == 0 else sides[::-1]):
-            got[key].append(sample(getattr(args, key).resolve(), args.loops, args.files))
+            got[key].append(sample(getattr(args, key).resolve(), args.loops, args.files,
+                                   getattr(args, f"compiled_{key}")))
     med = {key: {f: {part: round(statistics.median(s[f][part] for s in samples), 2) for part in samples[0][f]}
                  for f in args.files} for key, samples in got.items()}
     print(json.dumps({"benchmark": "tick_breakdown", "checkouts": {k: str(getattr(args, k)) for k in sides},
+                      "compiled": {k: getattr(args, f"compiled_{k}") for k in sides},
                       "cpu_time": "process_time, run_loop, best of loops, us per tick, median over samples",
                       "us_per_tick": med, "samples": args.samples, "loops": args.loops,
                       "load_average_at_start": [round(x, 2) for x in load],

@@ -6,11 +6,23 @@ The text is source, not an import, so that it runs against the checkout on ``PYT
 (A or B), not this one. It defines ``best(loop, loops)`` (the fastest of ``loops`` runs in
 ``time.process_time``, us per tick) and ``experiment_loops(root, files)`` (yields
 ``(name, plant, loop)`` per experiment file), and reads ``root, loops, files`` from ``sys.argv``.
+
+:func:`sample_env` is the sample process's environment: the checkout on ``PYTHONPATH`` and the
+controllers' path chosen (``AFC_HIL_COMPILED`` 1 or 0, :mod:`afc_hil.controllers.compiled`; a
+checkout without the compiled path ignores it).
 """
 
 from __future__ import annotations
 
-__all__ = ["SAMPLE_PRELUDE"]
+import os
+from pathlib import Path
+
+__all__ = ["SAMPLE_PRELUDE", "sample_env"]
+
+
+def sample_env(checkout: Path, compiled: bool) -> dict[str, str]:
+    """The environment of a sample process in ``checkout``, on the compiled path or the Python one."""
+    return {**os.environ, "PYTHONPATH": str(checkout), "AFC_HIL_COMPILED": "1" if compiled else "0"}
 
 SAMPLE_PRELUDE = r'''
 import dataclasses, json, sys, time
