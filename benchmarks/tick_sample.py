@@ -22,7 +22,11 @@ __all__ = ["SAMPLE_PRELUDE", "sample_env"]
 
 def sample_env(checkout: Path, compiled: bool) -> dict[str, str]:
     """The environment of a sample process in ``checkout``, on the compiled path or the Python one."""
-    return {**os.environ, "PYTHONPATH": str(checkout), "AFC_HIL_COMPILED": "1" if compiled else "0"}
+    # One BLAS thread: process_time counts every thread of the process, and OpenBLAS's threads spin
+    # for a while after each LQR design (every reset of rip_lqr, rip_dafc_lqr), which made those
+    # experiments' tick look 2x dearer than it is (as a sweep worker runs, threadpoolctl).
+    return {**os.environ, "PYTHONPATH": str(checkout), "AFC_HIL_COMPILED": "1" if compiled else "0",
+            "OPENBLAS_NUM_THREADS": "1"}
 
 SAMPLE_PRELUDE = r'''
 import dataclasses, json, sys, time

@@ -73,8 +73,21 @@ class LqrBalance(PendulumController):
 
     def balance(self, x: State) -> float:
         k = self._k
-        self._v = sum(x[i] * self._p[i][j] * x[j] for i in range(4) for j in range(4))
+        self._v = _quadratic_form(x, self._p)
         return -(k[0] * x[0] + k[1] * x[1] + k[2] * x[2] + k[3] * x[3])
 
     def law_diagnostics(self) -> dict[str, float]:
         return {"V": self._v}
+
+
+def _quadratic_form(x: State, P: tuple[tuple[float, ...], ...]) -> float:
+    """x^T P x = sum_i sum_j x_i P_ij x_j, the 16 terms (x_i P_ij) x_j added one at a time from
+    0, row by row, left to right (the order of ``sum`` over them), without a generator."""
+    x0, x1, x2, x3 = x
+    v = 0.0
+    for xi, (p0, p1, p2, p3) in zip(x, P):
+        v += xi * p0 * x0
+        v += xi * p1 * x1
+        v += xi * p2 * x2
+        v += xi * p3 * x3
+    return v
