@@ -162,10 +162,10 @@ class IndirectAdaptiveFuzzy(PendulumController):
         self._compiled = compiled_kernel("rotary_pendulum.iafc_compiled")
         if self._compiled is not None:
             self._diagnostics = self._law_diagnostics()  # the initial ones, from the lists
-            self._kernel = self._compiled.pack(
-                self._A_alpha, self._A_beta,
-                [self.known_alpha_row, self.known_beta_row, *self._alpha_box, *self._beta_box, *(s[0] for s in self._prior_stars)],
-                self.basis.partition.centres, self._constants.kernel_values(prior))
+            rows = [self.known_alpha_row, self.known_beta_row, *self._alpha_box, *self._beta_box,
+                    *(star[0] for star in self._prior_stars)]
+            self._kernel = self._compiled.pack(self._A_alpha, self._A_beta, rows, self.basis.partition.centres,
+                                               self._constants.kernel_values(prior))
 
     def balance(self, x: State) -> float:
         if self._kernel is not None:
