@@ -8,8 +8,8 @@ is the same operations in the same order, so every number is the same bit for bi
 (``tests/controllers/test_compiled_path.py`` compares the two paths over every experiment).
 
 Cost (docs/performance.md, "The compiled path"): numba and llvmlite are about 210 MB
-installed; the first run compiles the kernel (about 1-2 s) and caches it next to its module,
-later processes load it from the cache in about 0.1 s.
+installed; the first run compiles the kernel (about 2-3 s) and caches it next to its module;
+a later process imports numba (about 0.5 s) and loads the kernel from the cache (about 0.6 s).
 """
 
 from __future__ import annotations

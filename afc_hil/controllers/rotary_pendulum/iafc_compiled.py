@@ -20,9 +20,10 @@ every experiment both ways and compares every recorded value):
 * sin x1 is computed by the caller (Python's ``math.sin``) and handed in.
 
 The kernel's signature is given, so numba compiles it when this module is imported (about
-1-2 s; the controller imports it when it is made, before any tick runs, never inside a tick's
-deadline) and caches the machine code next to this file (``cache=True``): a later process
-loads it in about 0.1 s.
+2-3 s; the controller imports it when it is made, before any tick runs, never inside a tick's
+deadline: compiled lazily on the first balancing tick it overran the 1 s tick deadline) and
+caches the machine code next to this file (``cache=True``): a later process loads it in
+about 0.6 s, after numba's own import (about 0.5 s).
 
 Layout of the arrays (:func:`pack`): ``A[0]``, ``A[1]`` the adapted A_alpha, A_beta (R x 4);
 ``rows`` the known rows alpha_k, beta_k, the boxes' lower and upper rows of A_alpha and of
