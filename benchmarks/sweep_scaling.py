@@ -20,8 +20,7 @@ so the 1-worker and the 2-worker calls pay the same fixed costs (an earlier vers
 1-worker call start it and the 2-worker call reuse it, which flattered the speed-up).
 
 Dask's whole call includes starting the LocalCluster (``dask_cluster_start_s``: the scheduler,
-two nannies, two worker processes forked from the same server, which import ``distributed``
-when that server was not started for Dask). ``points_per_s_dask_2_workers_running`` is the
+two nannies, two worker processes forked from the same server). ``points_per_s_dask_2_workers_running`` is the
 same sweep sent to a LocalCluster that was started (and its two workers connected) before the
 clock started, through ``ExecutorOptions(scheduler=...)``: what a sweep on an existing cluster
 sees, and what ``dask_over_local_2_running`` compares with the local pool's whole call.
@@ -130,9 +129,12 @@ def fork_server_start() -> float:
     """Start the workers' fork server as ``afc-hil sweep`` does before it loads the sweep, and
     wait until it serves (a one-item pool); seconds. Every timed call then starts from a
     running server, as a sweep command's does, and the 1-worker and 2-worker calls pay the
-    same fixed costs (their pool, their workers' first experiment and FMU)."""
+    same fixed costs (their pool, their workers' first experiment and FMU). The server
+    preloads what ``afc-hil sweep --executor dask`` preloads (``distributed`` besides the run
+    path), so that the LocalCluster's workers start as they do under that command; the local
+    pool's workers are unaffected (they fork with a module more in memory)."""
     start = time.perf_counter()
-    warm_up("processes", ExecutorOptions())
+    warm_up("dask", ExecutorOptions())  # the run path and distributed, as --executor dask preloads
     run_in_pool(abs, [0], lambda i, result: None, workers=1)
     return time.perf_counter() - start
 
