@@ -30,6 +30,9 @@ ALLOWED = {
     ("afc_hil/experiment/user_models.py", "exec_module", 1):
         "a user's controller module, from the python_path the experiment file names: the user's own "
         "code run with the user's rights, by design (docs/user_models.md)",
+    ("benchmarks/session_writer.py", "pickle.loads", 2):
+        "the benchmark times unpickling the batches it pickled itself a line before, in memory, "
+        "as the run's process sends them to its writer",
     ("benchmarks/master_overhead.py", "exec_module", 1):
         "the benchmark loads the pre-split instruments from a git worktree of the project itself",
     ("benchmarks/master_overhead.py", "exec", 1):
