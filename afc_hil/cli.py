@@ -17,8 +17,10 @@ side), then one line saying so, and exit code 1. Ctrl-C is exit code 130.
 from __future__ import annotations
 
 import argparse
+import faulthandler
 import os
 import pkgutil
+import signal
 import sys
 import traceback
 from importlib import import_module
@@ -81,7 +83,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Parse ``argv`` and run the sub-command; returns the exit code."""
+    """Parse ``argv`` and run the sub-command; returns the exit code.
+
+    SIGUSR2 makes the command print every thread's stack to stderr and go on (``kill -USR2
+    PID``): where a run that seems hung is."""
+    faulthandler.register(signal.SIGUSR2, all_threads=True, chain=False)
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args) or 0)

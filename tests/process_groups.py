@@ -20,9 +20,22 @@ def interrupt_group(proc: subprocess.Popen, timeout_s: float) -> tuple[str, floa
     try:
         sent = time.monotonic()
         os.killpg(proc.pid, signal.SIGINT)
-        _, err = proc.communicate(timeout=timeout_s)
+        try:
+            _, err = proc.communicate(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            raise AssertionError(f"still running {timeout_s:g} s after Ctrl-C; its stacks:\n{_stacks(proc)}") from None
         return err, time.monotonic() - sent
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
+
+
+def _stacks(proc: subprocess.Popen) -> str:
+    """The stuck command's stderr after SIGUSR2, on which ``afc-hil`` dumps every thread's stack
+    (afc_hil/cli.py): where it hangs."""
+    os.kill(proc.pid, signal.SIGUSR2)
+    time.sleep(1.0)
+    os.killpg(proc.pid, signal.SIGKILL)
+    _, err = proc.communicate()
+    return err[-6000:] if err else "(nothing on stderr)"
