@@ -82,12 +82,21 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _stacks_on_sigusr2() -> None:
+    """SIGUSR2 dumps every thread's stack to stderr, if stderr is a file (not when a caller
+    such as pytest has replaced it with an object that has no file descriptor)."""
+    try:
+        faulthandler.register(signal.SIGUSR2, file=sys.stderr, all_threads=True, chain=False)
+    except (AttributeError, ValueError, OSError):  # io.UnsupportedOperation is both an OSError and a ValueError
+        pass
+
+
 def main(argv: list[str] | None = None) -> int:
     """Parse ``argv`` and run the sub-command; returns the exit code.
 
     SIGUSR2 makes the command print every thread's stack to stderr and go on (``kill -USR2
     PID``): where a run that seems hung is."""
-    faulthandler.register(signal.SIGUSR2, all_threads=True, chain=False)
+    _stacks_on_sigusr2()
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args) or 0)
