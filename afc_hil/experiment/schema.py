@@ -102,6 +102,15 @@ def get_str(table: Mapping[str, Any], key: str, where: str, default: str | None 
     return value
 
 
+def check_number(value: Any, what: str) -> None:
+    """``value`` is a finite number (an int or a float, not a bool): SchemaError naming ``what``
+    ("must be a number" for another type or NaN, "must be a finite number" for ±inf)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or value != value:
+        raise SchemaError(f"{what} must be a number, got {shown(value)}")
+    if not -_FLOAT_MAX <= value <= _FLOAT_MAX:
+        raise SchemaError(f"{what} must be a finite number, got {shown(value)}")
+
+
 def get_path_str(table: Mapping[str, Any], key: str, where: str) -> str | None:
     """A string that names a file or folder: no control character at all (a newline or tab,
     which other strings may hold, would make the path, and every message naming it, span lines)."""
@@ -125,15 +134,6 @@ def get_number(table: Mapping[str, Any], key: str, where: str, default: float | 
     if maximum is not None and not value <= maximum:
         raise SchemaError(f"{where} {key!r} must be <= {maximum:.6g}, got {shown(value)}")
     return float(value)
-
-
-def check_number(value: Any, what: str) -> None:
-    """``value`` is a finite number (an int or a float, not a bool): SchemaError naming ``what``
-    ("must be a number" for another type or NaN, "must be a finite number" for ±inf)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or value != value:
-        raise SchemaError(f"{what} must be a number, got {shown(value)}")
-    if not -_FLOAT_MAX <= value <= _FLOAT_MAX:
-        raise SchemaError(f"{what} must be a finite number, got {shown(value)}")
 
 
 def get_int(table: Mapping[str, Any], key: str, where: str, default: int | None = None) -> int | None:

@@ -62,8 +62,7 @@ def run_on_processes(tasks: Sequence[PointTask], on_result: OnResult, options: E
 
     from afc_hil.sweeps.pool import run_in_pool
 
-    size = chunk_size(len(tasks), options.workers or os.cpu_count() or 1, POOL_CHUNK)
-    chunks = [list(tasks[i:i + size]) for i in range(0, len(tasks), size)]
+    chunks = _chunks(tasks, chunk_size(len(tasks), options.workers or os.cpu_count() or 1, POOL_CHUNK))
     run_in_pool(run_points_in_worker, chunks, lambda i, results: _each(results, on_result), options.workers)
 
 
@@ -80,8 +79,7 @@ def run_on_dask(tasks: Sequence[PointTask], on_result: OnResult, options: Execut
     if not tasks:
         return
     with dask_client(options) as client:
-        size = chunk_size(len(tasks), options.workers or len(client.scheduler_info()["workers"]), DASK_CHUNK)
-        chunks = [list(tasks[i:i + size]) for i in range(0, len(tasks), size)]
+        chunks = _chunks(tasks, chunk_size(len(tasks), options.workers or len(client.scheduler_info()["workers"]), DASK_CHUNK))
         futures = client.map(run_points_in_worker, chunks, pure=False,
                              key=[f"sweep-points-{c[0].point.key}-{c[0].point.index}-{len(c)}" for c in chunks])
         try:
@@ -116,6 +114,10 @@ def _warm_up_local_cluster(options: ExecutorOptions) -> None:
         start_server(run_points_in_worker, also=LOCAL_CLUSTER_PRELOAD)
 
 
+def _chunks(tasks: Sequence[PointTask], size: int) -> list[list[PointTask]]:
+    return [list(tasks[i:i + size]) for i in range(0, len(tasks), size)]
+
+
 def chunk_size(n_tasks: int, workers: int, most: int) -> int:
     """Points per task: at least four tasks per worker (the load stays balanced), at most
     ``most`` points (a result reaches the journal at most a chunk late)."""
@@ -138,15 +140,13 @@ def dask_client(options: ExecutorOptions):
     import dask
     from distributed import Client, LocalCluster
 
-    from afc_hil.sweeps.pool import start_server
-
     if options.scheduler is not None:
         with Client(options.scheduler, timeout="10s") as client:
             yield client
         return
     workers = options.workers or os.cpu_count() or 1
     with dask.config.set({"distributed.worker.multiprocessing-method": "forkserver"}):
-        start_server(run_points_in_worker, also=LOCAL_CLUSTER_PRELOAD)
+        _warm_up_local_cluster(options)
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1",
                                dashboard_address="127.0.0.1:0", silence_logs=logging.ERROR)
     try:
