@@ -31,14 +31,14 @@ import math
 
 import numpy as np
 
+from afc_hil.can.modes import MODE_REBOOTING, MODE_RUN, MODE_WAITING
+
 #: Recovery band: this many times the pre-fault error [proposed].
 RECOVERY_BAND_FACTOR = 2.0
 #: The window before the fault the band is measured over (s) [proposed].
 PRE_FAULT_S = 1.0
 #: The band's floor (reference units) [proposed].
 MIN_RECOVERY_BAND = 1e-3
-#: ``/rig/actuator`` modes (afc_hil/rig/link.py): run, waiting (unarmed), rebooting.
-MODE_RUN, MODE_WAITING, MODE_REBOOTING = 0, 3, 4
 
 
 def fault_metrics(data) -> dict[str, float]:

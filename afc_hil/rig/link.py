@@ -13,13 +13,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol
 
+from afc_hil.can.modes import MODE_HALTED, MODE_REBOOTING, MODE_RUN, MODE_SAFE, MODE_WAITING  # the rig's modes
 from afc_hil.registry import Registry
 
-#: Rig modes, as in the DBC's Status frame (waiting: safe until the controller's first command).
-MODE_RUN, MODE_SAFE, MODE_HALTED, MODE_WAITING = 0, 1, 2, 3
-#: The rig's electronics rebooting (a ``rig_restart``): in the rig's session only, never in a
-#: Status frame (a rebooting rig sends nothing).
-MODE_REBOOTING = 4
 
 
 @dataclass(frozen=True)
