@@ -167,7 +167,7 @@ from mcap.records import Chunk  # noqa: E402
 from mcap.stream_reader import StreamReader  # noqa: E402
 from mcap.writer import CompressionType, Writer  # noqa: E402
 
-from afc_hil.sessions.encoding import ChannelCodec  # noqa: E402
+from afc_hil.sessions.encoding import ChannelCodec, number_texts  # noqa: E402
 from afc_hil.sessions.mcap_file import McapFile  # noqa: E402
 
 
@@ -242,6 +242,42 @@ def test_a_batch_with_strings_a_nan_or_a_short_row_is_written_as_each_row_alone(
         with pytest.raises(KeyError, match="mode"):  # a short row: the general encoder's error, both ways
             encode()
     assert codec.rows.encode_many([0.0, 0.01], [(1e-7, "a"), (2.5, "b")]) is not None  # the string channel in one go
+
+
+def _binade_edges() -> list[float]:
+    """Floats at every power of ten and two, just above and below, both signs, subnormals."""
+    values = [5e-324, 2.2250738585072014e-308, 1.7976931348623157e308, 0.0]
+    for k in range(-323, 309):
+        for m in (1.0, 1.5, 9.999999999999999, 1.0000000000000002, 0.9999999999999999, 3.3333333333333335):
+            values.append(m * 10.0 ** k)
+    values += [2.0 ** k for k in range(-1074, 1024)]
+    values = [v for v in values if np.isfinite(v)]
+    return values + [-v for v in values]
+
+
+def test_number_texts_are_float_repr_across_every_binade():
+    values = _binade_edges()
+    assert number_texts(values) == [float.__repr__(v).encode() for v in values]
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.floats(allow_nan=False, allow_infinity=False), max_size=40))
+def test_number_texts_are_float_repr_of_any_floats(values):
+    assert number_texts(values) == [float.__repr__(v).encode() for v in values]
+
+
+def test_number_texts_refuse_what_the_general_encoder_writes():
+    assert number_texts([1.5, 3, True]) == [b"1.5", b"3", b"true"]  # json.dumps's texts
+    for odd in ([1.0, np.nan], [np.inf], [None], ["3"], [np.float64(1.5)], [[1.0]], [{}], [2 ** 70]):
+        assert number_texts(odd) is None, odd
+
+
+def test_a_batch_row_with_an_int_and_a_nan_is_written_as_alone():
+    """The general encoder writes a row with a null in it field by field (an int as "3.0")."""
+    codec, one = ChannelCodec.of(("u", "mode", "e")), ChannelCodec.of(("u", "mode", "e"))
+    ts, rows = [0.0, 0.01], [(1.0, 2.0, 3.0), (3, np.nan, True)]
+    assert codec.encode_rows(ts, rows) == [one.encode_row(t, row) for t, row in zip(ts, rows)]
+    assert codec.encode_rows(ts, rows)[1] == b'{"t":0.01,"u":3.0,"mode":null,"e":1.0}'
 
 
 def test_row_template_takes_finite_floats_and_strings_itself():
