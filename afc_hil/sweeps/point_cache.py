@@ -13,6 +13,8 @@ instantiating its FMU cost as much again. :class:`PointCache` does them once per
   (``fmus/framework/framework.c``: both end in ``fw_reset``), so a run on a reused instance is
   the run on a new one, bit for bit (tests/sweeps/test_point_cache.py). A run that raises
   drops its instance (closed). The Python emulators and users' FMUs are built every run.
+  Where a plant's ``.fmu`` is (found, or built if stale, from the sources) is looked up once
+  per cache: a worker serves one sweep, and hashing the FMU's sources per point cost ~0.6 ms.
 
 The cache is a plain object passed to :func:`~afc_hil.sweeps.point_run.run_point`; a worker
 process's own one is :func:`~afc_hil.sweeps.worker.worker_cache`.
@@ -45,6 +47,8 @@ class PointCache:
 
     experiments: OrderedDict = field(default_factory=OrderedDict)
     plants: dict[PlantKey, tuple[object, Path | None]] = field(default_factory=dict)
+    #: (plant, back end) -> its built ``.fmu`` (located once; its modification time is read each time).
+    fmu_paths: dict[tuple[str, str], Path] = field(default_factory=dict)
     hits: dict[str, int] = field(default_factory=lambda: {"experiment": 0, "plant": 0})
     misses: dict[str, int] = field(default_factory=lambda: {"experiment": 0, "plant": 0})
 
@@ -95,6 +99,7 @@ class PointCache:
         for key in list(self.plants):
             self._drop(key)
         self.experiments.clear()
+        self.fmu_paths.clear()
 
     def _drop(self, key: PlantKey) -> None:
         plant, _ = self.plants.pop(key)
@@ -103,13 +108,14 @@ class PointCache:
         except Exception:  # a refused terminate: the instance is freed anyway
             pass
 
-    @staticmethod
-    def _plant_key(exp, backend: str) -> PlantKey | None:
+    def _plant_key(self, exp, backend: str) -> PlantKey | None:
         if exp.plant_config.fmu is not None or backend not in REUSED_BACKENDS:
             return None
-        from plant_emulators.fmu.locate import fmu_path
+        path = self.fmu_paths.get((exp.plant, backend))
+        if path is None:
+            from plant_emulators.fmu.locate import fmu_path
 
-        path = fmu_path(exp.plant, int(backend[-1]))  # built here if stale, as a new plant would be
+            path = self.fmu_paths[exp.plant, backend] = fmu_path(exp.plant, int(backend[-1]))  # built if stale
         return exp.plant, backend, str(path), path.stat().st_mtime_ns
 
 

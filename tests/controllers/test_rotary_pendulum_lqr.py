@@ -75,3 +75,21 @@ def test_bad_weights_are_refused_with_the_name():
         LQR(LQR.Params(q_diag=(1.0, 2.0)), period=0.001)
     with pytest.raises(ValueError, match="lqr r"):
         LQR(dataclasses.replace(LQR.Params(), r=0.0), period=0.001)
+
+
+def test_the_remembered_design_is_the_design_solved_again_bit_for_bit():
+    """lqr_design solves each (prior, Q, R) once per process: the arrays it hands back are the
+    solve's own bits, each caller gets its own copy, and a different prior or weight is solved anew."""
+    from afc_hil.controllers.rotary_pendulum.lqr import lqr_design
+
+    prior = PendulumPrior()
+    A, B = prior.linear_model()
+    P_ref = solve_continuous_are(A, B, Q_DOC, np.array([[R_DOC]]))
+    K_ref = (B.T @ P_ref / R_DOC).ravel()
+    first, _ = lqr_design(prior, (10.0, 1.0, 0.5, 0.1), 1.0)
+    first[:] = 0.0  # a caller's copy: changing it changes no later design
+    K, P = lqr_design(prior, (10.0, 1.0, 0.5, 0.1), 1.0)
+    assert K.tobytes() == K_ref.tobytes() and P.tobytes() == P_ref.tobytes()
+    heavier = dataclasses.replace(prior, b2=prior.b2 * 1.1)
+    assert not np.array_equal(lqr_design(heavier, (10.0, 1.0, 0.5, 0.1), 1.0)[0], K)
+    assert not np.array_equal(lqr_design(prior, (10.0, 1.0, 0.5, 0.1), 2.0)[0], K)

@@ -132,3 +132,20 @@ def test_dask_chunks_of_points_give_the_numbers_of_points_run_alone():
     assert sorted(got) == sorted(t.point.key for t in tasks)
     assert got == {t.point.key: bits(run_point(t).metrics) for t in tasks}
     assert len({r.metrics["iae"] for r in results}) == len(tasks)
+
+
+def test_the_fmu_is_located_once_per_cache(monkeypatch):
+    """Locating the FMU hashes its sources (and builds it if stale): once per worker's cache, not per point."""
+    import plant_emulators.fmu.locate as locate
+
+    calls = []
+    real = locate.fmu_path
+    monkeypatch.setattr(locate, "fmu_path", lambda *a, **k: calls.append(a) or real(*a, **k))
+    cache = PointCache()
+    tasks = [PointTask(point(LQR, seed, duration_s=0.2), ()) for seed in (1, 2, 3)]
+    assert all(run_point(t, cache).error == "" for t in tasks)
+    assert len(calls) == 2, calls  # the key, and the plant made on the first point
+    assert calls[0] == ("RotaryPendulum", 2)
+    cache.close()
+    run_point(tasks[0], cache)
+    assert len(calls) == 4  # a closed cache locates it again

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 from scipy.linalg import solve_continuous_are
@@ -26,6 +27,10 @@ from .supervisor import PendulumController, State, SupervisorParams
 def lqr_design(prior: PendulumPrior, q_diag: tuple[float, ...], r: float) -> tuple[np.ndarray, np.ndarray]:
     """The LQR gain K (4,) and the Riccati solution P (4, 4) for the prior's linear model.
 
+    The Riccati equation is solved once per (prior, Q, R) in a process (:func:`_riccati`): a
+    controller designs its gain at construction and again at every reset, and a sweep's
+    worker builds one controller per point, mostly with the same design (about 1 ms a solve).
+
     Raises
     ------
     ValueError
@@ -35,10 +40,20 @@ def lqr_design(prior: PendulumPrior, q_diag: tuple[float, ...], r: float) -> tup
         raise ConfigError(f"lqr q_diag must be 4 finite numbers >= 0, got {q_diag!r}")
     if not (math.isfinite(r) and r > 0):
         raise ConfigError(f"lqr r must be a finite number > 0, got {r!r}")
+    K, P = _riccati(prior, tuple(map(float.hex, map(float, q_diag))), float(r).hex())
+    return np.array(K), np.array(P)
+
+
+@lru_cache(maxsize=64)
+def _riccati(prior: PendulumPrior, q_hex: tuple[str, ...], r_hex: str) -> tuple[tuple, tuple]:
+    """K and P of :func:`lqr_design` as tuples, for Q and R given by their exact bits
+    (``float.hex``: 0.0 and -0.0, equal as keys, stay apart). A memo of a pure function:
+    the same numbers, bit for bit, as solving again."""
+    r = float.fromhex(r_hex)
     A, B = prior.linear_model()
-    P = solve_continuous_are(A, B, np.diag(q_diag), np.array([[r]]))
+    P = solve_continuous_are(A, B, np.diag([float.fromhex(q) for q in q_hex]), np.array([[r]]))
     K = (B.T @ P / r).ravel()
-    return K, P
+    return tuple(K.tolist()), tuple(map(tuple, P.tolist()))
 
 
 @dataclass(frozen=True)
