@@ -20,7 +20,10 @@ so the 1-worker and the 2-worker calls pay the same fixed costs (an earlier vers
 1-worker call start it and the 2-worker call reuse it, which flattered the speed-up).
 
 Dask's whole call includes starting the LocalCluster (``dask_cluster_start_s``: the scheduler,
-two nannies, two worker processes forked from the same server). ``points_per_s_dask_2_workers_running`` is the
+two nannies, two worker processes forked from the same server). Not in it: this process's
+first ``import distributed`` (about 0.4 s once per process), which ``afc-hil sweep --executor
+dask``'s warm-up does before it reads the sweep file, as the fork server's imports are not in
+the local pool's calls (``fork_server_start_s`` holds both). ``points_per_s_dask_2_workers_running`` is the
 same sweep sent to a LocalCluster that was started (and its two workers connected) before the
 clock started, through ``ExecutorOptions(scheduler=...)``: what a sweep on an existing cluster
 sees, and what ``dask_over_local_2_running`` compares with the local pool's whole call.
@@ -132,7 +135,8 @@ def fork_server_start() -> float:
     same fixed costs (their pool, their workers' first experiment and FMU). The server
     preloads what ``afc-hil sweep --executor dask`` preloads (``distributed`` besides the run
     path), so that the LocalCluster's workers start as they do under that command; the local
-    pool's workers are unaffected (they fork with a module more in memory)."""
+    pool's workers are unaffected (they fork with a module more in memory); and this process
+    imports ``distributed``, as that warm-up does."""
     start = time.perf_counter()
     warm_up("dask", ExecutorOptions())  # the run path and distributed, as --executor dask preloads
     run_in_pool(abs, [0], lambda i, result: None, workers=1)

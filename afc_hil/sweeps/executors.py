@@ -6,12 +6,12 @@ point, with the worker's cache of experiments and FMU instances) and calls
 put in point order afterwards, so every executor gives the same table row for row).
 
 * ``processes`` (default): :func:`~afc_hil.sweeps.pool.run_in_pool`, one worker per core, a
-  task a chunk of up to :data:`POOL_CHUNK` points (the parent's CPU per point, taken from the
+  task a chunk of up to :data:`POOL_CHUNK` points (:func:`chunk_sizes`; the parent's CPU per point, taken from the
   workers on two cores, was 1.3–2.8 ms with one-point tasks and 0.9–1.1 ms in chunks of 4);
 * ``dask``: a ``distributed.LocalCluster`` of ``workers`` single-threaded worker processes
   bound to 127.0.0.1, started for the sweep and closed after it; or, given ``scheduler``
   (``tcp://HOST:PORT``), the workers of an existing cluster. A Dask task is a chunk of up to
-  :data:`DASK_CHUNK` points (:func:`chunk_size`): the scheduler's and client's work, in
+  :data:`DASK_CHUNK` points (:func:`chunk_sizes`): the scheduler's and client's work, in
   this process on a LocalCluster, was 3.7 ms of CPU per one-point task and 0.9 ms per point
   in chunks of 8, and the warm rate on 2 workers 54–59 points/s against 66.
 
@@ -57,12 +57,12 @@ WARM_UPS: Registry[Callable[[ExecutorOptions], None]] = Registry("executor warm-
 
 @EXECUTORS.register("processes")
 def run_on_processes(tasks: Sequence[PointTask], on_result: OnResult, options: ExecutorOptions) -> None:
-    """The points over a local process pool, in chunks of :func:`chunk_size` points per task."""
+    """The points over a local process pool, in chunks of :func:`chunk_sizes` points per task."""
     import os
 
     from afc_hil.sweeps.pool import run_in_pool
 
-    chunks = _chunks(tasks, chunk_size(len(tasks), options.workers or os.cpu_count() or 1, POOL_CHUNK))
+    chunks = _chunks(tasks, chunk_sizes(len(tasks), options.workers or os.cpu_count() or 1, POOL_CHUNK))
     run_in_pool(run_points_in_worker, chunks, lambda i, results: _each(results, on_result), options.workers)
 
 
@@ -79,7 +79,8 @@ def run_on_dask(tasks: Sequence[PointTask], on_result: OnResult, options: Execut
     if not tasks:
         return
     with dask_client(options) as client:
-        chunks = _chunks(tasks, chunk_size(len(tasks), options.workers or len(client.scheduler_info()["workers"]), DASK_CHUNK))
+        workers = options.workers or len(client.scheduler_info()["workers"])
+        chunks = _chunks(tasks, chunk_sizes(len(tasks), workers, DASK_CHUNK))
         futures = client.map(run_points_in_worker, chunks, pure=False,
                              key=[f"sweep-points-{c[0].point.key}-{c[0].point.index}-{len(c)}" for c in chunks])
         try:
@@ -106,22 +107,43 @@ def _warm_up_pool(options: ExecutorOptions) -> None:
 
 
 @WARM_UPS.register("dask")
+def _warm_up_dask(options: ExecutorOptions) -> None:
+    """A LocalCluster's workers fork from the same server (an existing cluster needs no
+    server); and this process imports ``distributed``'s client and cluster now (about 0.4 s
+    once per process, which the sweep would otherwise pay before its first point)."""
+    _warm_up_local_cluster(options)
+    import distributed  # noqa: F401  the client's side, imported once per process
+
+
 def _warm_up_local_cluster(options: ExecutorOptions) -> None:
-    """A LocalCluster's workers fork from the same server (an existing cluster needs nothing)."""
     from afc_hil.sweeps.pool import start_server
 
     if options.scheduler is None:
         start_server(run_points_in_worker, also=LOCAL_CLUSTER_PRELOAD)
 
 
-def _chunks(tasks: Sequence[PointTask], size: int) -> list[list[PointTask]]:
-    return [list(tasks[i:i + size]) for i in range(0, len(tasks), size)]
+def _chunks(tasks: Sequence[PointTask], sizes: Sequence[int]) -> list[list[PointTask]]:
+    """``tasks`` cut into consecutive chunks of ``sizes`` points."""
+    chunks, start = [], 0
+    for size in sizes:
+        chunks.append(list(tasks[start:start + size]))
+        start += size
+    return chunks
 
 
-def chunk_size(n_tasks: int, workers: int, most: int) -> int:
-    """Points per task: at least four tasks per worker (the load stays balanced), at most
-    ``most`` points (a result reaches the journal at most a chunk late)."""
-    return max(1, min(most, n_tasks // (4 * max(workers, 1))))
+def chunk_sizes(n_tasks: int, workers: int, most: int) -> list[int]:
+    """Points per task, task by task (guided self-scheduling): each a quarter of what is left
+    per worker, at most ``most`` points (a result reaches the journal at most a chunk late)
+    and at least 1. Tasks are large while many points are left (less scheduling work per
+    point) and single points at the end, so the workers finish together: with chunks of a
+    fixed size, the last one ran on one core while the other idled (up to ``most`` points'
+    time, 4-8 % of a 200-point sweep on 2 workers)."""
+    sizes, left = [], n_tasks
+    while left > 0:
+        size = max(1, min(most, left // (4 * max(workers, 1))))
+        sizes.append(size)
+        left -= size
+    return sizes
 
 
 @contextmanager
@@ -156,4 +178,4 @@ def dask_client(options: ExecutorOptions):
         cluster.close(timeout=5)
 
 
-__all__ = ["DASK_CHUNK", "EXECUTORS", "POOL_CHUNK", "ExecutorOptions", "chunk_size", "dask_client", "run_on_dask", "run_on_processes", "WARM_UPS", "warm_up"]
+__all__ = ["DASK_CHUNK", "EXECUTORS", "POOL_CHUNK", "ExecutorOptions", "chunk_sizes", "dask_client", "run_on_dask", "run_on_processes", "WARM_UPS", "warm_up"]

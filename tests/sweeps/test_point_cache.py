@@ -122,10 +122,10 @@ def test_pool_workers_give_afc_hil_runs_metrics_json(tmp_path):
 
 
 def test_dask_chunks_of_points_give_the_numbers_of_points_run_alone():
-    from afc_hil.sweeps.executors import DASK_CHUNK, chunk_size
+    from afc_hil.sweeps.executors import DASK_CHUNK, chunk_sizes
 
     tasks = [PointTask(point(LQR, seed, "bolts", index=i)) for i, seed in enumerate(range(20, 28))]
-    assert chunk_size(len(tasks), 1, DASK_CHUNK) == 2  # one worker: tasks of two points
+    assert chunk_sizes(len(tasks), 1, DASK_CHUNK) == [2, 1, 1, 1, 1, 1, 1]  # a task of two points first
     results = []
     EXECUTORS.get("dask")(tasks, results.append, ExecutorOptions(workers=1))
     got = {r.key: bits(r.metrics) for r in results}
@@ -149,3 +149,15 @@ def test_the_fmu_is_located_once_per_cache(monkeypatch):
     cache.close()
     run_point(tasks[0], cache)
     assert len(calls) == 4  # a closed cache locates it again
+
+
+def test_chunks_shrink_to_single_points_at_the_end_and_cover_every_point():
+    from afc_hil.sweeps.executors import DASK_CHUNK, POOL_CHUNK, _chunks, chunk_sizes
+
+    for n, workers, most in ((200, 2, POOL_CHUNK), (200, 2, DASK_CHUNK), (7, 3, 8), (10_000, 2, 8), (1, 1, 4)):
+        sizes = chunk_sizes(n, workers, most)
+        assert sum(sizes) == n and max(sizes) <= most and min(sizes) >= 1
+        assert sizes == sorted(sizes, reverse=True) and sizes[-1] == 1
+    assert chunk_sizes(200, 2, DASK_CHUNK)[:17] == [8] * 17  # large tasks while much is left
+    tasks = list(range(23))
+    assert [t for chunk in _chunks(tasks, chunk_sizes(23, 2, 4)) for t in chunk] == tasks
