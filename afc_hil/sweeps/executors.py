@@ -132,15 +132,15 @@ def _chunks(tasks: Sequence[PointTask], sizes: Sequence[int]) -> list[list[Point
 
 
 def chunk_sizes(n_tasks: int, workers: int, most: int) -> list[int]:
-    """Points per task, task by task (guided self-scheduling): each a quarter of what is left
-    per worker, at most ``most`` points (a result reaches the journal at most a chunk late)
+    """Points per task, task by task (guided self-scheduling): half of what is left per worker
+    (rounded up), at most ``most`` points (a result reaches the journal at most a chunk late)
     and at least 1. Tasks are large while many points are left (less scheduling work per
-    point) and single points at the end, so the workers finish together: with chunks of a
-    fixed size, the last one ran on one core while the other idled (up to ``most`` points'
-    time, 4-8 % of a 200-point sweep on 2 workers)."""
+    point) and shrink to single points at the end, so the workers finish together: with
+    chunks of a fixed size the last one ran on one core while the other idled (up to ``most``
+    points' time, 4-8 % of a 200-point sweep on 2 workers)."""
     sizes, left = [], n_tasks
     while left > 0:
-        size = max(1, min(most, left // (4 * max(workers, 1))))
+        size = max(1, min(most, -(-left // (2 * max(workers, 1)))))
         sizes.append(size)
         left -= size
     return sizes

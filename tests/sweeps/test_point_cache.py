@@ -125,7 +125,7 @@ def test_dask_chunks_of_points_give_the_numbers_of_points_run_alone():
     from afc_hil.sweeps.executors import DASK_CHUNK, chunk_sizes
 
     tasks = [PointTask(point(LQR, seed, "bolts", index=i)) for i, seed in enumerate(range(20, 28))]
-    assert chunk_sizes(len(tasks), 1, DASK_CHUNK) == [2, 1, 1, 1, 1, 1, 1]  # a task of two points first
+    assert chunk_sizes(len(tasks), 1, DASK_CHUNK) == [4, 2, 1, 1]  # tasks of several points first
     results = []
     EXECUTORS.get("dask")(tasks, results.append, ExecutorOptions(workers=1))
     got = {r.key: bits(r.metrics) for r in results}
@@ -158,6 +158,7 @@ def test_chunks_shrink_to_single_points_at_the_end_and_cover_every_point():
         sizes = chunk_sizes(n, workers, most)
         assert sum(sizes) == n and max(sizes) <= most and min(sizes) >= 1
         assert sizes == sorted(sizes, reverse=True) and sizes[-1] == 1
-    assert chunk_sizes(200, 2, DASK_CHUNK)[:17] == [8] * 17  # large tasks while much is left
+    sizes = chunk_sizes(200, 2, DASK_CHUNK)
+    assert sizes[:20] == [8] * 20 and len(sizes) == 31  # large tasks while much is left: 31 tasks, not 200
     tasks = list(range(23))
     assert [t for chunk in _chunks(tasks, chunk_sizes(23, 2, 4)) for t in chunk] == tasks
