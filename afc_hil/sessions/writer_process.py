@@ -322,4 +322,9 @@ def _name_process() -> None:
 
 
 if __name__ == "__main__":
-    serve_forks(int(sys.argv[1]))
+    # Serve from this module imported under its own name, not from ``__main__``: a writer
+    # unpickles its SessionPlan as afc_hil.sessions.writer_process.SessionPlan, which would
+    # otherwise import (and execute) this module again in every writer, ~2 ms a session.
+    import importlib
+
+    importlib.import_module("afc_hil.sessions.writer_process").serve_forks(int(sys.argv[1]))
