@@ -45,8 +45,11 @@ class ExecutorOptions:
 DASK_CHUNK = 8
 #: The most points in one task of the local pool.
 POOL_CHUNK = 4
-#: What a LocalCluster's workers need besides the sweep worker: Dask's own worker.
-LOCAL_CLUSTER_PRELOAD = ("distributed",)
+#: What every worker's first point imports besides the sweep worker's module: the FMU back
+#: end (fmpy, the FMU builder and locator), ~0.1 s of CPU per worker if imported there.
+WORKER_PRELOAD = ("plant_emulators.fmu.backend",)
+#: What a LocalCluster's workers need besides: Dask's own worker.
+LOCAL_CLUSTER_PRELOAD = (*WORKER_PRELOAD, "distributed")
 
 Executor = Callable[[Sequence[PointTask], OnResult, ExecutorOptions], None]
 EXECUTORS: Registry[Executor] = Registry("executor")
@@ -63,6 +66,7 @@ def run_on_processes(tasks: Sequence[PointTask], on_result: OnResult, options: E
     from afc_hil.sweeps.pool import run_in_pool
 
     chunks = _chunks(tasks, chunk_sizes(len(tasks), options.workers or os.cpu_count() or 1, POOL_CHUNK))
+    _warm_up_pool(options)  # the fork server with the worker's imports, if nothing started it yet
     run_in_pool(run_points_in_worker, chunks, lambda i, results: _each(results, on_result), options.workers)
 
 
@@ -103,7 +107,7 @@ def warm_up(executor: str, options: ExecutorOptions) -> None:
 def _warm_up_pool(options: ExecutorOptions) -> None:
     from afc_hil.sweeps.pool import start_server
 
-    start_server(run_points_in_worker)
+    start_server(run_points_in_worker, also=WORKER_PRELOAD)
 
 
 @WARM_UPS.register("dask")
