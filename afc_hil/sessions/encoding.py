@@ -235,7 +235,7 @@ class ChannelCodec:
             return []
         if self.rows is None:
             self.rows = RowTemplate.of(self.fields, rows[0])
-        if len(rows) != len(ts) or any(len(row) != len(self.fields) for row in rows):
+        if len(rows) != len(ts) or set(map(len, rows)) != {len(self.fields)}:
             return [self.encode_row(t, row) for t, row in zip(ts, rows)]
         data = self.rows.encode_many(ts, rows)
         return data if data is not None else [self.encode_row(t, row) for t, row in zip(ts, rows)]

@@ -19,7 +19,11 @@ from __future__ import annotations
 
 import struct
 import zlib
+from bisect import bisect_right
 from collections import defaultdict
+from functools import lru_cache
+from itertools import accumulate, chain, repeat
+from operator import add
 
 import lz4.frame
 import zstandard
@@ -114,6 +118,79 @@ class McapFile:
         if self._size > self._chunk_size:
             self._close_chunk()
 
+    def add_ticks(self, channel_ids: tuple[int, ...], log_times: list[int], columns: list[list[bytes]],
+                  first_sequence: int) -> None:
+        """For each tick ``i`` and each channel ``c`` in order, :meth:`add_message`
+        ``(channel_ids[c], log_times[i], columns[c][i], log_times[i], first_sequence + i)``: the
+        same bytes, added a run of messages at a time (the writer process's path for a batch
+        of row ticks; a message at a time cost ~0.9 µs, most of it bookkeeping).
+
+        ``columns[c]`` holds channel ``c``'s messages, one per tick.
+        """
+        width = len(channel_ids)
+        datas = list(chain.from_iterable(zip(*columns)))  # message order: tick by tick, channels in order
+        if len(datas) != width * len(log_times):
+            raise ValueError(f"add_ticks: {len(datas)} messages for {len(log_times)} ticks of {width} channels")
+        ids = list(channel_ids) * len(log_times)
+        times = list(chain.from_iterable(repeat(t, width) for t in log_times))
+        sequences = list(chain.from_iterable(repeat(first_sequence + i, width) for i in range(len(log_times))))
+        start = 0
+        while start < len(datas):
+            start = self._add_run(ids, times, datas, sequences, start, width)
+
+    def _add_run(self, ids: list[int], times: list[int], datas: list[bytes], sequences: list[int], start: int,
+                 width: int) -> int:
+        """Messages ``start..`` into the open chunk, up to and with the one that fills it (the
+        chunk is then closed, as add_message closes it); the index of the next message."""
+        lengths = list(map(len, datas[start:]))
+        sizes = accumulate(map(add, lengths, repeat(_MESSAGE_HEAD.size)), initial=self._size)
+        offsets = list(sizes)  # offsets[k]: the chunk's size before the run's k-th message
+        n = bisect_right(offsets, self._chunk_size, lo=1)  # the first message that overfills, plus one
+        full = n < len(offsets)
+        end = start + n if full else len(datas)
+        n = end - start
+        heads = _message_heads(n).pack(*_head_fields(lengths[:n], ids[start:end], sequences[start:end],
+                                                      times[start:end]))
+        step = _MESSAGE_HEAD.size
+        self._parts += chain.from_iterable(zip([heads[i:i + step] for i in range(0, n * step, step)],
+                                               datas[start:end]))
+        self._index_run(ids, times, offsets, start, end, width)
+        run_times = times[start:end]
+        self._count(run_times, n)
+        self._size = offsets[n]
+        if full:
+            self._close_chunk()
+        return end
+
+    def _index_run(self, ids: list[int], times: list[int], offsets: list[int], start: int, end: int,
+                   width: int) -> None:
+        """Each channel's (log time, offset) pairs of messages ``start..end-1``, channels
+        entered in the index in the order of their first message (as add_message does)."""
+        counts = self._stats.channel_message_counts
+        for first in range(start, min(start + width, end)):
+            channel_id = ids[first]
+            stamps = times[first:end:width]
+            pairs = [0] * (2 * len(stamps))
+            pairs[0::2] = stamps
+            pairs[1::2] = offsets[first - start:end - start:width]
+            index = self._index.get(channel_id)
+            if index is None:
+                index = self._index[channel_id] = []
+            index += pairs
+            counts[channel_id] += len(stamps)
+
+    def _count(self, run_times: list[int], n: int) -> None:
+        """The statistics' and the open chunk's message counts and time range, for ``n`` messages."""
+        stats, first, last = self._stats, min(run_times), max(run_times)
+        if stats.message_count == 0 or first < stats.message_start_time:
+            stats.message_start_time = first
+        stats.message_end_time = max(stats.message_end_time, last)
+        stats.message_count += n
+        if self._n_messages == 0 or first < self._start_time:
+            self._start_time = first
+        self._end_time = max(self._end_time, last)
+        self._n_messages += n
+
     def flush(self) -> None:
         """Close the open chunk (if it has messages) and flush the stream (no footer)."""
         self._close_chunk()
@@ -190,6 +267,25 @@ class McapFile:
         data = builder.end()
         self._stream.write(data)
         return len(data)
+
+
+@lru_cache(maxsize=512)
+def _message_heads(n: int) -> struct.Struct:
+    """The layout of ``n`` message record heads in a row."""
+    return struct.Struct("<" + "BQHIQQ" * n)
+
+
+def _head_fields(lengths: list[int], ids: list[int], sequences: list[int], times: list[int]) -> list[int]:
+    """The fields of each message's record head, head after head: opcode, record length,
+    channel, sequence, log time and publish time (the same: the writer's messages are stamped
+    once)."""
+    fields = [Opcode.MESSAGE] * (6 * len(lengths))
+    fields[1::6] = list(map(add, lengths, repeat(22)))
+    fields[2::6] = ids
+    fields[3::6] = sequences
+    fields[4::6] = times
+    fields[5::6] = times
+    return fields
 
 
 def _message_index(channel_id: int, entries: list[int]) -> bytes:

@@ -126,16 +126,24 @@ class SessionSink:
         self.file.flush()  # complete chunks reach the OS: a killed run keeps them
 
     def _write_rows(self, batch: list[tuple[float, tuple]]) -> None:
-        add, ids, codecs, order = self.writer.add_message, self.channel_ids, self.codecs, self.order
+        codecs, order = self.codecs, self.order
         ts = [t for t, _ in batch]
         channels = tuple(zip(*(payload for _, payload in batch)))  # per channel, its rows
-        encoded = [codecs[name].encode_rows(ts, list(rows)) for name, rows in zip(order, channels)]
-        for i, (t, payload) in enumerate(batch):
-            stamp = round(t * 1e9)
-            for name, row, data in zip(order, payload, encoded):
-                cid = ids.get(name) or self._register(name, dict(zip(codecs[name].fields, row)))
-                add(cid, stamp, data[i], stamp, self.ticks)
-            self.ticks += 1
+        columns = [codecs[name].encode_rows(ts, list(rows)) for name, rows in zip(order, channels)]
+        if len(self.channel_ids) < len(order):
+            self._write_first_tick(batch[0], tuple(column[0] for column in columns))
+            ts, columns = ts[1:], [column[1:] for column in columns]
+        ids = tuple(self.channel_ids[name] for name in order)
+        self.writer.add_ticks(ids, [round(t * 1e9) for t in ts], columns, self.ticks)
+        self.ticks += len(ts)
+
+    def _write_first_tick(self, tick: tuple[float, tuple], datas: tuple[bytes, ...]) -> None:
+        """The first row tick: each channel's schema and channel records, then its message."""
+        (t, payload), stamp = tick, round(tick[0] * 1e9)
+        for name, row, data in zip(self.order, payload, datas):
+            cid = self.channel_ids.get(name) or self._register(name, dict(zip(self.codecs[name].fields, row)))
+            self.writer.add_message(cid, stamp, data, stamp, self.ticks)
+        self.ticks += 1
 
     def _write_ticks(self, batch: list[tuple[float, object]]) -> None:
         add, ids, codecs = self.writer.add_message, self.channel_ids, self.codecs

@@ -204,6 +204,39 @@ def test_session_file_writer_writes_the_bytes_of_the_mcap_library_writer(compres
     assert len(chunks) >= 4  # several chunks closed by size, and the last one
 
 
+@pytest.mark.parametrize("chunk_bytes", [1000, 4096, 1 << 20])
+def test_ticks_added_in_runs_write_the_bytes_of_their_messages_one_by_one(chunk_bytes):
+    """add_ticks (the writer process's path for row ticks) against add_message, message by
+    message, with chunks closing mid-tick and mid-batch, and batches of uneven sizes."""
+    import io
+
+    files = []
+    for in_runs in (False, True):
+        stream = io.BytesIO()
+        writer = McapFile(stream, chunk_bytes, CompressionType.ZSTD)
+        writer.start(library="afc-hil test")
+        ids = tuple(writer.register_channel(f"/c{i}", "json", writer.register_schema(f"/c{i}", "jsonschema", b"{}"))
+                    for i in range(3))
+        tick = 0
+        for batch in (1, 32, 5, 32, 32, 17, 32, 2, 32, 32):
+            stamps = [10_000_000 * (tick + i) + (i % 3) for i in range(batch)]  # not evenly spaced
+            columns = [[b'{"t":%d,"x":"%s"}' % (tick + i, b"y" * (((tick + i) * (c + 3)) % 41)) for i in range(batch)]
+                       for c in range(3)]
+            if in_runs:
+                writer.add_ticks(ids, stamps, columns, tick)
+            else:
+                for i, stamp in enumerate(stamps):
+                    for cid, column in zip(ids, columns):
+                        writer.add_message(cid, stamp, column[i], stamp, tick + i)
+            tick += batch
+        writer.finish()
+        files.append(stream.getvalue())
+    assert files[0] == files[1]
+    assert chunk_bytes > 1 << 19 or files[0].count(b"zstd") > 10  # chunks closed inside the batches
+    with pytest.raises(ValueError, match="2 messages for 1 ticks of 3 channels"):
+        McapFile(io.BytesIO(), 1000, CompressionType.NONE).add_ticks((1, 2, 3), [0], [[b"a"], [b"b"]], 0)
+
+
 _FIELD_VALUES = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True), st.integers(-2**40, 2**40), st.booleans(),
     st.text(max_size=6), st.floats(allow_nan=False, allow_infinity=False).map(np.float64),
