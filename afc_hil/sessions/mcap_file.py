@@ -8,6 +8,9 @@ flat list, about 0.8 µs. (``benchmarks/mcap_writer.py`` measures both on the sa
 chunk compression included: 3.3 µs against 1.0 µs on this project's 2-core machine.) At
 3.1 µs a message the writer process was the bottleneck of the bench's ≥ 200× real-time
 target with logging on.
+:meth:`McapFile.add_ticks` adds a batch of ticks' messages a run at a time (one ``struct``
+pack of all their record heads, the index and the statistics by list slices), the same bytes
+as :meth:`~McapFile.add_message` called for each.
 
 Everything but the message records is mcap's own: the record classes of ``mcap.records``
 written through its ``RecordBuilder``, and the layout of ``Writer`` (mcap 1.6 with its

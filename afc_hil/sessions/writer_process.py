@@ -139,7 +139,7 @@ class SessionSink:
 
     def _write_first_tick(self, tick: tuple[float, tuple], datas: tuple[bytes, ...]) -> None:
         """The first row tick: each channel's schema and channel records, then its message."""
-        (t, payload), stamp = tick, round(tick[0] * 1e9)
+        payload, stamp = tick[1], round(tick[0] * 1e9)
         for name, row, data in zip(self.order, payload, datas):
             cid = self.channel_ids.get(name) or self._register(name, dict(zip(self.codecs[name].fields, row)))
             self.writer.add_message(cid, stamp, data, stamp, self.ticks)
