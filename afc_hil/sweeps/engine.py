@@ -3,9 +3,9 @@
     outcome = run_sweep(load_sweep("sweeps/x.toml"), Path("out/x"))
 
 Every finished point is appended to the journal (``points.jsonl``) at once; the table
-(``points.parquet``, ``points.csv``) is written from the journal at the end, and also when
-the sweep is interrupted (then with the points that finished, and the interruption
-re-raised). ``resume=True`` keeps the journal and runs only the points not in it.
+(``points.parquet``, ``points.csv``) is written at the end from the finished points, and also
+when the sweep is interrupted (then from the journal read back, so that it holds exactly the
+points ``--resume`` will not run again, and the interruption re-raised). ``resume=True`` keeps the journal and runs only the points not in it.
 """
 
 from __future__ import annotations
@@ -79,6 +79,11 @@ def run_sweep(sweep: Sweep, out_dir: Path, executor: str = "processes", options:
     with Journal(out_dir, fresh=not resume) as journal:
         try:
             run_points(tasks, finished, options)
+        except BaseException:
+            # A Ctrl-C may land between a point's journal line and its entry here: the table
+            # of an interrupted sweep is the journal's, which is what --resume reads back.
+            results = read_journal(out_dir)
+            raise
         finally:
             table = _write(sweep, points, results, out_dir)
     return SweepOutcome(table[0], table[1], table[2], len(points), ran,

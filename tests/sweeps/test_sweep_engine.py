@@ -57,6 +57,29 @@ def test_sessions_failed_keeps_only_the_sessions_whose_rule_failed(tmp_path):
     assert json.loads(data.metadata["seed"]) == kept[0]["seed"] and len(data.channel("/reference")["t"]) == 100
 
 
+def test_a_ctrl_c_just_after_a_journal_line_leaves_that_point_in_the_table(tmp_path, monkeypatch):
+    """The interruption lands between a point's journal line and its entry in memory (where a
+    real Ctrl-C once landed): the table still holds every point of the journal."""
+    import pytest
+
+    import afc_hil.sweeps.engine as engine
+
+    real, lines = engine.Journal.append, []
+
+    def append_then_interrupt(self, result):
+        real(self, result)
+        lines.append(result.key)
+        if len(lines) == 2:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(engine.Journal, "append", append_then_interrupt)
+    sweep, out = load_sweep(write_sweep(tmp_path, "duration_s = 0.5\nseeds = 4\n")), tmp_path / "out"
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(sweep, out, options=ExecutorOptions(workers=1))
+    rows = read_table(out / "points.parquet").to_pylist()
+    assert len(_journal(out)) == 2 and len(rows) == 2
+
+
 def _journal(out: Path) -> list[str]:
     path = out / "points.jsonl"
     return path.read_text().splitlines() if path.exists() else []
