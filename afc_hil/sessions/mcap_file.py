@@ -54,10 +54,13 @@ class McapFile:
     chunk_size : int
         A chunk is closed when its uncompressed records exceed this many bytes.
     compression : CompressionType
+    zstd_level : int
+        The zstd level of the chunks; 3 (zstandard's default) is ``mcap.writer.Writer``'s.
     """
 
-    def __init__(self, stream, chunk_size: int, compression: CompressionType) -> None:
+    def __init__(self, stream, chunk_size: int, compression: CompressionType, zstd_level: int = 3) -> None:
         self._stream, self._chunk_size, self._compression = stream, chunk_size, compression
+        self._zstd_level = zstd_level
         self._schemas: list[Schema] = []
         self._channels: list[Channel] = []
         self._metadata_indexes: list[MetadataIndex] = []
@@ -244,7 +247,7 @@ class McapFile:
             return
         self._stats.chunk_count += 1
         data = b"".join(self._parts)
-        packed, name = _compress(data, self._compression)
+        packed, name = _compress(data, self._compression, self._zstd_level)
         chunk = Chunk(compression=name, data=packed, message_start_time=self._start_time,
                       message_end_time=self._end_time, uncompressed_crc=zlib.crc32(data), uncompressed_size=len(data))
         chunk_start = self._stream.tell()
@@ -298,10 +301,11 @@ def _message_index(channel_id: int, entries: list[int]) -> bytes:
     return struct.pack("<BQ", Opcode.MESSAGE_INDEX, len(body)) + body
 
 
-def _compress(data: bytes, compression: CompressionType) -> tuple[bytes, str]:
-    """A chunk's records compressed as ``mcap.writer.Writer`` does, and the compression's name."""
+def _compress(data: bytes, compression: CompressionType, zstd_level: int) -> tuple[bytes, str]:
+    """A chunk's records compressed as ``mcap.writer.Writer`` does (at its zstd level 3, or
+    another), and the compression's name."""
     if compression == CompressionType.ZSTD:
-        return zstandard.compress(data), "zstd"
+        return zstandard.compress(data, zstd_level), "zstd"
     if compression == CompressionType.LZ4:
         return lz4.frame.compress(data), "lz4"
     return data, ""

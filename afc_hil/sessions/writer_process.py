@@ -49,6 +49,12 @@ PROCESS_NAME = b"afc-hil-writer"
 _PR_SET_NAME = 15
 _PID = struct.Struct("<q")  # the server's answer to a request: the writer's pid
 
+#: The zstd level of a session's chunks: 1, not zstandard's default 3 (``mcap.writer.Writer``'s).
+#: On the bench's JSON it is both faster and smaller: the writer's CPU 17.0 -> 16.0 ms per 1000
+#: ticks, the pendulum IAFC's session 292 -> 278 kB, the cart-pole's 683 -> 636 kB. Any level
+#: reads alike (the level is not in the file).
+SESSION_ZSTD_LEVEL = 1
+
 
 @dataclass(frozen=True)
 class SessionPlan:
@@ -85,7 +91,7 @@ class SessionPlan:
     def open_sink(self) -> "SessionSink":
         """Create the temporary file; write the header and the metadata."""
         file = open(self.temporary, "wb")
-        writer = McapFile(file, self.chunk_bytes, COMPRESSION[self.compression])
+        writer = McapFile(file, self.chunk_bytes, COMPRESSION[self.compression], zstd_level=SESSION_ZSTD_LEVEL)
         writer.start(profile="", library=self.library)
         writer.add_metadata(self.metadata_name, dict(self.metadata))
         file.flush()

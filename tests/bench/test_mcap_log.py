@@ -237,6 +237,22 @@ def test_ticks_added_in_runs_write_the_bytes_of_their_messages_one_by_one(chunk_
         McapFile(io.BytesIO(), 1000, CompressionType.NONE).add_ticks((1, 2, 3), [0], [[b"a"], [b"b"]], 0)
 
 
+def test_a_session_compressed_at_another_zstd_level_holds_the_same_records():
+    import io
+
+    from mcap.reader import make_reader
+
+    def messages(level: int) -> list[tuple]:
+        stream = io.BytesIO()
+        writer = McapFile(stream, 4096, CompressionType.ZSTD, zstd_level=level)
+        writer._test_stream = stream
+        _same_calls(writer, finish=True)
+        stream.seek(0)
+        return [(c.topic, m.log_time, m.sequence, m.data) for _, c, m in make_reader(stream).iter_messages()]
+
+    assert messages(1) == messages(3) and len(messages(1)) == 700
+
+
 _FIELD_VALUES = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True), st.integers(-2**40, 2**40), st.booleans(),
     st.text(max_size=6), st.floats(allow_nan=False, allow_infinity=False).map(np.float64),
