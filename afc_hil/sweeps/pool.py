@@ -7,7 +7,8 @@ decides. On Ctrl-C (or any exception in the parent, ``on_result``'s included)
 ``SystemExit``, so its ``finally`` blocks remove a half-written file: a
 :class:`~afc_hil.experiment.user_models.StopSignalExit`, which the run's guards against a
 user's ``sys.exit`` let through) and re-raises; no
-worker outlives it. A second Ctrl-C while the workers are being terminated is ignored.
+worker outlives it: one still alive :data:`STOP_GRACE_S` after its SIGTERM writes its stacks
+to stderr and is killed. A second Ctrl-C while the workers are being terminated is ignored.
 
 This is the one pool of the bench: the sweeps' local executor and the reproduction's runs.
 
@@ -27,10 +28,14 @@ imported afresh in each worker, so an edited module is seen by the next pool.
 
 from __future__ import annotations
 
+import faulthandler
 import functools
+import io
 import os
 import signal
+import sys
 import threading
+import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from multiprocessing.context import BaseContext
@@ -57,10 +62,48 @@ def run_in_pool(fn: Callable[[Any], Any], items: Sequence[Any], on_result: Calla
         pool.close()
     except BaseException:
         with second_ctrl_c_ignored():  # a second press must not cut the terminate short
-            pool.terminate()
-            pool.join()
+            _terminate(pool)
         raise
     pool.join()
+
+
+#: How long terminated workers get to run their ``finally`` blocks and exit before they are killed.
+STOP_GRACE_S = 2.0
+
+
+def _terminate(pool) -> None:
+    """``pool.terminate()`` and ``join()`` (SIGTERM: each worker's ``finally`` blocks run). A
+    worker still alive :data:`STOP_GRACE_S` later has its stacks written to stderr (SIGUSR2,
+    which :func:`_worker_signals` gives to faulthandler) and is killed (SIGKILL), with a line
+    saying so: a worker that does not exit cannot hold up the stop. (A sweep's Ctrl-C once
+    waited for ever in this join, under load in CI.)"""
+    stopper = threading.Thread(target=_terminate_and_join, args=(pool,), name="afc-hil-pool-stop", daemon=True)
+    stopper.start()
+    stopper.join(STOP_GRACE_S)
+    if not stopper.is_alive():
+        return
+    stuck = [worker for worker in list(getattr(pool, "_pool", ())) if worker.is_alive()]
+    for worker in stuck:
+        _signal(worker.pid, signal.SIGUSR2)
+    time.sleep(0.2)  # the stacks are written
+    for worker in stuck:
+        _signal(worker.pid, signal.SIGKILL)
+    if stuck:
+        print(f"afc-hil: pool worker(s) {', '.join(str(w.pid) for w in stuck)} had not exited {STOP_GRACE_S:g} s "
+              "after SIGTERM and were killed (their stacks are above)", file=sys.stderr, flush=True)
+    stopper.join()
+
+
+def _terminate_and_join(pool) -> None:
+    pool.terminate()
+    pool.join()
+
+
+def _signal(pid: int, signum: int) -> None:
+    try:
+        os.kill(pid, signum)
+    except ProcessLookupError:  # it exited meanwhile
+        pass
 
 
 #: Only the bench's own modules are preloaded: they do not change while a process runs, where a
@@ -124,13 +167,17 @@ def _call_indexed(fn: Callable[[Any], Any], indexed: tuple[int, Any]) -> tuple[i
 def _worker_signals() -> None:
     """A worker ignores Ctrl-C (the parent decides) and exits on SIGTERM through SystemExit
     (:class:`StopSignalExit`, which the run's guards against a user's ``sys.exit`` let through),
-    so its ``finally`` blocks remove a half-written file."""
+    so its ``finally`` blocks remove a half-written file; on SIGUSR2 it writes its stacks."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _exit_on_sigterm)
+    try:  # SIGUSR2: every thread's stack on stderr (what :func:`_terminate` asks a stuck worker)
+        faulthandler.register(signal.SIGUSR2, all_threads=True)
+    except (AttributeError, ValueError, OSError, io.UnsupportedOperation):  # no stderr to write to
+        pass
 
 
 def _exit_on_sigterm(signum: int, frame) -> None:
     raise StopSignalExit(128 + signum)
 
 
-__all__ = ["PRELOADED_PACKAGES", "run_in_pool", "second_ctrl_c_ignored", "start_server"]
+__all__ = ["PRELOADED_PACKAGES", "STOP_GRACE_S", "run_in_pool", "second_ctrl_c_ignored", "start_server"]

@@ -67,3 +67,46 @@ def test_a_users_sys_exit_in_a_run_is_still_a_run_error_naming_the_caller():
 
     with pytest.raises(RunError, match=r"sys.exit\(3\) called in .*record"):
         run_experiment(exp, observers=[_ExitAt(5)], duration=0.5)
+
+
+STUBBORN = """
+import signal, time
+
+def stubborn(item):
+    if item == 0:
+        return 0
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a worker that does not stop on SIGTERM
+    time.sleep(300)
+"""
+
+
+def test_a_worker_that_does_not_stop_on_sigterm_is_killed_with_its_stacks_on_stderr(tmp_path):
+    """The stop does not wait for ever on a worker that ignores its SIGTERM: after the grace
+    time its stacks are written and it is killed, and the interruption goes on up."""
+    import subprocess
+    import sys
+    import textwrap
+    from pathlib import Path
+
+    (tmp_path / "stubborn_mod.py").write_text(STUBBORN)
+    root = Path(__file__).resolve().parents[2]
+    script = textwrap.dedent("""
+        import time
+        from afc_hil.sweeps.pool import run_in_pool
+        from stubborn_mod import stubborn
+
+        def stop(i, result):
+            time.sleep(0.5)  # the other worker is in its sleep by now
+            raise KeyboardInterrupt
+
+        try:
+            run_in_pool(stubborn, [0, 1], stop, workers=2)
+        except KeyboardInterrupt:
+            print("interrupted")
+    """)
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(root), str(tmp_path)])}
+    done = subprocess.run([sys.executable, "-c", script], env=env, cwd=tmp_path, capture_output=True, text=True,
+                          timeout=120)  # the worker's sleep is 300 s: only the kill ends this in time
+    assert done.returncode == 0 and done.stdout.strip() == "interrupted", done.stderr
+    assert "had not exited 2 s after SIGTERM and were killed" in done.stderr
+    assert "in stubborn" in done.stderr  # the stuck worker's stack, from faulthandler
