@@ -17,10 +17,8 @@ side), then one line saying so, and exit code 1. Ctrl-C is exit code 130.
 from __future__ import annotations
 
 import argparse
-import faulthandler
 import os
 import pkgutil
-import signal
 import sys
 import traceback
 from importlib import import_module
@@ -28,6 +26,7 @@ from pathlib import Path
 
 from afc_hil import __version__
 from afc_hil.registry import Registry
+from afc_hil.stacks import dump_stacks_on_sigusr2
 
 COMMANDS: Registry = Registry("command")
 
@@ -82,21 +81,12 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def _stacks_on_sigusr2() -> None:
-    """SIGUSR2 dumps every thread's stack to stderr, if stderr is a file (not when a caller
-    such as pytest has replaced it with an object that has no file descriptor)."""
-    try:
-        faulthandler.register(signal.SIGUSR2, file=sys.stderr, all_threads=True, chain=False)
-    except (AttributeError, ValueError, OSError):  # io.UnsupportedOperation is both an OSError and a ValueError
-        pass
-
-
 def main(argv: list[str] | None = None) -> int:
     """Parse ``argv`` and run the sub-command; returns the exit code.
 
     SIGUSR2 makes the command print every thread's stack to stderr and go on (``kill -USR2
     PID``): where a run that seems hung is."""
-    _stacks_on_sigusr2()
+    dump_stacks_on_sigusr2()
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args) or 0)

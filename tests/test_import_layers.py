@@ -17,7 +17,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 #: Leaves: import nothing of the project but ``afc_hil.registry`` (and, for ``afc_hil.can``'s
 #: users, nothing at all of the rest).
-LEAVES = ("afc_hil.registry", "afc_hil.fuzzy", "afc_hil.can", "afc_hil.realtime")
+LEAVES = ("afc_hil.registry", "afc_hil.fuzzy", "afc_hil.can", "afc_hil.realtime", "afc_hil.stacks")
 
 #: (wing, rank): a module may import wings of lower or equal rank. ``afc_hil.controllers`` and
 #: ``plant_emulators`` are the two sides of the bench and may not import each other.

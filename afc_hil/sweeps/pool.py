@@ -28,9 +28,7 @@ imported afresh in each worker, so an edited module is seen by the next pool.
 
 from __future__ import annotations
 
-import faulthandler
 import functools
-import io
 import os
 import signal
 import sys
@@ -43,6 +41,7 @@ from typing import Any
 
 from afc_hil.experiment.user_models import StopSignalExit
 from afc_hil.sessions.processes import pool_context
+from afc_hil.stacks import dump_stacks_on_sigusr2
 
 
 def run_in_pool(fn: Callable[[Any], Any], items: Sequence[Any], on_result: Callable[[int, Any], None],
@@ -82,6 +81,7 @@ def _terminate(pool) -> None:
     stopper.join(STOP_GRACE_S)
     if not stopper.is_alive():
         return
+    # multiprocessing.Pool keeps its worker processes in ``_pool`` (no public accessor)
     stuck = [worker for worker in list(getattr(pool, "_pool", ())) if worker.is_alive()]
     for worker in stuck:
         _signal(worker.pid, signal.SIGUSR2)
@@ -170,10 +170,7 @@ def _worker_signals() -> None:
     so its ``finally`` blocks remove a half-written file; on SIGUSR2 it writes its stacks."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _exit_on_sigterm)
-    try:  # SIGUSR2: every thread's stack on stderr (what :func:`_terminate` asks a stuck worker)
-        faulthandler.register(signal.SIGUSR2, all_threads=True)
-    except (AttributeError, ValueError, OSError, io.UnsupportedOperation):  # no stderr to write to
-        pass
+    dump_stacks_on_sigusr2()  # what :func:`_terminate` asks a stuck worker for
 
 
 def _exit_on_sigterm(signum: int, frame) -> None:
