@@ -140,22 +140,22 @@ class McapFile:
         ids = list(channel_ids) * len(log_times)
         times = list(chain.from_iterable(repeat(t, width) for t in log_times))
         sequences = list(chain.from_iterable(repeat(first_sequence + i, width) for i in range(len(log_times))))
+        lengths = list(map(len, datas))
         start = 0
         while start < len(datas):
-            start = self._add_run(ids, times, datas, sequences, start, width)
+            start = self._add_run(ids, times, datas, lengths, sequences, start, width)
 
-    def _add_run(self, ids: list[int], times: list[int], datas: list[bytes], sequences: list[int], start: int,
-                 width: int) -> int:
+    def _add_run(self, ids: list[int], times: list[int], datas: list[bytes], lengths: list[int],
+                 sequences: list[int], start: int, width: int) -> int:
         """Messages ``start..`` into the open chunk, up to and with the one that fills it (the
         chunk is then closed, as add_message closes it); the index of the next message."""
-        lengths = list(map(len, datas[start:]))
-        sizes = accumulate(map(add, lengths, repeat(_MESSAGE_HEAD.size)), initial=self._size)
+        sizes = accumulate(map(add, lengths[start:], repeat(_MESSAGE_HEAD.size)), initial=self._size)
         offsets = list(sizes)  # offsets[k]: the chunk's size before the run's k-th message
         n = bisect_right(offsets, self._chunk_size, lo=1)  # the first message that overfills, plus one
         full = n < len(offsets)
         end = start + n if full else len(datas)
         n = end - start
-        heads = _message_heads(n).pack(*_head_fields(lengths[:n], ids[start:end], sequences[start:end],
+        heads = _message_heads(n).pack(*_head_fields(lengths[start:end], ids[start:end], sequences[start:end],
                                                       times[start:end]))
         step = _MESSAGE_HEAD.size
         self._parts += chain.from_iterable(zip([heads[i:i + step] for i in range(0, n * step, step)],
