@@ -17,7 +17,6 @@ from afc_hil.can.modes import MODE_HALTED, MODE_REBOOTING, MODE_RUN, MODE_SAFE, 
 from afc_hil.registry import Registry
 
 
-
 @dataclass(frozen=True)
 class RigStatus:
     """What the rig reports each tick: mode (run/safe/halted), watchdog tripped, a fault code,

@@ -122,7 +122,8 @@ class SessionSink:
 
         A channel's schema and channel records go in just before its first message. A batch of
         row ticks (the master's) is encoded a channel at a time (:meth:`.ChannelCodec.encode_rows`),
-        then added tick by tick as before: the same records in the same order.
+        then added a run of messages at a time (:meth:`.McapFile.add_ticks`): the same records in
+        the same order as message by message.
         """
         n = len(self.order)
         if batch and all(type(payload) is tuple and len(payload) == n for _, payload in batch):

@@ -5,7 +5,8 @@
 Every finished point is appended to the journal (``points.jsonl``) at once; the table
 (``points.parquet``, ``points.csv``) is written at the end from the finished points, and also
 when the sweep is interrupted (then from the journal read back, so that it holds exactly the
-points ``--resume`` will not run again, and the interruption re-raised). ``resume=True`` keeps the journal and runs only the points not in it.
+points ``--resume`` will not run again, and the interruption re-raised). ``resume=True`` keeps
+the journal and runs only the points not in it.
 """
 
 from __future__ import annotations

@@ -6,8 +6,9 @@ point, with the worker's cache of experiments and FMU instances) and calls
 put in point order afterwards, so every executor gives the same table row for row).
 
 * ``processes`` (default): :func:`~afc_hil.sweeps.pool.run_in_pool`, one worker per core, a
-  task a chunk of up to :data:`POOL_CHUNK` points (:func:`chunk_sizes`; the parent's CPU per point, taken from the
-  workers on two cores, was 1.3–2.8 ms with one-point tasks and 0.9–1.1 ms in chunks of 4);
+  task a chunk of up to :data:`POOL_CHUNK` points (:func:`chunk_sizes`; the parent's CPU per
+  point, taken from the workers on two cores, was 1.3–2.8 ms with one-point tasks and
+  0.9–1.1 ms in chunks of 4);
 * ``dask``: a ``distributed.LocalCluster`` of ``workers`` single-threaded worker processes
   bound to 127.0.0.1, started for the sweep and closed after it; or, given ``scheduler``
   (``tcp://HOST:PORT``), the workers of an existing cluster. A Dask task is a chunk of up to
