@@ -33,7 +33,7 @@ def interrupt_group(proc: subprocess.Popen, timeout_s: float) -> tuple[str, floa
 
 def _stacks(proc: subprocess.Popen) -> str:
     """The stuck command's stderr after SIGUSR2, on which ``afc-hil`` dumps every thread's stack
-    (afc_hil/cli.py): where it hangs."""
+    (afc_hil/stacks.py, registered by afc_hil/cli.py): where it hangs."""
     os.kill(proc.pid, signal.SIGUSR2)
     time.sleep(1.0)
     os.killpg(proc.pid, signal.SIGKILL)

@@ -78,10 +78,31 @@ def test_a_local_clusters_workers_fork_from_the_server_with_the_run_path_loaded(
         from afc_hil.sweeps.executors import ExecutorOptions, dask_client
 
         def loaded():
-            return {"worker_module": "afc_hil.sweeps.worker" in sys.modules, "numpy": "numpy" in sys.modules}
+            return {"worker_module": "afc_hil.sweeps.worker" in sys.modules, "numpy": "numpy" in sys.modules,
+                    "fmu_backend": "plant_emulators.fmu.backend" in sys.modules}
 
         if __name__ == "__main__":
             with dask_client(ExecutorOptions(workers=2)) as client:
                 print(json.dumps(sorted(client.run(loaded).values(), key=str)))
     """)
-    assert got == [[{"worker_module": True, "numpy": True}, {"worker_module": True, "numpy": True}]]
+    assert got == [[{"worker_module": True, "numpy": True, "fmu_backend": True}] * 2]
+
+
+def test_a_sweeps_pool_workers_have_the_fmu_back_end_before_their_first_point(tmp_path):
+    """The sweeps' warm-up preloads the FMU back end (fmpy) with the worker's module, which does
+    not import it: a worker's first point imported it, ~0.1 s of CPU in every worker."""
+    (tmp_path / "fmu_probe.py").write_text(
+        "import sys\n\ndef probe(_):\n    return 'plant_emulators.fmu.backend' in sys.modules\n")
+    got = _run(tmp_path, """
+        import json, sys
+        from afc_hil.sweeps.executors import ExecutorOptions, warm_up
+        from afc_hil.sweeps.pool import run_in_pool
+        import afc_hil.sweeps.worker
+        from fmu_probe import probe
+        assert "plant_emulators.fmu.backend" not in sys.modules  # the worker's module does not import it
+        warm_up("processes", ExecutorOptions())
+        out = []
+        run_in_pool(probe, [0, 1], lambda i, r: out.append(r), workers=2)
+        print(json.dumps(out))
+    """)
+    assert got == [[True, True]]
