@@ -15,6 +15,12 @@ is one run with every stage timed (each timed call adds ~0.3 us of its own), per
 * ``master_us_per_tick`` (the rest besides plant and controller, as before the split): the sum
   of the bench's own stages.
 
+``plant_call_alone_us`` is the plant call without the loop or the timers: ``outputs()`` then
+``step(u, dt)``, 20 000 times on the experiment's plant (reset with its parameters), best of 5,
+per call in us; ``fused`` is the FMU back end's one native call per step
+(:mod:`plant_emulators.fmu.fused_step`), ``three_calls`` the same FMU with ``fused=False``
+(setReal, doStep, getReal from Python).
+
     .venv/bin/python benchmarks/master_overhead.py [--backend fmu2] [--repeat 5]
     AFC_HIL_COMPILED=1 .venv/bin/python benchmarks/master_overhead.py ...   # the compiled controllers
 
@@ -168,6 +174,42 @@ def stages(backend: str, file: str, conditions: str) -> dict:
             "master_us_per_tick": master_us}
 
 
+def _plant_call_us(plant, params, x0, dt: float, calls: int = 20_000, repeat: int = 5) -> float:
+    """Best per-call time (us) of ``outputs(); step(0.5, dt)`` over ``calls`` calls."""
+    best = float("inf")
+    for _ in range(repeat):
+        plant.reset(params, x0)
+        outputs, step = plant.outputs, plant.step
+        t0 = time.perf_counter()
+        for _ in range(calls):
+            outputs()
+            step(0.5, dt)
+        best = min(best, time.perf_counter() - t0)
+    return 1e6 * best / calls
+
+
+def plant_call_alone(backend: str, file: str, conditions: str) -> dict:
+    """``plant_call_alone_us``: the experiment's FMU stepped alone, fused and three calls."""
+    from plant_emulators.fmu.backend import FmuPlant
+
+    plant, loop = _build(backend, file, conditions)
+    result = {}
+    try:
+        if not isinstance(plant, FmuPlant):
+            return {type(plant).__name__: _plant_call_us(plant, loop.plant_params, loop.x0, loop.period_s)}
+        three = FmuPlant(plant.spec.name, plant.fmi_version, plant.path, fused=False)
+        try:
+            for _ in range(2):  # alternated, so a slow minute of the host hits both
+                for key, which in (("fused" if plant.fused else "step", plant), ("three_calls", three)):
+                    us = _plant_call_us(which, loop.plant_params, loop.x0, loop.period_s)
+                    result[key] = min(result.get(key, us), us)
+        finally:
+            three.close()
+    finally:
+        plant.close()
+    return result
+
+
 def _presplit(worktree: Path):
     """The pre-split master module, and a function turning a current chain into one of the
     pre-split instruments (same kinds, same fields)."""
@@ -289,7 +331,8 @@ def main() -> None:
     print(json.dumps({"benchmark": "master_overhead", "backend": args.backend, "file": args.file,
                       "conditions": args.conditions, "controller_path": "compiled" if compiled_requested() else "python",
                       "targets_us_per_tick": {"master": "<= 3", "plant_step + plant_outputs": "<= 3"}, "best": {"loop_s": min(runs)}, "loop_s_all": runs,
-                      "stages": timed}, indent=2))
+                      "stages": timed,
+                      "plant_call_alone_us": plant_call_alone(args.backend, args.file, args.conditions)}, indent=2))
 
 
 if __name__ == "__main__":

@@ -62,7 +62,19 @@ def run_build(args: argparse.Namespace) -> int:
             print(f"{state} {result.path}")
     if failed:
         raise UserError("building failed for " + "\n".join(failed))
+    _fused_step_library(out)
     return 0
+
+
+def _fused_step_library(out: Path) -> None:
+    """Build the fused step's library beside the FMUs (a shared folder gets it too); without
+    it the FMUs step by three calls from Python, so it is reported, not raised."""
+    from plant_emulators.fmu import fused_step
+
+    if fused_step.library(out) is not None:
+        print(f"fused step {fused_step.library_path(out)}")
+    else:
+        print(f"fused step unavailable (the FMUs step by three calls): {fused_step.unavailable_reason(out)}")
 
 
 def _output_folder(out: Path) -> None:

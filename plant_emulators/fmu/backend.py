@@ -39,6 +39,8 @@ from ..plant import PLANT_BACKENDS, ParameterValues, PlantError, check_parameter
 from ..variables import PlantSpec, Variable, plant_spec
 from .description import fmi_major, read_description
 from .errors import FmuFileError
+from .fused_step import FusedStep
+from .fused_step import library as fused_library
 from .extract_root import fresh_folder
 from .locate import fmu_path
 from .model_check import check_model_description
@@ -87,6 +89,10 @@ class FmuPlant(FmuPlantCommon):
     on_call : callable, optional
         ``on_call(function_name)`` before each call into the FMU's native code (crash
         supervision); None (default): the calls are made bare.
+    fused : bool, optional
+        Step in one native call (:mod:`.fused_step`) where its library can be had and
+        ``on_call`` is None (default True); False: the FMU's three functions are called from
+        Python, one by one (the same numbers; :attr:`fused` says which path runs).
 
     Raises
     ------
@@ -97,9 +103,10 @@ class FmuPlant(FmuPlantCommon):
 
     def __init__(self, name: str, fmi_version: int | None = None, path: str | Path | None = None,
                  names: NameMap | None = None, description: ModelDescription | None = None,
-                 on_call: Callable[[str], None] | None = None) -> None:
+                 on_call: Callable[[str], None] | None = None, fused: bool = True) -> None:
         self._instantiated = self._failed = False
         self._on_call = on_call
+        self._want_fused = fused
         self._fmu = self._unzip_dir = None
         if names is None:
             self.fmi_version = fmi_version or 2
@@ -133,6 +140,7 @@ class FmuPlant(FmuPlantCommon):
         variable, see :func:`~plant_emulators.fmu.name_map.bind_names`), and initialize."""
         values = self._named_values(params or {})
         values += self._initial_values(x0 or {})
+        self._fresh, self._deferred = False, None  # outputs read from the FMU until the next step
         if self._instantiated:
             self._check(self._reset_fn(self._c), "reset")
             self._failed = False
@@ -153,23 +161,24 @@ class FmuPlant(FmuPlantCommon):
     def step(self, u: float, dt: float) -> None:
         """Hold ``u`` on the input and advance ``dt`` seconds from the current time.
 
-        A plant with several inputs takes a sequence ``u`` in ``spec.input_names`` order
-        (this method is then :meth:`_step_inputs`)."""
-        self._u[0] = u
-        if self._step_set_u(*self._set_u_args) > _OK_OR_WARNING:
-            self._fail(f"setting {self._inputs_text} = {u!r}")
-        if dt is not self._dt:  # the C double of h, made once for the run's fixed step (the same float object)
-            self._dt, self._dt_c = dt, _c_double(dt)
-        self._time_c.value = self._time  # one C double for t, set each step (passed by value)
-        if self._step_do(self._c_ptr, self._time_c, self._dt_c, *self._step_tail) > _OK_OR_WARNING:
-            self._fail(f"doStep(t = {self._time!r}, h = {dt!r})")
-        self._time = self._time + dt
+        A plant with several inputs takes a sequence ``u`` in ``spec.input_names`` order. The
+        outputs are read in the same native call when the fused step is available
+        (:mod:`.fused_step`; the instance's ``step`` is then :meth:`_step_fused_one` for one
+        input), else the FMU's three functions are called from here."""
+        self._put(u)
+        self._advance(u, dt)
 
     def outputs(self) -> tuple[float, ...]:
-        """The outputs in ``spec.output_names`` order."""
+        """The outputs in ``spec.output_names`` order (the fused step's, unless a value was
+        set since: then read from the FMU, as without the fused step)."""
+        if self._fresh:
+            return self._unpack_out(self._out)  # the buffer's doubles as a tuple of floats, in one call
+        if self._deferred is not None:  # the fused step's read of them failed
+            error, self._deferred = self._deferred, None
+            raise error
         if self._step_get(*self._get_out_args) > _OK_OR_WARNING:
             self._fail("get outputs")
-        return self._unpack_out(self._out)  # the buffer's doubles as a tuple of floats, in one call
+        return self._unpack_out(self._out)
 
     def close(self) -> None:
         """Free the instance (terminated first unless it failed), unload the library, delete
@@ -195,20 +204,56 @@ class FmuPlant(FmuPlantCommon):
             raise PlantError(f"{self._who}: terminate failed: {refused}")
 
     # --- the per-step path -------------------------------------------------------------------
-    def _step_inputs(self, u: Sequence[float], dt: float) -> None:
-        """:meth:`step` of a plant with several inputs: ``u`` in ``spec.input_names`` order."""
+    def _put_one(self, u: float) -> None:
+        self._u[0] = u
+
+    def _put_inputs(self, u: Sequence[float]) -> None:
         if len(u) != self._n_in:
             raise PlantError(f"{self._who}: step needs {self._n_in} inputs {self._inputs_text}, got {u!r}")
         for i, value in enumerate(u):
             self._u[i] = value
+
+    def _advance_calls(self, u, dt: float) -> None:
+        """The step as three FMI calls: set the inputs (already in the buffer), doStep."""
         if self._step_set_u(*self._set_u_args) > _OK_OR_WARNING:
-            self._fail(f"setting {self._inputs_text} = {tuple(u)!r}")
-        if dt is not self._dt:
+            self._fail(f"setting {self._inputs_text} = {self._shown(u)}")
+        if dt is not self._dt:  # the C double of h, made once for the run's fixed step (the same float object)
             self._dt, self._dt_c = dt, _c_double(dt)
-        self._time_c.value = self._time
+        self._time_c.value = self._time  # one C double for t, set each step (passed by value)
         if self._step_do(self._c_ptr, self._time_c, self._dt_c, *self._step_tail) > _OK_OR_WARNING:
             self._fail(f"doStep(t = {self._time!r}, h = {dt!r})")
         self._time = self._time + dt
+
+    def _advance_fused(self, u, dt: float) -> None:
+        """The step as one native call (:mod:`.fused_step`): set, doStep and get the outputs."""
+        if dt is not self._dt:
+            self._dt, self._dt_c = dt, _c_double(dt)
+        self._time_c.value = self._time
+        status = self._fused_call(self._fused_ptr, self._time_c, self._dt_c)
+        self._fresh = not status
+        if status:
+            self._fused_failed(status, u, dt)
+        self._time = self._time + dt
+
+    def _step_fused_one(self, u: float, dt: float) -> None:
+        """:meth:`step` of a plant with one input, fused (the hot path: its buffer written here)."""
+        self._u[0] = u
+        self._advance_fused(u, dt)
+
+    def _fused_failed(self, status: int, u, dt: float) -> None:
+        """A fused step's failure, as the three calls report it: setting the inputs or doStep
+        raise here; a failed read of the outputs (the step itself done) is raised by the next
+        :meth:`outputs`, where the three-call path reads them."""
+        stage = status >> 8
+        if stage == 1:
+            self._fail(f"setting {self._inputs_text} = {self._shown(u)}")
+        if stage == 2:
+            self._fail(f"doStep(t = {self._time!r}, h = {dt!r})")
+        self._failed = True
+        self._deferred = PlantError(f"{self._who}: get outputs failed: {self._log.take()}")
+
+    def _shown(self, u) -> str:
+        return repr(tuple(u)) if self._n_in > 1 else repr(u)
 
     def _fail(self, what: str) -> None:
         """Mark the instance failed (close() then frees it without terminate) and raise."""
@@ -222,8 +267,7 @@ class FmuPlant(FmuPlantCommon):
         self._unsettable = bound.unsettable
         self._fixed = bound.fixed
         self._who = f"{self.spec.name} (FMI {self.fmi_version})"
-        if len(self.spec.input_names) > 1:
-            self.step = self._step_inputs  # same buffers, one setReal for every input
+        self._put = self._put_inputs if len(self.spec.input_names) > 1 else self._put_one
 
     def _load(self):
         cls = FMU2Slave if self.fmi_version == 2 else FMU3Slave
@@ -325,6 +369,22 @@ class FmuPlant(FmuPlantCommon):
         self._set_u_args = (self._c_ptr, self._u_vr, n_in, self._u, *((n_in,) if fmi3 else ()))
         self._get_out_args = (self._c_ptr, self._out_vrs, n_out, self._out, *((n_out,) if fmi3 else ()))
         self._step_tail = (ctypes.c_bool(True), *self._flag_ptrs) if fmi3 else (ctypes.c_int(1),)
+        self._fresh, self._deferred = False, None
+        self._bind_step()
+
+    def _bind_step(self) -> None:
+        """The instance's step: fused (one native call) unless supervised or unavailable."""
+        lib = fused_library() if self._on_call is None and self._want_fused else None
+        self.fused = lib is not None  #: True: steps are one native call (:mod:`.fused_step`)
+        if lib is None:
+            self._advance = self._advance_calls
+            return
+        fused = FusedStep.of(lib, self.fmi_version, self._fmu.dll, self._c, self._u_vr, self._u,
+                             self._out_vrs, self._out, self._flag_ptrs if self.fmi_version == 3 else ())
+        self._fused_call, self._fused_ptr = fused.call, fused.pointer
+        self._advance = self._advance_fused
+        if self._n_in == 1:
+            self.step = self._step_fused_one
 
     def _named_values(self, params: ParameterValues) -> list[tuple[Variable, float | int]]:
         for name in params:
@@ -342,7 +402,9 @@ class FmuPlant(FmuPlantCommon):
         return [(self._initial[k], v) for k, v in x0.items()]
 
     def _set(self, values: Sequence[tuple[Variable, float | int]], what: str) -> None:
-        """Set values one call per type; a refusal raises PlantError with the FMU's log."""
+        """Set values one call per type; a refusal raises PlantError with the FMU's log. The
+        outputs are read from the FMU again (a parameter may change them without a step)."""
+        self._fresh = False
         reals = {var.name: (var, float(v)) for var, v in values if var.type == "Real"}
         ints = {var.name: (var, int32_value(self.spec.name, var.name, v)) for var, v in values
                 if var.type == "Integer"}

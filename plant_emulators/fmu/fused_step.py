@@ -1,0 +1,145 @@
+"""The fused step: set the inputs, doStep and get the outputs of an FMU in one native call.
+
+Through ctypes a co-simulation step is three foreign calls (``fmi2SetReal``, ``fmi2DoStep``,
+``fmi2GetReal``, or FMI 3's ``SetFloat64``/``DoStep``/``GetFloat64``), each ~0.4 µs of call
+overhead, with Python between them. ``c/fused_step.c`` makes the three calls from C, through
+the FMU's own function pointers, with the same arguments in the same order: the numbers are
+the FMU's, only the crossings are fewer (docs/fmus.md, "The fused step").
+
+The helper library is built once from its source with the FMUs' compiler and flags, into the
+FMU folder (``<fmu_dir>/native/fused_step.so``, with a stamp as an FMU has: the sources' hash
+and the library's SHA-256, so only a library the bench built is loaded), and loaded once per
+process. Where it cannot be built (no compiler, a read-only folder without it), or when the
+FMU's calls are supervised (``on_call``), :class:`~plant_emulators.fmu.backend.FmuPlant` makes
+the three calls itself: :func:`library` returns None and says why in :func:`unavailable_reason`.
+
+    lib = library()                     # ctypes.CDLL, or None
+    step = FusedStep.of(lib, 2, dll, instance, u_vrs, u, y_vrs, y)
+    status = step.call(step.pointer, t_c, h_c)    # 0, or (stage << 8) | FMI status
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import subprocess
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+
+from .build import CFLAGS, FMI_HEADERS_DIR, LIBS, _locked, file_sha256, stale_reason, stamp_text
+from .locate import default_fmu_dir
+
+__all__ = ["STAGES", "FusedStep", "library", "library_path", "unavailable_reason"]
+
+SOURCE = Path(__file__).resolve().parent / "c" / "fused_step.c"
+#: The headers the source includes (fmpy's FMI 2 and 3 headers), hashed with it.
+_HEADERS = ("fmi2FunctionTypes.h", "fmi2TypesPlatform.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h")
+#: What a non-zero status's stage (its high byte) was doing.
+STAGES = {1: "set inputs", 2: "doStep", 3: "get outputs"}
+
+
+def library_path(fmu_dir: Path | None = None) -> Path:
+    """``<fmu_dir>/native/fused_step.so`` (default folder: :func:`~.locate.default_fmu_dir`)."""
+    return Path(fmu_dir if fmu_dir is not None else default_fmu_dir()) / "native" / "fused_step.so"
+
+
+def _digest() -> str:
+    """SHA-256 over the source, the headers, this module and the compiler flags."""
+    h = hashlib.sha256()
+    for path in (SOURCE, Path(__file__), *(FMI_HEADERS_DIR / name for name in _HEADERS)):
+        h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    h.update(" ".join((*CFLAGS, *LIBS)).encode())
+    return h.hexdigest()
+
+
+def _build(target: Path, digest: str) -> None:
+    """Compile the source into ``target`` (via a ``.part`` renamed into place) and stamp it."""
+    part = target.with_name(f"{target.name}.{os.getpid()}.part")
+    compiler = os.environ.get("CC", "cc")
+    cmd = [compiler, *CFLAGS, f"-I{FMI_HEADERS_DIR}", "-o", str(part), str(SOURCE), *LIBS]
+    try:
+        done = subprocess.run(cmd, capture_output=True, text=True)
+    except FileNotFoundError:
+        raise OSError(f"no C compiler {compiler!r} found") from None
+    if done.returncode != 0:
+        part.unlink(missing_ok=True)
+        raise OSError(f"{' '.join(cmd)} failed: {done.stderr.strip()}")
+    os.replace(part, target)
+    target.with_name(target.name + ".stamp").write_text(stamp_text(digest, file_sha256(target)))
+
+
+@lru_cache(maxsize=None)
+def _load(fmu_dir: Path) -> tuple[ctypes.CDLL | None, str]:
+    """(the library, "") or (None, why not): built if missing or stale, loaded once per folder."""
+    target = library_path(fmu_dir)
+    try:
+        digest = _digest()
+        if stale_reason(target, digest):
+            target.parent.mkdir(parents=True, exist_ok=True)
+            with _locked(target.parent):
+                if stale_reason(target, digest):  # another process may have built it meanwhile
+                    _build(target, digest)
+        return ctypes.CDLL(str(target)), ""
+    except OSError as exc:
+        return None, f"{target}: {exc}"
+
+
+def library(fmu_dir: Path | None = None) -> ctypes.CDLL | None:
+    """The fused-step library (built first if needed), or None where it cannot be had."""
+    return _load(Path(fmu_dir if fmu_dir is not None else default_fmu_dir()).absolute())[0]
+
+
+def unavailable_reason(fmu_dir: Path | None = None) -> str:
+    """Why :func:`library` is None ("" when it is available)."""
+    return _load(Path(fmu_dir if fmu_dir is not None else default_fmu_dir()).absolute())[1]
+
+
+class _Fmi2Step(ctypes.Structure):
+    _fields_ = [("set_real", ctypes.c_void_p), ("do_step", ctypes.c_void_p), ("get_real", ctypes.c_void_p),
+                ("instance", ctypes.c_void_p),
+                ("input_vrs", ctypes.c_void_p), ("n_inputs", ctypes.c_size_t), ("inputs", ctypes.c_void_p),
+                ("output_vrs", ctypes.c_void_p), ("n_outputs", ctypes.c_size_t), ("outputs", ctypes.c_void_p)]
+
+
+class _Fmi3Step(ctypes.Structure):
+    _fields_ = [*_Fmi2Step._fields_, ("event_handling_needed", ctypes.c_void_p),
+                ("terminate_simulation", ctypes.c_void_p), ("early_return", ctypes.c_void_p),
+                ("last_successful_time", ctypes.c_void_p)]
+
+
+def _address(obj) -> int:
+    """The C address of a ctypes function or buffer."""
+    return ctypes.cast(obj, ctypes.c_void_p).value
+
+
+@dataclass(frozen=True)
+class FusedStep:
+    """One FMU instance's fused step: ``call(pointer, t, h)`` with ``t``, ``h`` as
+    ``ctypes.c_double``; 0, or ``(stage << 8) | status`` (:data:`STAGES`).
+
+    ``pointer`` points at the C structure of the instance's functions and buffers (and keeps
+    it alive); the buffers are the caller's, allocated once, and must outlive the calls.
+    """
+
+    pointer: object
+    call: object  # the bare C function: (plan pointer, double t, double h) -> int
+
+    @classmethod
+    def of(cls, lib: ctypes.CDLL, fmi_version: int, dll, instance: int, u_vrs, u, y_vrs, y,
+           fmi3_out: tuple = ()) -> "FusedStep":
+        """The step of ``instance`` of the FMU library ``dll``: inputs ``u`` at ``u_vrs``,
+        outputs into ``y`` from ``y_vrs`` (ctypes arrays); FMI 3: ``fmi3_out`` holds doStep's
+        four out-arguments (pointers: event handling needed, terminate, early return, last
+        successful time)."""
+        names = ("fmi2SetReal", "fmi2DoStep", "fmi2GetReal") if fmi_version == 2 else \
+            ("fmi3SetFloat64", "fmi3DoStep", "fmi3GetFloat64")
+        common = (*(_address(getattr(dll, n)) for n in names), instance,
+                  ctypes.addressof(u_vrs), len(u), ctypes.addressof(u),
+                  ctypes.addressof(y_vrs), len(y), ctypes.addressof(y))
+        if fmi_version == 2:
+            plan, fn = _Fmi2Step(*common), lib.afc_fmi2_step
+        else:
+            plan, fn = _Fmi3Step(*common, *(_address(p) for p in fmi3_out)), lib.afc_fmi3_step
+        return cls(ctypes.pointer(plan), ctypes.CFUNCTYPE(ctypes.c_int)(_address(fn)))
