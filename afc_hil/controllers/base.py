@@ -157,7 +157,12 @@ class Controller(ABC):
         """The control law: the commanded input at tick ``k`` (time ``t = k * period``)."""
 
     def diagnostics(self) -> dict[str, float]:
-        """Named scalars for ``/controller/diagnostics``; same keys at every tick."""
+        """Named scalars for ``/controller/diagnostics``; same keys at every tick.
+
+        A controller may also define ``diagnostics_row()``: the same values as a tuple in the
+        keys' order, made without the dict. The master then calls it every tick instead (it
+        reads the keys once, from this, at reset); tests/controllers/test_diagnostics_rows.py
+        checks the two agree at every tick of every experiment."""
         return {}
 
     def update(self, k: int, t: float, sensors: Mapping[str, float], reference: Reference) -> float:

@@ -133,6 +133,7 @@ class ControllerSide:
     def _armed(self):
         side, ctrl, reference, dt = self, self.controller, self.reference, self.period_s
         update, diagnostics, observe = ctrl.update, ctrl.diagnostics, self._observe
+        row_of = getattr(ctrl, "diagnostics_row", None)  # optional: Controller.diagnostics says
         code, commands_of = self._code, self._commands
         n_diag, diag_values = len(self._diag_names), self._diag_values
         # The Reference handed over is made anew only when a value is not the very same float
@@ -152,13 +153,19 @@ class ControllerSide:
             if r_value is not last_value or r_rate is not last_rate or r_accel is not last_accel:
                 last, last_value, last_rate, last_accel = Reference(r_value, r_rate, r_accel), r_value, r_rate, r_accel
             u = update(k, t, sensors, last)
-            diag = diagnostics()
-            try:
-                if len(diag) != n_diag:
-                    raise KeyError
-                diag_row = diag_values(diag)
-            except KeyError:
-                raise RunError(f"controller {ctrl.id!r} changed its diagnostics keys to {sorted(diag)}") from None
+            if row_of is not None:  # the values in the keys' order, without a dict
+                diag_row = row_of()
+                if len(diag_row) != n_diag:
+                    raise RunError(f"controller {ctrl.id!r} gave {len(diag_row)} diagnostics values for its "
+                                   f"{n_diag} keys {list(side._diag_names)}")
+            else:
+                diag = diagnostics()
+                try:
+                    if len(diag) != n_diag:
+                        raise KeyError
+                    diag_row = diag_values(diag)
+                except KeyError:
+                    raise RunError(f"controller {ctrl.id!r} changed its diagnostics keys to {sorted(diag)}") from None
             if commands_of is not None:
                 command, u = commands_of(u, t)
                 return command, (values, ref, u, ctrl.mode, diag_row)

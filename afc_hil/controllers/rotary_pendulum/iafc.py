@@ -158,10 +158,10 @@ class IndirectAdaptiveFuzzy(PendulumController):
         self._last = {"e_s": 0.0, "beta_hat": -prior.a4, "u_ce": 0.0, "u_sd": 0.0, "u_bd": 0.0}  # the last balancing tick's
         self._prior_stars = self._stars(alpha_row, beta_row)  # V's ideal rows: the prior model
         self._constants = _LawConstants.of(p, prior, self.beta0, self.period)
-        self._diagnostics: dict[str, float] | None = None  # the law's, until balance runs again
+        self._row: tuple[float, ...] | None = None  # the law's diagnostics, until balance runs again
         self._compiled = compiled_kernel("rotary_pendulum.iafc_compiled")
         if self._compiled is not None:
-            self._diagnostics = self._law_diagnostics()  # the initial ones, from the lists
+            self._row = self._law_row()  # the initial ones, from the lists
             rows = [self.known_alpha_row, self.known_beta_row, *self._alpha_box, *self._beta_box,
                     *(star[0] for star in self._prior_stars)]
             self._kernel = self._compiled.pack(self._A_alpha, self._A_beta, rows, self.basis.partition.centres,
@@ -190,7 +190,7 @@ class IndirectAdaptiveFuzzy(PendulumController):
             f_alpha = self.prior.alpha_bound(sin_x1, x2, x4, c.f_alpha_offset)
             u_bd = -((f_alpha + c.f_beta * abs(u_ce) + abs(ebar_s_dot)) / c.beta0) * s
         self._last = {"e_s": e_s, "beta_hat": beta_hat, "u_ce": u_ce, "u_sd": u_sd, "u_bd": u_bd}
-        self._diagnostics = None
+        self._row = None
         if c.adapt:
             self._adapt(xi, z, e_s, u_ce)
         return u_ce + u_sd + u_bd
@@ -205,17 +205,14 @@ class IndirectAdaptiveFuzzy(PendulumController):
             projected_step4(self._A_beta, xi, z, scale_beta, *self._beta_box)
 
     def _balance_compiled(self, x: State) -> float:
-        """:meth:`balance` and :meth:`_law_diagnostics` in one call of the compiled kernel."""
+        """:meth:`balance` and :meth:`_law_row` in one call of the compiled kernel."""
         x1, x2, _, x4 = x
         if not math.isfinite(x1):
             self.basis.xi(x1)  # the Python path's error for a NaN angle
         u, e_s, beta_hat, u_ce, u_sd, u_bd, norm_a, norm_b, v = self._compiled.balance_tick(
             x1, x2, x4, math.sin(x1), *self._kernel)
-        self._diagnostics = {  # (the Python path's _last is only for its _law_diagnostics)
-            "e_s": e_s, "beta_hat": beta_hat, "u_ce": u_ce, "u_sd": u_sd, "u_bd": u_bd,
-            "u_sd_active": 1.0 if u_sd != 0.0 else 0.0, "u_bd_active": 1.0 if u_bd != 0.0 else 0.0,
-            "A_alpha_norm": norm_a, "A_beta_norm": norm_b, "V": v,
-        }
+        self._row = (e_s, beta_hat, u_ce, u_sd, u_bd, 1.0 if u_sd != 0.0 else 0.0, 1.0 if u_bd != 0.0 else 0.0,
+                     norm_a, norm_b, v)  # (the Python path's _last is only for its _law_row)
         return u
 
     def parameter_matrices(self) -> dict[str, list[list[float]]]:
@@ -253,14 +250,19 @@ class IndirectAdaptiveFuzzy(PendulumController):
 
     def law_diagnostics(self) -> dict[str, float]:
         """The law's terms, the matrices' norms, and V with the prior model's rows as the
-        ideal ones (computed once at reset). Between two balancing ticks nothing of it
-        changes (the swing-up), so it is computed once per balancing tick; the caller copies it."""
-        if self._diagnostics is None:
-            self._diagnostics = self._law_diagnostics()
-        return self._diagnostics
+        ideal ones (computed once at reset), keyed by :data:`LAW_DIAGNOSTICS`."""
+        return dict(zip(LAW_DIAGNOSTICS, self.law_diagnostics_row()))
 
-    def _law_diagnostics(self) -> dict[str, float]:
-        """:meth:`law_diagnostics` computed: ||A||_F and V's distances in one pass per matrix
+    def law_diagnostics_row(self) -> tuple[float, ...]:
+        """:meth:`law_diagnostics`' values. Between two balancing ticks nothing of them changes
+        (the swing-up), so they are computed once per balancing tick (by the compiled kernel
+        with the tick itself)."""
+        if self._row is None:
+            self._row = self._law_row()
+        return self._row
+
+    def _law_row(self) -> tuple[float, ...]:
+        """:meth:`law_diagnostics_row` computed: ||A||_F and V's distances in one pass per matrix
         (:func:`~.adaptive.frobenius_and_distance`, the same sums as :meth:`_lyapunov`'s)."""
         last = self._last
         e_s, u_sd, u_bd = last["e_s"], last["u_sd"], last["u_bd"]
@@ -273,11 +275,13 @@ class IndirectAdaptiveFuzzy(PendulumController):
             v += distance_a / c.two_eta_alpha
         if c.eta_beta > 0:
             v += distance_b / c.two_eta_beta
-        return {
-            "e_s": e_s, "beta_hat": last["beta_hat"], "u_ce": last["u_ce"], "u_sd": u_sd, "u_bd": u_bd,
-            "u_sd_active": 1.0 if u_sd != 0.0 else 0.0, "u_bd_active": 1.0 if u_bd != 0.0 else 0.0,
-            "A_alpha_norm": norm_a, "A_beta_norm": norm_b, "V": v,
-        }
+        return (e_s, last["beta_hat"], last["u_ce"], u_sd, u_bd, 1.0 if u_sd != 0.0 else 0.0,
+                1.0 if u_bd != 0.0 else 0.0, norm_a, norm_b, v)
+
+
+#: The keys of :meth:`IndirectAdaptiveFuzzy.law_diagnostics`, in order.
+LAW_DIAGNOSTICS = ("e_s", "beta_hat", "u_ce", "u_sd", "u_bd", "u_sd_active", "u_bd_active", "A_alpha_norm",
+                   "A_beta_norm", "V")
 
 
 @dataclass(frozen=True)

@@ -122,6 +122,17 @@ class PendulumController(Controller):
                 "invalid_measurement": float(self.invalid_measurement),
                 "x1": x1, "x2": x2, "x3": x3, "x4": x4, **self.law_diagnostics()}
 
+    def diagnostics_row(self) -> tuple[float, ...]:
+        """:meth:`diagnostics`' values in its keys' order, without the dicts (the master's row)."""
+        x1, x2, x3, x4 = self.state
+        return (1.0 if self.phase == "balance" else 0.0, float(self._invalid), x1, x2, x3, x4,
+                *self.law_diagnostics_row())
+
+    def law_diagnostics_row(self) -> tuple[float, ...]:
+        """:meth:`law_diagnostics`' values in its keys' order; a law whose dict is made anew
+        every tick may give them directly."""
+        return tuple(self.law_diagnostics().values())
+
     @abstractmethod
     def reset_law(self) -> None:
         """Forget the balancing law's state (adaptive parameters to their initial values)."""
