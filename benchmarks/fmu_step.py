@@ -1,9 +1,11 @@
 """Microseconds per 10 ms plant step (ten 1 ms RK4 substeps), printed as JSON.
 
 For every FMU in fmus/*/ and FMI version: the bare doStep through the back end's own C
-prototype (ctypes buffers allocated once), and the back end's whole ``step`` (setReal +
-doStep); for every Python emulator: ``step``, and the pendulum rig with the bolts (two PRNG
-draws per substep). Targets (docs/fmus.md): FMI 2 doStep <= 3 us, Python <= 100 us.
+prototype (ctypes buffers allocated once), and the back end's whole ``step`` (``step_us``: the
+fused step, setReal + doStep + getReal in one native call, or setReal + doStep where the fused
+step is not available; ``fused`` says which); for every Python emulator: ``step``, and the
+pendulum rig with the bolts (two PRNG draws per substep). Targets (docs/fmus.md): FMI 2
+doStep <= 3 us, Python <= 100 us.
 
     .venv/bin/python benchmarks/fmu_step.py [--steps N]
 """
@@ -52,7 +54,7 @@ def bench_fmu(name: str, version: int, n: int) -> dict:
     plant.reset({"substep": SUBSTEP})
     step_us = per_call_us(lambda: plant.step(u, DT), n)
     plant.close()
-    return {"doStep_us": round(bare_us, 3), "step_us": round(step_us, 3)}
+    return {"doStep_us": round(bare_us, 3), "step_us": round(step_us, 3), "fused": plant.fused}
 
 
 def bench_python(name: str, n: int, params: dict | None = None) -> float:
