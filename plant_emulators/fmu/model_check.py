@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
 from pathlib import Path
 
 from fmpy import read_model_description
 from fmpy.model_description import ModelDescription
 
 from ..variables import PlantSpec
+from .build import file_sha256
 from .errors import FmuFileError
 
 #: The table's types as FMI 2 / FMI 3 name them.
@@ -29,6 +31,15 @@ def check_model_description(path: Path, spec: PlantSpec, fmi_version: int) -> Mo
     path = Path(path)
     if not path.is_file():
         raise FmuFileError(f"{path}: no such FMU file (build it with `afc-hil fmus build`)")
+    return _checked(file_sha256(path), path, spec, fmi_version)
+
+
+@lru_cache(maxsize=16)
+def _checked(sha256: str, path: Path, spec: PlantSpec, fmi_version: int) -> ModelDescription:
+    """:func:`check_model_description` of ``path`` whose bytes hash to ``sha256``: a fresh
+    plant of the same FMU (each run of a sweep or a benchmark) neither parses its XML nor
+    checks it again (1.2 ms); a changed file has another hash. A refusal is not kept. The
+    description is shared: it is only read."""
     try:
         md = read_model_description(str(path), validate=False)
     except Exception as exc:  # not a zip, no or malformed modelDescription.xml
