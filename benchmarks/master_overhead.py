@@ -5,7 +5,8 @@ end, recorded to memory. Prints JSON.
 is one run with every stage timed (each timed call adds ~0.3 us of its own), per tick in us:
 
 * ``plant_step``, ``plant_outputs``: the back end;
-* ``controller_update``, ``controller_diagnostics``: the control law;
+* ``controller_update``, ``controller_diagnostics``: the control law (its ``diagnostics_row``
+  where it has one, as the master calls it, else ``diagnostics``);
 * ``rig_measure_own``: the rig's side around ``plant.outputs()`` (events, the sensor chains up to
   their raw readings); ``rig_apply``: the actuator chain; ``rig_step_own``: around ``plant.step``;
 * ``controller_side_own``: the controller's side around the law (conversions, reference,
@@ -133,7 +134,8 @@ def stages(backend: str, file: str, conditions: str) -> dict:
     timers = {
         "plant_step": Timed(plant, "step"), "plant_outputs": Timed(plant, "outputs"),
         "controller_update": Timed(loop.controller, "update"),
-        "controller_diagnostics": Timed(loop.controller, "diagnostics"),
+        "controller_diagnostics": Timed(loop.controller, "diagnostics_row" if hasattr(loop.controller, "diagnostics_row")
+                                        else "diagnostics"),  # the one the master calls each tick
         "reset": Timed(master, "_reset"),
     }
     clock = Clock()
