@@ -105,7 +105,9 @@ def test_the_library_is_built_stamped_and_rebuilt_when_replaced(tmp_path):
     lib = fused_step.library_path(tmp_path)
     stamp = lib.with_name(lib.name + ".stamp")
     assert stamp.read_text().splitlines()[1] == f"fmu_sha256 {file_sha256(lib)}"
-    lib.write_bytes(b"not a library")
+    planted = lib.with_name("planted")
+    planted.write_bytes(b"not a library")
+    planted.replace(lib)  # a new file under the name (writing into the loaded one would SIGBUS this process)
     fused_step._load.cache_clear()
     assert fused_step.library(tmp_path) is not None  # rebuilt: only a library it built is loaded
     assert file_sha256(lib) == stamp.read_text().split()[-1]
