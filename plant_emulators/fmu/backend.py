@@ -39,9 +39,9 @@ from ..plant import PLANT_BACKENDS, ParameterValues, PlantError, check_parameter
 from ..variables import PlantSpec, Variable, plant_spec
 from .description import fmi_major, read_description
 from .errors import FmuFileError
+from .extract_root import fresh_folder
 from .fused_step import FusedStep
 from .fused_step import library as fused_library
-from .extract_root import fresh_folder
 from .locate import fmu_path
 from .model_check import check_model_description
 from .name_map import BoundNames, NameMap, bind_names, own_names
