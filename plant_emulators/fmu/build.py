@@ -306,17 +306,31 @@ def _compile(root: Path, name: str, fmi_version: int) -> None:
     sources = root / "sources"
     binary = root / "binaries" / _PLATFORM[fmi_version] / f"{name}.so"
     binary.parent.mkdir(parents=True)
+    compile_library(binary, sorted(sources.glob("*.c")), [sources], name, f"{name} (FMI {fmi_version})")
+
+
+def compile_library(target: Path, c_files: Sequence[Path], include_dirs: Sequence[Path], name: str,
+                    label: str) -> None:
+    """``$CC`` (default ``cc``) with :data:`CFLAGS` and :data:`LIBS`: the shared library ``target``
+    from ``c_files``; compiler warnings are printed to stderr under ``label``.
+
+    Raises
+    ------
+    FmuBuildError
+        No compiler (the message names ``name``), or the compiler failed (``label``, the command
+        and the compiler's output).
+    """
     compiler = os.environ.get("CC", "cc")
-    cmd = [compiler, *CFLAGS, f"-I{sources}", "-o", str(binary),
-           *sorted(str(p) for p in sources.glob("*.c")), *LIBS]
+    cmd = [compiler, *CFLAGS, *(f"-I{folder}" for folder in include_dirs), "-o", str(target),
+           *(str(p) for p in c_files), *LIBS]
     try:
         done = subprocess.run(cmd, capture_output=True, text=True)
     except FileNotFoundError:
         raise FmuBuildError(f"{name}: no C compiler {compiler!r} found (set CC or install cc)") from None
     if done.returncode != 0:
-        raise FmuBuildError(f"{name} (FMI {fmi_version}): {' '.join(cmd)}\n{done.stderr}")
+        raise FmuBuildError(f"{label}: {' '.join(cmd)}\n{done.stderr}")
     if done.stderr.strip():
-        print(f"{name} (FMI {fmi_version}) compiler warnings:\n{done.stderr}", file=sys.stderr)
+        print(f"{label} compiler warnings:\n{done.stderr}", file=sys.stderr)
 
 
 def _zip(root: Path, target: Path) -> None:

@@ -23,12 +23,12 @@ from __future__ import annotations
 import ctypes
 import hashlib
 import os
-import subprocess
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
-from .build import CFLAGS, FMI_HEADERS_DIR, LIBS, _locked, file_sha256, stale_reason, stamp_text
+from .build import (CFLAGS, FMI_HEADERS_DIR, LIBS, FmuBuildError, _locked, compile_library, file_sha256,
+                    stale_reason, stamp_text)
 from .locate import default_fmu_dir
 
 __all__ = ["STAGES", "FusedStep", "library", "library_path", "unavailable_reason"]
@@ -42,7 +42,12 @@ STAGES = {1: "set inputs", 2: "doStep", 3: "get outputs"}
 
 def library_path(fmu_dir: Path | None = None) -> Path:
     """``<fmu_dir>/native/fused_step.so`` (default folder: :func:`~.locate.default_fmu_dir`)."""
-    return Path(fmu_dir if fmu_dir is not None else default_fmu_dir()) / "native" / "fused_step.so"
+    return _folder(fmu_dir) / "native" / "fused_step.so"
+
+
+def _folder(fmu_dir: Path | None) -> Path:
+    """``fmu_dir``, or the default FMU folder, as an absolute path (the key of :func:`_load`)."""
+    return Path(fmu_dir if fmu_dir is not None else default_fmu_dir()).absolute()
 
 
 def _digest() -> str:
@@ -57,15 +62,11 @@ def _digest() -> str:
 def _build(target: Path, digest: str) -> None:
     """Compile the source into ``target`` (via a ``.part`` renamed into place) and stamp it."""
     part = target.with_name(f"{target.name}.{os.getpid()}.part")
-    compiler = os.environ.get("CC", "cc")
-    cmd = [compiler, *CFLAGS, f"-I{FMI_HEADERS_DIR}", "-o", str(part), str(SOURCE), *LIBS]
     try:
-        done = subprocess.run(cmd, capture_output=True, text=True)
-    except FileNotFoundError:
-        raise OSError(f"no C compiler {compiler!r} found") from None
-    if done.returncode != 0:
+        compile_library(part, [SOURCE], [FMI_HEADERS_DIR], "fused step", "fused step")
+    except FmuBuildError:
         part.unlink(missing_ok=True)
-        raise OSError(f"{' '.join(cmd)} failed: {done.stderr.strip()}")
+        raise
     os.replace(part, target)
     target.with_name(target.name + ".stamp").write_text(stamp_text(digest, file_sha256(target)))
 
@@ -82,18 +83,18 @@ def _load(fmu_dir: Path) -> tuple[ctypes.CDLL | None, str]:
                 if stale_reason(target, digest):  # another process may have built it meanwhile
                     _build(target, digest)
         return ctypes.CDLL(str(target)), ""
-    except OSError as exc:
+    except (OSError, FmuBuildError) as exc:
         return None, f"{target}: {exc}"
 
 
 def library(fmu_dir: Path | None = None) -> ctypes.CDLL | None:
     """The fused-step library (built first if needed), or None where it cannot be had."""
-    return _load(Path(fmu_dir if fmu_dir is not None else default_fmu_dir()).absolute())[0]
+    return _load(_folder(fmu_dir))[0]
 
 
 def unavailable_reason(fmu_dir: Path | None = None) -> str:
     """Why :func:`library` is None ("" when it is available)."""
-    return _load(Path(fmu_dir if fmu_dir is not None else default_fmu_dir()).absolute())[1]
+    return _load(_folder(fmu_dir))[1]
 
 
 class _Fmi2Step(ctypes.Structure):
