@@ -24,7 +24,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from tick_sample import sample_env  # benchmarks/ (the script's folder)
+from tick_sample import interleaved, sample_env  # benchmarks/ (the script's folder)
 
 SAMPLE = r"""
 import json, sys, tempfile, time
@@ -70,10 +70,8 @@ def main() -> None:
     if args.runs < 2:
         p.error("--runs must be at least 2 (the first run of each kind is a warm-up)")
     load = os.getloadavg()
-    got: dict[str, list[dict[str, float]]] = {"a": [], "b": []}
-    for r in range(args.samples):
-        for key in (("a", "b") if r % 2 == 0 else ("b", "a")):
-            got[key].append(sample(getattr(args, key).resolve(), args.runs, args.compiled))
+    got = interleaved(args.samples, ("a", "b"), lambda key: sample(getattr(args, key).resolve(), args.runs,
+                                                                  args.compiled))
     figures = {key: {kind: _summary([s[kind] for s in samples]) for kind in ("on_ms", "off_ms")}
                for key, samples in got.items()}
     print(json.dumps({

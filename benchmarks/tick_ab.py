@@ -25,7 +25,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from tick_sample import SAMPLE_PRELUDE, sample_env  # benchmarks/ (the script's folder)
+from tick_sample import SAMPLE_PRELUDE, interleaved, sample_env  # benchmarks/ (the script's folder)
 
 FILES = ("p97_rip_lqr.toml", "p97_rip_iafc_known.toml", "p97_rip_iafc.toml", "p97_rip_dafc_lqr.toml")
 
@@ -56,11 +56,8 @@ def main() -> None:
     p.add_argument("--compiled-b", action="store_true", help="B's controllers on the compiled path")
     args = p.parse_args()
     load = os.getloadavg()
-    got: dict[str, list[dict[str, float]]] = {"a": [], "b": []}
-    for r in range(args.samples):
-        for key in (("a", "b") if r % 2 == 0 else ("b", "a")):
-            got[key].append(sample(getattr(args, key).resolve(), args.loops, args.files,
-                                   getattr(args, f"compiled_{key}")))
+    got = interleaved(args.samples, ("a", "b"), lambda key: sample(getattr(args, key).resolve(), args.loops,
+                                                                  args.files, getattr(args, f"compiled_{key}")))
     med = {key: {f: statistics.median(s[f] for s in samples) for f in args.files} for key, samples in got.items()}
     print(json.dumps({
         "benchmark": "tick_ab", "a": str(args.a), "b": str(args.b), "cpu_time": "process_time, run_loop, best of loops",

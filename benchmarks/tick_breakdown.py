@@ -37,7 +37,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from tick_sample import SAMPLE_PRELUDE, sample_env  # benchmarks/ (the script's folder)
+from tick_sample import SAMPLE_PRELUDE, interleaved, sample_env  # benchmarks/ (the script's folder)
 
 FILES = ("p97_rip_iafc_known.toml", "p97_rip_lqr.toml")
 
@@ -121,11 +121,8 @@ def main() -> None:
     args = p.parse_args()
     load = os.getloadavg()
     sides = ("a", "b") if args.b is not None else ("a",)
-    got: dict[str, list[dict]] = {key: [] for key in sides}
-    for r in range(args.samples):
-        for key in (sides if r % 2 == 0 else sides[::-1]):
-            got[key].append(sample(getattr(args, key).resolve(), args.loops, args.files,
-                                   getattr(args, f"compiled_{key}")))
+    got = interleaved(args.samples, sides, lambda key: sample(getattr(args, key).resolve(), args.loops, args.files,
+                                                             getattr(args, f"compiled_{key}")))
     med = {key: {f: {part: round(statistics.median(s[f][part] for s in samples), 2) for part in samples[0][f]}
                  for f in args.files} for key, samples in got.items()}
     print(json.dumps({"benchmark": "tick_breakdown", "checkouts": {k: str(getattr(args, k)) for k in sides},

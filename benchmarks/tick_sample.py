@@ -7,6 +7,7 @@ The text is source, not an import, so that it runs against the checkout on ``PYT
 ``time.process_time``, us per tick) and ``experiment_loops(root, files)`` (yields
 ``(name, plant, loop)`` per experiment file), and reads ``root, loops, files`` from ``sys.argv``.
 
+:func:`interleaved` takes the samples of two checkouts in turns (A, B, B, A, ...).
 :func:`sample_env` is the sample process's environment: the checkout on ``PYTHONPATH`` and the
 controllers' path chosen (``AFC_HIL_COMPILED`` 1 or 0, :mod:`afc_hil.controllers.compiled`; a
 checkout without the compiled path ignores it).
@@ -15,9 +16,20 @@ checkout without the compiled path ignores it).
 from __future__ import annotations
 
 import os
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
-__all__ = ["SAMPLE_PRELUDE", "sample_env"]
+__all__ = ["SAMPLE_PRELUDE", "interleaved", "sample_env"]
+
+
+def interleaved(samples: int, sides: Sequence[str], take: Callable[[str], dict]) -> dict[str, list[dict]]:
+    """``take(side)`` ``samples`` times for each side, the sides' order reversed every other
+    round (A, B, B, A, ...), so that a slow minute of a shared host falls on both alike."""
+    got: dict[str, list[dict]] = {side: [] for side in sides}
+    for r in range(samples):
+        for side in (sides if r % 2 == 0 else sides[::-1]):
+            got[side].append(take(side))
+    return got
 
 
 def sample_env(checkout: Path, compiled: bool) -> dict[str, str]:
