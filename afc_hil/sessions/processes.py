@@ -5,10 +5,11 @@ copies only the calling thread, with every lock another thread held locked forev
 
 * the session writers come from a **writer server** (:class:`WriterServer`): a small
   single-threaded process started with fork+exec (``python -m
-  afc_hil.sessions.writer_process``, no numpy, so no thread) the first time a session is
-  written, which forks one writer per session on request (the two pipe ends it is handed
-  over a Unix socket become the writer's). A writer then starts in about a millisecond. The
-  server exits when the run's process closes the socket or dies;
+  afc_hil.sessions.writer_server``, no numpy, so no thread) the first time a session is
+  written, which hands each session (the two pipe ends it is handed over a Unix socket) to
+  a writer that is idle, or forks one for it (:mod:`.writer_server`). A writer then starts
+  in about a millisecond, and a reused one runs warm. The server and its writers exit when
+  the run's process closes the socket or dies;
 * the reproduction's workers come from ``multiprocessing``'s *forkserver*
   (:func:`pool_context`), likewise a single-threaded server started with fork+exec.
 """
@@ -47,7 +48,7 @@ class WriterServer:
         ours, theirs = socket.socketpair(socket.AF_UNIX, socket.SOCK_STREAM)
         try:
             self.process = subprocess.Popen(
-                [python, "-m", "afc_hil.sessions.writer_process", str(theirs.fileno())],
+                [python, "-m", "afc_hil.sessions.writer_server", str(theirs.fileno())],
                 pass_fds=(theirs.fileno(),), stdin=subprocess.DEVNULL, close_fds=True)
         finally:
             theirs.close()
@@ -55,8 +56,9 @@ class WriterServer:
         self._lock = threading.Lock()  # one request at a time on the socket
 
     def fork_writer(self, data_r: int, status_w: int) -> int:
-        """Have the server fork a writer that reads ``data_r`` and answers on ``status_w``
-        (both handed over, the caller closes its copies); the writer's pid."""
+        """Have the server give a writer (an idle one, or one forked for it) ``data_r`` to read
+        and ``status_w`` to answer on (both handed over, the caller closes its copies); the
+        writer's pid."""
         with self._lock:
             socket.send_fds(self._socket, [b"w"], [data_r, status_w])
             answer = _receive(self._socket, _PID.size)
@@ -66,7 +68,8 @@ class WriterServer:
         return _PID.unpack(answer)[0]
 
     def close(self) -> None:
-        """Ask the server to exit (its writers finish their sessions on their own)."""
+        """Ask the server to exit (its busy writers finish their sessions on their own, its idle
+        ones exit)."""
         self._socket.close()
         self.process.wait()
 

@@ -1,38 +1,36 @@
 """The session's writer process: a child that owns the file, fed batches down a pipe.
 
 The run's process never encodes a message nor writes the file: it sends batches of ticks
-(value tuples from ``RowObserver.record_rows``, or message dicts) to a child started when the
-session starts by the writer server (:mod:`.processes`: never a fork of the run's process,
-which has threads; this module run as ``python -m`` *is* that server, :func:`serve_forks`).
-The child (:func:`serve`) writes the header and the metadata, encodes the ticks as JSON (:mod:`.encoding`) and adds them to the file
-(:class:`.mcap_file.McapFile`) on the machine's other core, so neither the encoding nor a
-chunk flush (compression, a write of up to a megabyte) stalls the loop.
+(value tuples from ``RowObserver.record_rows``, or message dicts) to a writer process handed
+the session by the writer server when the session starts (:mod:`.writer_server`, started by
+:mod:`.processes`: never a fork of the run's process, which has threads). The writer
+(:func:`serve`) writes the header and the metadata, encodes the ticks as JSON
+(:mod:`.encoding`) and adds them to the file (:class:`.mcap_file.McapFile`) on the machine's
+other core, so neither the encoding nor a chunk flush (compression, a write of up to a
+megabyte) stalls the loop. A writer whose session ended on its finish() waits, warm, for the
+server's next session (:mod:`.writer_server` says why).
 
 The file is written under a temporary name (:func:`.atomic.partial_path`) and renamed to the
-session's name when the child is done with it, so the session's name only ever holds a file
+session's name when the writer is done with it, so the session's name only ever holds a file
 that ends on a whole record.
 
 Pipe protocol (``multiprocessing`` connections: a length, then the bytes): the first message
 is the pickled :class:`SessionPlan`, each next one a pickled list of ``(t, rows or
-messages)``; an empty message asks for the summary and the footer. The child
+messages)``; an empty message asks for the summary and the footer. The writer
 answers on a second pipe with ``b"ok"`` or the error that stopped it. If the data pipe
 closes without the empty message (the run's process was killed: only that process holds the
-pipe's writing end), the child writes out the chunk in progress, renames the file and exits,
+pipe's writing end), the writer writes out the chunk in progress, renames the file and exits,
 leaving a session without footer that ``read_session`` recovers. Ctrl-C is ignored by the
-child: the run's process decides (it calls ``finish``).
+writer: the run's process decides (it calls ``finish``).
 """
 
 from __future__ import annotations
 
 import atexit
-import ctypes
 import json
 import os
 import pickle
-import signal
-import socket
-import struct
-import sys
+from collections.abc import Callable
 from dataclasses import dataclass
 from multiprocessing.connection import Connection
 from pathlib import Path
@@ -42,12 +40,7 @@ from afc_hil.sessions.encoding import ChannelCodec, json_schema
 from afc_hil.sessions.mcap_file import COMPRESSION, McapFile
 from afc_hil.sessions.rows import Message as TickMessage
 
-__all__ = ["SessionPlan", "SessionSink", "WriterProcess", "serve", "serve_forks"]
-
-#: The name the writer process shows in ``ps`` / ``/proc/<pid>/comm``.
-PROCESS_NAME = b"afc-hil-writer"
-_PR_SET_NAME = 15
-_PID = struct.Struct("<q")  # the server's answer to a request: the writer's pid
+__all__ = ["ABANDONED", "FAILED", "FINISHED", "SessionPlan", "SessionSink", "WriterProcess", "serve"]
 
 #: The zstd level of a session's chunks: 1, not zstandard's default 3 (``mcap.writer.Writer``'s).
 #: On the bench's JSON it is both faster and smaller: the writer's CPU 17.0 -> 16.0 ms per 1000
@@ -202,7 +195,8 @@ class WriterProcess:
 
     @classmethod
     def start(cls, plan: SessionPlan) -> "WriterProcess":
-        """Start the child that writes ``plan``'s session (forked by the writer server)."""
+        """Have a writer process write ``plan``'s session (an idle writer of the writer server's,
+        or one it forks)."""
         from afc_hil.sessions.processes import writer_server
 
         data_r, data_w = os.pipe()
@@ -259,16 +253,41 @@ class WriterProcess:
             self._data.close()
 
 
-def serve(data: Connection, status: Connection) -> int:
-    """The writer's loop: the plan, the header, then batches until the empty message (or the
-    end of the pipe), then the rename and the answer; the exit code."""
-    _name_process()
+#: How a writer's session ended (:func:`serve`): on the run's finish() (the writer may take the
+#: next session), with the run's process gone (the file kept without footer), or on an error.
+FINISHED, ABANDONED, FAILED = "finished", "abandoned", "failed"
+
+
+def serve(data: Connection, status: Connection, idle: Callable[[], None] | None = None) -> str:
+    """One session: the plan, the header, then batches until the empty message (or the end of
+    the pipe), then the rename and the answer; both connections are closed after.
+
+    ``idle`` is called when the session ended on its finish() and the file is renamed, just
+    before the answer: the writer server may then hand this writer the next session. Returns
+    :data:`FINISHED`, :data:`ABANDONED` (the run's process went away, before or after its plan)
+    or :data:`FAILED` (the error that stopped it was the answer).
+    """
     try:
-        plan = pickle.loads(data.recv_bytes())
-    except EOFError:  # the run died before it said what to write
-        return 0
-    answer = b"ok"
-    sink = None
+        try:
+            plan = pickle.loads(data.recv_bytes())
+        except EOFError:  # the run died before it said what to write
+            return ABANDONED
+        ended, answer = _write_session(plan, data)
+        if ended == FINISHED and idle is not None:
+            idle()
+        try:
+            status.send_bytes(answer)
+        except OSError:
+            pass  # nobody is waiting for the answer
+        return ended
+    finally:
+        data.close()
+        status.close()
+
+
+def _write_session(plan: SessionPlan, data: Connection) -> tuple[str, bytes]:
+    """The session's file from ``data``'s batches, renamed into place; (how it ended, the answer)."""
+    ended, answer, sink = FINISHED, b"ok", None
     try:
         sink = plan.open_sink()
         while True:
@@ -276,13 +295,14 @@ def serve(data: Connection, status: Connection) -> int:
                 message = data.recv_bytes()
             except EOFError:  # the run's process is gone: keep what it sent
                 sink.abandon()
+                ended = ABANDONED
                 break
             if not message:
                 sink.finish()
                 break
             sink.write(pickle.loads(message))
     except BaseException as exc:  # reported to the parent by finish()
-        answer = repr(exc).encode("utf-8", "replace")
+        ended, answer = FAILED, repr(exc).encode("utf-8", "replace")
         if sink is not None and not sink.file.closed:
             try:
                 sink.abandon()
@@ -291,55 +311,6 @@ def serve(data: Connection, status: Connection) -> int:
     finally:
         if os.path.exists(plan.temporary):
             os.replace(plan.temporary, plan.path)
-    try:
-        status.send_bytes(answer)
-    except OSError:
-        pass  # nobody is waiting for the answer
-    return 0 if answer == b"ok" else 1
+    return ended, answer
 
 
-def serve_forks(socket_fd: int) -> None:
-    """The writer server: for each request on the socket (a byte and two file descriptors),
-    fork a writer (:func:`serve`) on them and answer its pid; exit when the socket closes.
-
-    Single-threaded, so its forks are safe. Ctrl-C is ignored (the run decides); its writers
-    are reaped by the kernel (SIGCHLD ignored).
-    """
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGCHLD, signal.SIG_IGN)
-    server = socket.socket(fileno=socket_fd)
-    while True:
-        try:
-            request, fds, _, _ = socket.recv_fds(server, 16, 2)
-        except OSError:
-            break
-        if not request:  # the run's process closed the socket, or died
-            break
-        pid = os.fork()
-        if pid == 0:
-            code = 1
-            try:
-                server.close()
-                code = serve(Connection(fds[0], writable=False), Connection(fds[1], readable=False))
-            finally:
-                os._exit(code)
-        for fd in fds:
-            os.close(fd)
-        server.sendall(_PID.pack(pid))
-
-
-def _name_process() -> None:
-    """Show the writer as ``afc-hil-writer`` in ``ps`` (Linux; elsewhere nothing)."""
-    try:
-        ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_NAME, ctypes.c_char_p(PROCESS_NAME), 0, 0, 0)
-    except (OSError, AttributeError):
-        pass
-
-
-if __name__ == "__main__":
-    # Serve from this module imported under its own name, not from ``__main__``: a writer
-    # unpickles its SessionPlan as afc_hil.sessions.writer_process.SessionPlan, which would
-    # otherwise import (and execute) this module again in every writer, ~2 ms a session.
-    import importlib
-
-    importlib.import_module("afc_hil.sessions.writer_process").serve_forks(int(sys.argv[1]))

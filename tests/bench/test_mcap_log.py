@@ -371,7 +371,7 @@ def test_a_writer_process_failure_names_the_file(tmp_path):
         writer.finish()
 
 
-def test_the_writer_process_is_gone_after_finish_and_was_not_forked_from_the_run(tmp_path):
+def test_the_writer_process_was_not_forked_from_the_run_and_renames_into_place(tmp_path):
     writer = McapSessionWriter(tmp_path / "r.mcap")
     writer.start({"period_s": "0.01"}, {"/a": ("x",)})
     process = writer._process
@@ -383,12 +383,9 @@ def test_the_writer_process_is_gone_after_finish_and_was_not_forked_from_the_run
     assert not (tmp_path / "r.mcap").exists()  # written under a temporary name until it is done
     writer.record_rows(0.0, ((1.0,),))
     writer.finish()
-    deadline = time.monotonic() + 10
-    while not _gone(process.pid) and time.monotonic() < deadline:
-        time.sleep(0.01)
-    assert _gone(process.pid)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r.mcap"]  # renamed into place, no temporary left
     assert read_session(tmp_path / "r.mcap").channel("/a")["x"].tolist() == [1.0]
+    # (after its finish() the writer waits for the next session: tests/bench/test_writer_reuse.py)
 
 
 def test_an_existing_session_is_replaced_only_when_the_new_one_is_done(tmp_path):
