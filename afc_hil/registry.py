@@ -7,8 +7,11 @@ This module is a leaf (it imports nothing of the project), so both ``afc_hil`` a
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
-from typing import Generic, TypeVar
+import functools
+import typing
+from collections.abc import Callable, Iterator, Mapping
+from types import MappingProxyType
+from typing import Any, Generic, TypeVar
 
 T = TypeVar("T")
 
@@ -69,3 +72,16 @@ class Registry(Generic[T]):
 
     def __iter__(self) -> Iterator[str]:
         return iter(self.names())
+
+
+@functools.lru_cache(maxsize=512)
+def field_types(cls: type) -> Mapping[str, Any]:
+    """``typing.get_type_hints(cls)``, resolved once per class: the field types a registered
+    dataclass is built from a config with (instruments, controllers' parameters, fault kinds).
+
+    A class's annotations do not change once it is defined, and resolving them evaluates each
+    string annotation again (~0.25 ms per class, four to five classes per run); so every run
+    after the first reads them from here. Read-only (a ``MappingProxyType``).
+    """
+    return MappingProxyType(typing.get_type_hints(cls))
+

@@ -24,7 +24,7 @@ from abc import ABC, abstractmethod
 from collections.abc import Mapping
 from typing import Any, ClassVar
 
-from afc_hil.registry import Registry
+from afc_hil.registry import Registry, field_types
 
 #: Controllers by id (``rip_lqr``, ``tank_iafc``, ...), filled by ``register_controller``.
 CONTROLLERS: Registry[type["Controller"]] = Registry("controller")
@@ -66,7 +66,7 @@ def params_from_mapping(cls: type, values: Mapping[str, Any], where: str = "") -
         For a key ``cls`` does not have, or a value of the wrong type; the message names
         the dotted key (``where`` is its prefix).
     """
-    hints = typing.get_type_hints(cls)
+    hints = field_types(cls)
     names = {f.name for f in dataclasses.fields(cls)}
     kwargs: dict[str, Any] = {}
     for key, value in values.items():

@@ -19,11 +19,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import typing
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
-from afc_hil.registry import Registry
+from afc_hil.registry import Registry, field_types
 from plant_emulators.instruments import InstrumentError
 
 FAMILIES = ("sensor", "actuator", "bus", "process")
@@ -77,7 +76,7 @@ def check_params(kind: FaultKind, params: Mapping[str, object], where: str) -> d
     The class is built once with them, so its own range checks run here.
     """
     known = kind.parameters()
-    hints = typing.get_type_hints(kind.cls)
+    hints = field_types(kind.cls)
     out: dict[str, object] = dict(known)
     for key, value in params.items():
         if key not in known:

@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from afc_hil.registry import Registry, UnknownNameError
+from afc_hil.registry import Registry, UnknownNameError, field_types
 
 #: No number an instrument is configured with may be beyond ±VALUE_BOUND (in its unit: s, Hz,
 #: V, rad, m, counts): 1e9 is far beyond any lab's (a sample-and-hold period of 32 years, a noise
@@ -223,7 +223,7 @@ def build_instrument(config: Mapping[str, Any], where: str = "") -> Instrument:
     except UnknownNameError as exc:
         raise InstrumentError(f"{prefix}{exc}") from None
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
-    hints = typing.get_type_hints(cls)
+    hints = field_types(cls)
     kwargs = {}
     for key, value in config.items():
         if key == "kind":
