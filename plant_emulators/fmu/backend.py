@@ -31,8 +31,7 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
 import fmpy
-from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
-from fmpy.fmi3 import FMU3Slave
+from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
 from fmpy.model_description import ModelDescription
 
 from ..plant import PLANT_BACKENDS, ParameterValues, PlantError, check_parameter_names, integer_value
@@ -40,6 +39,7 @@ from ..variables import PlantSpec, Variable, plant_spec
 from .description import fmi_major, read_description
 from .errors import FmuFileError
 from .extract_root import fresh_folder
+from .fmpy_slaves import FMU2Slave, FMU3Slave
 from .fused_step import FusedStep
 from .fused_step import library as fused_library
 from .locate import fmu_path
