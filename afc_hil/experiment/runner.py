@@ -6,6 +6,7 @@ reference and scenario into the master, and return the recorded :class:`SessionD
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import math
@@ -103,7 +104,7 @@ def tick_deadline(exp: Experiment, override: float | None = None) -> TickDeadlin
     if value is None:
         table = getattr(exp, "run", None)
         if table is None:
-            table = tomllib.loads(exp.text).get("run", {}) if "run" in exp.text else {}
+            table = _run_table(exp.text) if "run" in exp.text else {}
         if not isinstance(table, dict) or set(table) - {"tick_deadline_s"}:
             raise ExperimentError(f"{exp.path}: [run] must be a table with only tick_deadline_s, got {table!r}")
         value, where = table.get("tick_deadline_s", DEFAULT_TICK_DEADLINE_S), f"{exp.path}: [run] tick_deadline_s"
@@ -111,6 +112,18 @@ def tick_deadline(exp: Experiment, override: float | None = None) -> TickDeadlin
         return TickDeadline(value)
     except ValueError as exc:
         raise ExperimentError(f"{where}: {exc}") from None
+
+
+@functools.lru_cache(maxsize=64)
+def _parsed(text: str) -> dict:
+    return tomllib.loads(text)
+
+
+def _run_table(text: str) -> object:
+    """The ``[run]`` table of an experiment file's text (a copy: parsed once per text, ~0.5 ms
+    of every run of a sweep or a reproduction otherwise)."""
+    table = _parsed(text).get("run", {})
+    return dict(table) if isinstance(table, dict) else table
 
 
 def armed_after_start(observers: Sequence[Observer], arm: Callable[[], None]) -> tuple[Observer, ...]:

@@ -108,3 +108,13 @@ def test_a_bad_run_table_in_the_file_is_one_line(tmp_path, experiment, table, wr
     path.write_text(path.read_text() + f"\n[run]\n{table}\n")
     with pytest.raises(ExperimentError, match=rf"misbehaving.toml: \[run\].*{wrong}"):
         run_experiment(load_experiment(path), "ideal")
+
+
+def test_the_run_table_is_read_from_each_texts_own_run_table(tmp_path, experiment):
+    path = experiment("sleep_s = 0.0")
+    base = path.read_text()
+    seen = []
+    for seconds in (0.3, 0.7, 0.3):  # parsed once per text: an edited file is read again
+        path.write_text(base + f"\n[run]\ntick_deadline_s = {seconds}\n")
+        seen.append(tick_deadline(load_experiment(path)).seconds)
+    assert seen == [0.3, 0.7, 0.3]
