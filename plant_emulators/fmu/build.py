@@ -26,6 +26,7 @@ import os
 import shutil
 import subprocess
 import sys
+import time
 import zipfile
 from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
@@ -119,15 +120,43 @@ def source_files(name: str, fmi_version: int, source_dir: Path | None = None) ->
 
 def sources_digest(name: str, fmi_version: int, source_dir: Path | None = None) -> str:
     """SHA-256 over everything that goes into one FMU: the table, the C sources, the code
-    generator and this module, the compiler flags and the FMI headers."""
-    h = hashlib.sha256()
-    inputs = [_model_dir(name, source_dir) / "variables.toml", *source_files(name, fmi_version, source_dir),
+    generator and this module, the compiler flags and the FMI headers.
+
+    The files are read and hashed again only when one of them may not be the file it was:
+    every fresh plant locates its FMU, and reading its dozen sources was ~0.5 ms of that. A
+    digest is remembered (per process, :data:`_DIGESTS`) with each file's identity: device,
+    inode, size, modification and status-change time. A write or a ``touch`` moves the
+    status-change time, which no user can set back; but file times advance by the kernel's
+    clock tick, so a file changed less than :data:`_SETTLED_S` before it was hashed might be
+    changed again with the same times: such a digest is not remembered (git's "racily clean"
+    rule).
+    """
+    inputs = (_model_dir(name, source_dir) / "variables.toml", *source_files(name, fmi_version, source_dir),
               Path(codegen.__file__), Path(__file__),
-              *(FMI_HEADERS_DIR / f for f in _HEADERS[fmi_version])]
-    for path in inputs:
-        h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
-    h.update(" ".join((*CFLAGS, *LIBS, str(fmi_version))).encode())
-    return h.hexdigest()
+              *(FMI_HEADERS_DIR / f for f in _HEADERS[fmi_version]))
+    stats = tuple(path.stat() for path in inputs)
+    key = (fmi_version, *((str(path), st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
+                          for path, st in zip(inputs, stats)))
+    digest = _DIGESTS.get(key)
+    if digest is None:
+        hashed_at_ns = time.time_ns()
+        h = hashlib.sha256()
+        for path in inputs:
+            h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+        h.update(" ".join((*CFLAGS, *LIBS, str(fmi_version))).encode())
+        digest = h.hexdigest()
+        if all(hashed_at_ns - max(st.st_mtime_ns, st.st_ctime_ns) > _SETTLED_S * 1e9 for st in stats):
+            if len(_DIGESTS) >= 64:
+                _DIGESTS.clear()
+            _DIGESTS[key] = digest
+    return digest
+
+
+#: The digests of sources that were settled when hashed, by the files' identities (a cache:
+#: what :func:`sources_digest` would compute again).
+_DIGESTS: dict[tuple, str] = {}
+#: How long before hashing a file must have last changed for its digest to be remembered (s).
+_SETTLED_S = 1.0
 
 
 def _stamp(fmu: Path) -> Path:
