@@ -36,23 +36,9 @@ from afc_hil.experiment.runner import _loop, _make_plant, make_controller, run_e
 from afc_hil.sessions.data import Recorder
 from afc_hil.sessions.mcap_log import McapSessionWriter
 
+from session_writer import Capture
+
 EXPERIMENT = Path(__file__).resolve().parents[1] / "experiments" / "p97_rip_iafc_known.toml"
-
-
-class _Capture:
-    """An observer that keeps the run's metadata, fields and row ticks."""
-
-    def start(self, metadata, fields) -> None:
-        self.metadata, self.fields, self.ticks = dict(metadata), dict(fields), []
-
-    def record_rows(self, t, rows) -> None:
-        self.ticks.append((t, rows))
-
-    def record(self, t, messages) -> None:
-        raise RuntimeError("the master hands rows")
-
-    def finish(self) -> None:
-        pass
 
 
 def _times_ms(fn, repeat: int) -> list[float]:
@@ -74,7 +60,7 @@ def main() -> None:
     args = p.parse_args()
     exp = load_experiment(EXPERIMENT)
     cond, dist = exp.condition("implementation"), exp.disturbance("nominal", "implementation")
-    capture = _Capture()
+    capture = Capture()
     run_experiment(exp, "implementation", "nominal", backend="fmu2", observers=(capture,))
     with tempfile.TemporaryDirectory() as folder:
         sessions = iter(range(10 ** 6))
@@ -113,7 +99,7 @@ def main() -> None:
     }, indent=1))
 
 
-def _recorded_data(capture: _Capture):
+def _recorded_data(capture: Capture):
     """``Recorder.data()`` of the captured run's ticks (the rows as the master hands them)."""
     recorder = Recorder()
     recorder.start(capture.metadata, capture.fields)

@@ -37,7 +37,7 @@ from afc_hil.sessions.writer_process import SessionPlan
 EXPERIMENT = Path(__file__).resolve().parents[1] / "experiments" / "p97_rip_iafc_known.toml"
 
 
-class _Capture:
+class Capture:
     """An observer that keeps the run's metadata, fields and row ticks."""
 
     def start(self, metadata, fields) -> None:
@@ -66,7 +66,7 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--repeat", type=int, default=5)
     args = p.parse_args()
-    capture = _Capture()
+    capture = Capture()
     run_experiment(load_experiment(EXPERIMENT), "implementation", "nominal", backend="fmu2", observers=(capture,))
     n = len(capture.ticks)
     size = _batch_ticks(capture.metadata, 1.0)
