@@ -4,9 +4,11 @@ same FMU at the same communication step (0.01 s) with a tabulated input. Prints 
 
 Targets (issue 13): >= 500x real time with logging on; closed loop <= 1.5x the cost of
 fmpy's open-loop ``simulate_fmu`` (the bench issue's were 200x and 3x). The logging-on run
-includes forking the MCAP writer process and waiting for it to close the file; that process
-encodes on the second core, so the figures hold for an idle machine (the JSON gives the load
-average).
+includes handing the session to an MCAP writer process and waiting for it to close the file
+(a process's first session gets a freshly forked writer, which is slower; the later ones the
+same writer again, warm: afc_hil/sessions/writer_server.py, so the best of the repeats is a
+warm writer's); that process encodes on the second core, so the figures hold for an idle
+machine (the JSON gives the load average).
 
 Each ``run_experiment`` call makes its own plant (the FMU unpacked, loaded, instantiated, then
 freed and its folder deleted: about 10 ms, as ``simulate_fmu`` also unpacks and instantiates).
