@@ -84,4 +84,3 @@ def field_types(cls: type) -> Mapping[str, Any]:
     after the first reads them from here. Read-only (a ``MappingProxyType``).
     """
     return MappingProxyType(typing.get_type_hints(cls))
-

@@ -4,10 +4,9 @@ Writing never happens on the tick path, nor in the run's process. :class:`McapSe
 keeps each tick as the master's value tuples and every few ticks sends a batch down a pipe to
 a writer process handed the session at ``start()`` by the bench's writer server
 (:mod:`.writer_process`, :mod:`.writer_server`, :mod:`.processes`: the run's process, which has
-threads, is never forked); that process
-encodes the messages as JSON (:mod:`.encoding`, a template per channel) and adds them to the
-file with a lean record writer (:mod:`.mcap_file`, the bytes of the ``mcap`` library's
-writer), on the machine's other core. Chunks are sized to about ``chunk_seconds`` of
+threads, is never forked); that process encodes the messages as JSON (:mod:`.encoding`, a
+template per channel) and adds them to the file with a lean record writer (:mod:`.mcap_file`,
+the bytes of the ``mcap`` library's writer), on the machine's other core. Chunks are sized to about ``chunk_seconds`` of
 experiment time, and the file is flushed to the operating system after every batch. The
 file is written under a temporary name in the session's folder (:mod:`.atomic`) and renamed
 to its name when the writer is done, also when the run's process was killed (the writer
