@@ -140,16 +140,22 @@ def sources_digest(name: str, fmi_version: int, source_dir: Path | None = None) 
     digest = _DIGESTS.get(key)
     if digest is None:
         hashed_at_ns = time.time_ns()
-        h = hashlib.sha256()
-        for path in inputs:
-            h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
-        h.update(" ".join((*CFLAGS, *LIBS, str(fmi_version))).encode())
-        digest = h.hexdigest()
+        digest = files_digest(inputs, (*CFLAGS, *LIBS, str(fmi_version)))
         if all(hashed_at_ns - max(st.st_mtime_ns, st.st_ctime_ns) > _SETTLED_S * 1e9 for st in stats):
             if len(_DIGESTS) >= 64:
                 _DIGESTS.clear()
             _DIGESTS[key] = digest
     return digest
+
+
+def files_digest(paths: Iterable[Path], flags: Sequence[str]) -> str:
+    """SHA-256 over each file's name and bytes, then the build's flags: what goes into a
+    compiled library (an FMU's, :func:`sources_digest`; the fused step's)."""
+    h = hashlib.sha256()
+    for path in paths:
+        h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
+    h.update(" ".join(flags).encode())
+    return h.hexdigest()
 
 
 #: The digests of sources that were settled when hashed, by the files' identities (a cache:

@@ -34,7 +34,9 @@ class _SignaturesOnce:
         signatures = type(self).__dict__.get("_signatures")
         if signatures is None:
             super()._loadFunctions()
-            type(self)._signatures = _kept(self._functions)
+            functions = getattr(self, "_functions", None)
+            if isinstance(functions, dict):  # an fmpy without the table: loaded its own way each time
+                type(self)._signatures = _kept(functions)
             return
         dll: ctypes.CDLL = self.dll
         for key, (name, argnames, argtypes, restype) in signatures.items():

@@ -21,14 +21,13 @@ the three calls itself: :func:`library` returns None and says why in :func:`unav
 from __future__ import annotations
 
 import ctypes
-import hashlib
 import os
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
 from .build import (CFLAGS, FMI_HEADERS_DIR, LIBS, FmuBuildError, _locked, compile_library, file_sha256,
-                    stale_reason, stamp_text)
+                    files_digest, stale_reason, stamp_text)
 from .locate import default_fmu_dir
 
 __all__ = ["STAGES", "FusedStep", "library", "library_path", "unavailable_reason"]
@@ -52,11 +51,7 @@ def _folder(fmu_dir: Path | None) -> Path:
 
 def _digest() -> str:
     """SHA-256 over the source, the headers, this module and the compiler flags."""
-    h = hashlib.sha256()
-    for path in (SOURCE, Path(__file__), *(FMI_HEADERS_DIR / name for name in _HEADERS)):
-        h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
-    h.update(" ".join((*CFLAGS, *LIBS)).encode())
-    return h.hexdigest()
+    return files_digest((SOURCE, Path(__file__), *(FMI_HEADERS_DIR / name for name in _HEADERS)), (*CFLAGS, *LIBS))
 
 
 def _build(target: Path, digest: str) -> None:
