@@ -20,16 +20,11 @@ killed build's ``.part`` files are removed by the next build into that folder.
 from __future__ import annotations
 
 import errno
-import fcntl
-import hashlib
 import os
 import shutil
-import subprocess
-import sys
 import time
 import zipfile
-from collections.abc import Iterable, Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -40,11 +35,10 @@ from ..variables import PlantSpec, read_table
 from . import codegen
 from .errors import FmuFileError
 from .extract_root import fresh_folder, process_start
+from .stamped import (CFLAGS, LIBS, FmuBuildError, _locked, _stamp, compile_library, file_sha256, files_digest,  # noqa: F401
+                      read_stamp, stale_reason, stamp_text)
 
 FMI_HEADERS_DIR = Path(fmpy.__file__).resolve().parent / "c-code"
-#: Compiler flags: no fused multiply-add (Python cannot do it), no -ffast-math.
-CFLAGS = ("-O2", "-ffp-contract=off", "-fPIC", "-shared", "-std=c99", "-Wall")
-LIBS = ("-lm",)
 FMI_VERSIONS = (2, 3)
 _ENTRY_POINTS = {2: "fmi2Functions.c", 3: "fmi3Functions.c"}
 _HEADERS = {
@@ -52,10 +46,6 @@ _HEADERS = {
     3: ("fmi3Functions.h", "fmi3FunctionTypes.h", "fmi3PlatformTypes.h"),
 }
 _PLATFORM = {2: "linux64", 3: "x86_64-linux"}
-
-
-class FmuBuildError(RuntimeError):
-    """An FMU could not be built (the compiler's messages are in the text)."""
 
 
 class FmuCacheError(FmuFileError):
@@ -148,16 +138,6 @@ def sources_digest(name: str, fmi_version: int, source_dir: Path | None = None) 
     return digest
 
 
-def files_digest(paths: Iterable[Path], flags: Sequence[str]) -> str:
-    """SHA-256 over each file's name and bytes, then the build's flags: what goes into a
-    compiled library (an FMU's, :func:`sources_digest`; the fused step's)."""
-    h = hashlib.sha256()
-    for path in paths:
-        h.update(path.name.encode() + b"\0" + path.read_bytes() + b"\0")
-    h.update(" ".join(flags).encode())
-    return h.hexdigest()
-
-
 #: The digests of sources that were settled when hashed, by the files' identities (a cache:
 #: what :func:`sources_digest` would compute again).
 _DIGESTS: dict[tuple, str] = {}
@@ -165,68 +145,10 @@ _DIGESTS: dict[tuple, str] = {}
 _SETTLED_S = 1.0
 
 
-def _stamp(fmu: Path) -> Path:
-    return fmu.with_name(fmu.name + ".stamp")
-
-
-def file_sha256(path: Path) -> str:
-    """SHA-256 of a file's bytes (hex), read in blocks."""
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
-def stamp_text(digest: str, fmu_sha256: str) -> str:
-    """The stamp's two lines: ``sources_sha256 <digest>`` and ``fmu_sha256 <sha of the .fmu>``."""
-    return f"sources_sha256 {digest}\nfmu_sha256 {fmu_sha256}\n"
-
-
-def read_stamp(stamp: Path) -> dict[str, str]:
-    """The stamp's ``key value`` lines (an older one-line stamp gives no ``fmu_sha256``)."""
-    pairs = (line.split(None, 1) for line in stamp.read_text().splitlines() if line.strip())
-    return {p[0]: p[1].strip() for p in pairs if len(p) == 2}
-
-
-def stale_reason(fmu: Path, digest: str) -> str:
-    """Why ``fmu`` is not an up-to-date build of the sources hashed as ``digest`` ("" if it is):
-    missing, no stamp, built from other sources, or its bytes are not those its stamp recorded."""
-    stamp = _stamp(fmu)
-    if not fmu.is_file():
-        return "not built yet"
-    if not stamp.is_file():
-        return f"no stamp {stamp.name} beside it"
-    try:
-        recorded = read_stamp(stamp)
-    except (OSError, UnicodeDecodeError) as exc:
-        return f"its stamp cannot be read ({exc})"
-    if recorded.get("sources_sha256") != digest:
-        return "built from other sources (its stamp differs)"
-    if "fmu_sha256" not in recorded:
-        return "its stamp records no sha256 of the file"
-    if file_sha256(fmu) != recorded["fmu_sha256"]:
-        return "the file is not the one built (its sha256 differs from its stamp's: it was replaced or changed)"
-    return ""
-
-
 def is_up_to_date(name: str, out_dir: Path, fmi_version: int, source_dir: Path | None = None) -> bool:
     """True if ``out_dir/fmi<v>/<name>.fmu`` exists, was built from the current sources and is
     the very file that build wrote (its sha256 is the stamp's)."""
     return not stale_reason(fmu_file(out_dir, name, fmi_version), sources_digest(name, fmi_version, source_dir))
-
-
-@contextmanager
-def _locked(out_dir: Path) -> Iterator[None]:
-    """Serialize builds into one folder (several test sessions may build at once): an ``flock``
-    on ``.build.lock``, which the kernel releases if the builder dies."""
-    out_dir.mkdir(parents=True, exist_ok=True)
-    fd = os.open(out_dir / ".build.lock", os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
-    try:
-        fcntl.flock(fd, fcntl.LOCK_EX)
-        yield
-    finally:
-        os.close(fd)  # releases the lock
 
 
 def _remove_stale_parts(folder: Path) -> None:
@@ -342,30 +264,6 @@ def _compile(root: Path, name: str, fmi_version: int) -> None:
     binary = root / "binaries" / _PLATFORM[fmi_version] / f"{name}.so"
     binary.parent.mkdir(parents=True)
     compile_library(binary, sorted(sources.glob("*.c")), [sources], name, f"{name} (FMI {fmi_version})")
-
-
-def compile_library(target: Path, c_files: Sequence[Path], include_dirs: Sequence[Path], name: str,
-                    label: str) -> None:
-    """``$CC`` (default ``cc``) with :data:`CFLAGS` and :data:`LIBS`: the shared library ``target``
-    from ``c_files``; compiler warnings are printed to stderr under ``label``.
-
-    Raises
-    ------
-    FmuBuildError
-        No compiler (the message names ``name``), or the compiler failed (``label``, the command
-        and the compiler's output).
-    """
-    compiler = os.environ.get("CC", "cc")
-    cmd = [compiler, *CFLAGS, *(f"-I{folder}" for folder in include_dirs), "-o", str(target),
-           *(str(p) for p in c_files), *LIBS]
-    try:
-        done = subprocess.run(cmd, capture_output=True, text=True)
-    except FileNotFoundError:
-        raise FmuBuildError(f"{name}: no C compiler {compiler!r} found (set CC or install cc)") from None
-    if done.returncode != 0:
-        raise FmuBuildError(f"{label}: {' '.join(cmd)}\n{done.stderr}")
-    if done.stderr.strip():
-        print(f"{label} compiler warnings:\n{done.stderr}", file=sys.stderr)
 
 
 def _zip(root: Path, target: Path) -> None:

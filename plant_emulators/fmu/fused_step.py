@@ -21,14 +21,13 @@ the three calls itself: :func:`library` returns None and says why in :func:`unav
 from __future__ import annotations
 
 import ctypes
-import os
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
-from .build import (CFLAGS, FMI_HEADERS_DIR, LIBS, FmuBuildError, _locked, compile_library, file_sha256,
-                    files_digest, stale_reason, stamp_text)
+from .build import FMI_HEADERS_DIR, FmuBuildError
 from .locate import default_fmu_dir
+from .native_library import build_and_load, native_path
 
 __all__ = ["STAGES", "FusedStep", "library", "library_path", "unavailable_reason"]
 
@@ -41,7 +40,7 @@ STAGES = {1: "set inputs", 2: "doStep", 3: "get outputs"}
 
 def library_path(fmu_dir: Path | None = None) -> Path:
     """``<fmu_dir>/native/fused_step.so`` (default folder: :func:`~.locate.default_fmu_dir`)."""
-    return _folder(fmu_dir) / "native" / "fused_step.so"
+    return native_path(_folder(fmu_dir), "fused_step")
 
 
 def _folder(fmu_dir: Path | None) -> Path:
@@ -49,35 +48,13 @@ def _folder(fmu_dir: Path | None) -> Path:
     return Path(fmu_dir if fmu_dir is not None else default_fmu_dir()).absolute()
 
 
-def _digest() -> str:
-    """SHA-256 over the source, the headers, this module and the compiler flags."""
-    return files_digest((SOURCE, Path(__file__), *(FMI_HEADERS_DIR / name for name in _HEADERS)), (*CFLAGS, *LIBS))
-
-
-def _build(target: Path, digest: str) -> None:
-    """Compile the source into ``target`` (via a ``.part`` renamed into place) and stamp it."""
-    part = target.with_name(f"{target.name}.{os.getpid()}.part")
-    try:
-        compile_library(part, [SOURCE], [FMI_HEADERS_DIR], "fused step", "fused step")
-    except FmuBuildError:
-        part.unlink(missing_ok=True)
-        raise
-    os.replace(part, target)
-    target.with_name(target.name + ".stamp").write_text(stamp_text(digest, file_sha256(target)))
-
-
 @lru_cache(maxsize=None)
 def _load(fmu_dir: Path) -> tuple[ctypes.CDLL | None, str]:
     """(the library, "") or (None, why not): built if missing or stale, loaded once per folder."""
     target = library_path(fmu_dir)
     try:
-        digest = _digest()
-        if stale_reason(target, digest):
-            target.parent.mkdir(parents=True, exist_ok=True)
-            with _locked(target.parent):
-                if stale_reason(target, digest):  # another process may have built it meanwhile
-                    _build(target, digest)
-        return ctypes.CDLL(str(target)), ""
+        headers = tuple(FMI_HEADERS_DIR / name for name in _HEADERS)
+        return build_and_load(target, (SOURCE,), (FMI_HEADERS_DIR,), (Path(__file__), *headers), "fused step"), ""
     except (OSError, FmuBuildError) as exc:
         return None, f"{target}: {exc}"
 

@@ -9,21 +9,11 @@ built.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 from .build import build_fmu, file_sha256, fmu_file, plant_names, read_stamp
 from .errors import FmuFileError
-
-#: Environment variable that overrides the default FMU folder.
-FMU_DIR_ENV = "AFC_HIL_FMU_DIR"
-
-
-def default_fmu_dir() -> Path:
-    """``$AFC_HIL_FMU_DIR`` if set (and not empty), else ``~/.cache/afc-hil/fmus``."""
-    env = os.environ.get(FMU_DIR_ENV, "").strip()
-    return Path(env).expanduser() if env else Path.home() / ".cache" / "afc-hil" / "fmus"
-
+from .folder import FMU_DIR_ENV, default_fmu_dir  # noqa: F401 (the names callers import from here)
 
 def fmu_path(name: str, fmi_version: int = 2, build_missing: bool = True, fmu_dir: Path | None = None) -> Path:
     """The ``.fmu`` of plant ``name`` for ``fmi_version`` (2 or 3).
