@@ -11,7 +11,9 @@ times what the writer does with them (best of ``--repeat``, ``time.process_time`
 
 * ``unpickle_ms``: the batches as the pipe delivers them;
 * ``write_ms``: :meth:`~afc_hil.sessions.writer_process.SessionSink.write` of every batch
-  (JSON encoding, MCAP records, chunk compression and flushes) and ``finish``;
+  (JSON encoding, MCAP records, chunk compression and flushes) and ``finish``, by the native
+  record assembler where it is available (``afc_hil/sessions/native_records.py``), and
+  ``write_ms_python`` the same by the Python path (``AFC_HIL_NATIVE_RECORDS=0``);
 * ``float_repr_ms``: ``float.__repr__`` of every float of the run alone, the floor of the JSON
   text (the shortest round-trip repr of a 17-digit double is about 1 us).
 
@@ -30,6 +32,7 @@ from pathlib import Path
 
 from afc_hil.experiment.loading import load_experiment
 from afc_hil.experiment.runner import run_experiment
+from afc_hil.sessions import native_records
 from afc_hil.sessions.encoding import ChannelCodec
 from afc_hil.sessions.mcap_log import METADATA_RECORD, _batch_ticks, _chunk_bytes
 from afc_hil.sessions.writer_process import SessionPlan
@@ -60,6 +63,19 @@ def _best(fn, repeat: int) -> float:
         fn()
         best = min(best, time.process_time() - t0)
     return best
+
+
+def _best_python(fn, repeat: int) -> float:
+    """:func:`_best` of ``fn`` with the native record assembler switched off."""
+    before = os.environ.get(native_records.SWITCH)
+    os.environ[native_records.SWITCH] = "0"
+    try:
+        return _best(fn, repeat)
+    finally:
+        if before is None:
+            del os.environ[native_records.SWITCH]
+        else:
+            os.environ[native_records.SWITCH] = before
 
 
 def main() -> None:
@@ -93,8 +109,10 @@ def main() -> None:
         "cpu_ms_per_1000_ticks": {
             "unpickle_ms": round(1e3 * per_k * _best(lambda: [pickle.loads(b) for b in blobs], args.repeat), 2),
             "write_ms": round(1e3 * per_k * _best(write, args.repeat), 2),
+            "write_ms_python": round(1e3 * per_k * _best_python(write, args.repeat), 2),
             "float_repr_ms": round(1e3 * per_k * _best(lambda: tuple(map(float.__repr__, floats)), args.repeat), 2),
         },
+        "native_records": native_records.library() is not None or native_records.unavailable_reason(),
         "repeat_best_of": args.repeat, "load_average": [round(x, 2) for x in os.getloadavg()],
     }, indent=1))
 

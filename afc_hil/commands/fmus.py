@@ -63,6 +63,7 @@ def run_build(args: argparse.Namespace) -> int:
     if failed:
         raise UserError("building failed for " + "\n".join(failed))
     _fused_step_library(out)
+    _session_records_library(out)
     return 0
 
 
@@ -75,6 +76,17 @@ def _fused_step_library(out: Path) -> None:
         print(f"fused step {fused_step.library_path(out)}")
     else:
         print(f"fused step unavailable (the FMUs step by three calls): {fused_step.unavailable_reason(out)}")
+
+
+def _session_records_library(out: Path) -> None:
+    """Build the session writer's record assembler beside the FMUs too; without it the writer
+    takes its Python path (the same files, slower), so it is reported, not raised."""
+    from afc_hil.sessions import native_records
+
+    if native_records.library(out) is not None:
+        print(f"session records {native_records.library_path(out)}")
+    else:
+        print(f"session records unavailable (the writer encodes in Python): {native_records.unavailable_reason(out)}")
 
 
 def _output_folder(out: Path) -> None:

@@ -85,6 +85,10 @@ class RowTemplate:
         strings = values_at(tuple(i for i, is_text in enumerate(text) if is_text))
         return cls(template, numbers, tuple(_json_string if is_text else float.__repr__ for is_text in text), strings)
 
+    def string_fields(self) -> tuple[bool, ...]:
+        """Per field, True if the template writes it as a string (the first row's was one)."""
+        return tuple(c is _json_string for c in self.convert)
+
     def encode(self, t: float, row: tuple) -> bytes | None:
         """The row as JSON bytes, or None if it needs the general encoder."""
         try:  # fsum: exact, and no numpy overflow warnings for numpy scalars
@@ -137,7 +141,7 @@ class RowTemplate:
 
     def _interleaving(self, n: int) -> Callable[[list], tuple]:
         """numbers + strings of ``n`` rows -> the values in the template's order, row by row."""
-        text = tuple(c is _json_string for c in self.convert)
+        text = self.string_fields()
         n_numbers, n_strings = 1 + text.count(False), text.count(True)
         positions = []
         for i in range(n):

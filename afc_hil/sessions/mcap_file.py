@@ -145,6 +145,37 @@ class McapFile:
         while start < len(datas):
             start = self._add_run(ids, times, datas, lengths, sequences, start, width)
 
+    def add_records(self, channel_ids: tuple[int, ...], log_times: list[int], records: bytes, ends: list[int]) -> None:
+        """Message records made elsewhere (:mod:`.native_records`), tick by tick and channels in
+        order as :meth:`add_ticks` adds them, ``ends[k]`` the end of the ``k``-th in ``records``:
+        the same chunks, index and statistics as :meth:`add_ticks` of their messages."""
+        width = len(channel_ids)
+        if len(ends) != width * len(log_times):
+            raise ValueError(f"add_records: {len(ends)} records for {len(log_times)} ticks of {width} channels")
+        ids = list(channel_ids) * len(log_times)
+        times = list(chain.from_iterable(repeat(t, width) for t in log_times))
+        start = 0
+        while start < len(ends):
+            start = self._add_record_run(ids, times, records, ends, start, width)
+
+    def _add_record_run(self, ids: list[int], times: list[int], records: bytes, ends: list[int], start: int,
+                        width: int) -> int:
+        """:meth:`_add_run` of records already made: records ``start..`` into the open chunk, up to
+        and with the one that fills it; the index of the next record."""
+        base = ends[start - 1] if start else 0
+        offsets = [self._size, *map(add, ends[start:], repeat(self._size - base))]
+        n = bisect_right(offsets, self._chunk_size, lo=1)  # the first record that overfills, plus one
+        full = n < len(offsets)
+        end = start + n if full else len(ends)
+        n = end - start
+        self._parts.append(records[base:ends[end - 1]])
+        self._index_run(ids, times, offsets, start, end, width)
+        self._count(times[start:end], n)
+        self._size = offsets[n]
+        if full:
+            self._close_chunk()
+        return end
+
     def _add_run(self, ids: list[int], times: list[int], datas: list[bytes], lengths: list[int],
                  sequences: list[int], start: int, width: int) -> int:
         """Messages ``start..`` into the open chunk, up to and with the one that fills it (the

@@ -37,7 +37,9 @@ from pathlib import Path
 from typing import Mapping
 
 from afc_hil.sessions.encoding import ChannelCodec, json_schema
+from afc_hil.sessions import native_records
 from afc_hil.sessions.mcap_file import COMPRESSION, McapFile
+from afc_hil.sessions.native_records import BatchRecords
 from afc_hil.sessions.rows import Message as TickMessage
 
 __all__ = ["ABANDONED", "FAILED", "FINISHED", "SessionPlan", "SessionSink", "WriterProcess", "serve"]
@@ -109,6 +111,7 @@ class SessionSink:
         self.order = tuple(codecs)  # the channels of a row tick, in start()'s order
         self.channel_ids: dict[str, int] = {}
         self.ticks = 0
+        self._native: BatchRecords | bool | None = None  # None: not looked for yet; False: none
 
     def write(self, batch: list[tuple[float, object]]) -> None:
         """Add every tick of ``batch`` to the MCAP writer, then flush complete chunks to the OS.
@@ -119,7 +122,9 @@ class SessionSink:
         the same order as message by message.
         """
         n = len(self.order)
-        if batch and all(type(payload) is tuple and len(payload) == n for _, payload in batch):
+        if len(self.channel_ids) == n and self._native_rows(batch):
+            pass  # the native assembler checked that every payload is a tick's rows
+        elif batch and all(type(payload) is tuple and len(payload) == n for _, payload in batch):
             self._write_rows(batch)
         else:
             self._write_ticks(batch)
@@ -136,6 +141,32 @@ class SessionSink:
         ids = tuple(self.channel_ids[name] for name in order)
         self.writer.add_ticks(ids, [round(t * 1e9) for t in ts], columns, self.ticks)
         self.ticks += len(ts)
+
+    def _native_rows(self, batch: list[tuple[float, tuple]]) -> bool:
+        """The batch's records by the native assembler (:mod:`.native_records`); False if it is
+        not available or refused the batch (the Python path writes it, the same bytes)."""
+        if self._native is None:
+            self._native = self._batch_records() or False
+        if self._native is False:
+            return False
+        stamps = [round(t * 1e9) for t, _ in batch]
+        made = self._native.records(batch, stamps, self.ticks)
+        if made is None:
+            return False
+        self.writer.add_records(tuple(self.channel_ids[name] for name in self.order), stamps, *made)
+        self.ticks += len(batch)
+        return True
+
+    def _batch_records(self) -> "BatchRecords | None":
+        """The native assembler laid out for this session's channels (their first rows typed
+        them), or None where it cannot be had."""
+        lib = native_records.library()
+        codecs = [self.codecs[name] for name in self.order]
+        if lib is None or any(codec.rows is None for codec in codecs):
+            return None
+        return BatchRecords.of(lib, [c.fields for c in codecs], [c.rows.string_fields() for c in codecs],
+                               [(b'{"t":', *(p.encode() for p in c.prefixes)) for c in codecs],
+                               [self.channel_ids[name] for name in self.order])
 
     def _write_first_tick(self, tick: tuple[float, tuple], datas: tuple[bytes, ...]) -> None:
         """The first row tick: each channel's schema and channel records, then its message."""

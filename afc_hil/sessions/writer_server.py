@@ -29,6 +29,7 @@ import struct
 import sys
 from multiprocessing.connection import Connection
 
+from afc_hil.sessions import native_records
 from afc_hil.sessions.writer_process import FAILED, FINISHED, serve
 
 __all__ = ["IDLE_WRITERS", "PROCESS_NAME", "serve_forks"]
@@ -111,6 +112,7 @@ def serve_forks(socket_fd: int) -> None:
     """
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGCHLD, signal.SIG_IGN)
+    native_records.library()  # built if need be and loaded here once: every writer forked has it
     server = socket.socket(fileno=socket_fd)
     writers = _Writers()
     while True:

@@ -232,9 +232,10 @@ def test_fmus_build_command_builds_then_skips(tmp_path, capsys):
     first = capsys.readouterr().out.splitlines()
     assert main(["fmus", "build", "--out", str(tmp_path), "--plant", "CartPole"]) == 0
     second = capsys.readouterr().out.splitlines()
-    assert [line.split()[0] for line in first] == ["built", "built", "fused"]
+    assert [line.split()[0] for line in first] == ["built", "built", "fused", "session"]
     assert [line.split()[:3] for line in second[:2]] == [["up", "to", "date"]] * 2
     assert first[2] == second[2] == f"fused step {tmp_path / 'native' / 'fused_step.so'}"
+    assert first[3] == second[3] == f"session records {tmp_path / 'native' / 'session_records.so'}"
     assert (tmp_path / "fmi2" / "CartPole.fmu").is_file() and (tmp_path / "fmi3" / "CartPole.fmu").is_file()
 
 
