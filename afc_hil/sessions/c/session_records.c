@@ -63,19 +63,25 @@ static void put_le(char *at, uint64_t value, int bytes) {
 static int is_digit(char c) { return c >= '0' && c <= '9'; }
 
 /* The end of the JSON number token at text->at (digits, '-', '+', '.', 'e', 'E'); NULL if
- * the token there is not a number (null, true, false, a string, a bracket). */
-static const char *number_end(const Text *text) {
+ * the token there is not a number (null, true, false, a string, a bracket). *exponent is set
+ * to 1 if the token has an exponent. */
+static const char *number_end(const Text *text, int *exponent) {
     const char *p = text->at;
+    *exponent = 0;
     if (p >= text->end || !(is_digit(*p) || *p == '-')) return NULL;
-    while (p < text->end && (is_digit(*p) || *p == '-' || *p == '+' || *p == '.' || *p == 'e' || *p == 'E')) p++;
+    for (; p < text->end; p++) {
+        char c = *p;
+        if (is_digit(c) || c == '.' || c == '-' || c == '+') continue;
+        if (c == 'e' || c == 'E') { *exponent = 1; continue; }
+        break;
+    }
     return p;
 }
 
 /* 1 if float.__repr__ may lay the number [p, end) out otherwise than orjson did: it has an
  * exponent, or it is a fixed "0.0000..." (|x| < 1e-4, where repr writes an exponent). */
-static int needs_repr_layout(const char *p, const char *end) {
-    for (const char *q = p; q < end; q++)
-        if (*q == 'e' || *q == 'E') return 1;
+static int needs_repr_layout(const char *p, const char *end, int exponent) {
+    if (exponent) return 1;
     if (*p == '-') p++;
     return end - p >= 6 && memcmp(p, "0.0000", 6) == 0;
 }
@@ -141,10 +147,11 @@ static int put_repr_layout(Out *out, const char *p, const char *end) {
 
 /* The number token at text->at, written as float.__repr__ (or json.dumps, for an int) writes it. */
 static int copy_number(Text *text, Out *out) {
-    const char *p = text->at, *end = number_end(text);
+    int exponent;
+    const char *p = text->at, *end = number_end(text, &exponent);
     if (end == NULL || end - p >= MAX_TOKEN) return 0;
     text->at = end;
-    return needs_repr_layout(p, end) ? put_repr_layout(out, p, end) : put(out, p, end - p);
+    return needs_repr_layout(p, end, exponent) ? put_repr_layout(out, p, end) : put(out, p, end - p);
 }
 
 /* The string token at text->at, copied as it is: only plain printable ASCII without an escape
