@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from itertools import chain
 from typing import Protocol
 
 import numpy as np
@@ -126,8 +127,26 @@ class Recorder:
             rows = self._rows[name]
             n = len(rows) if names else len(t)
             out: dict[str, np.ndarray] = {"t": t[:n]}
-            columns = zip(*rows) if rows else ((),) * len(names)
-            for f, values in zip(names, columns):
-                out[f] = np.asarray(values, dtype=object if values and isinstance(values[0], str) else float)
+            out.update(zip(names, _columns(len(names), rows)))
             channels[name] = out
         return SessionData(channels, dict(self._metadata))
+
+
+def _columns(width: int, rows: list[tuple]) -> list[np.ndarray]:
+    """Each field's column of ``rows`` (tuples of ``width`` values): a float array, or an
+    object array for a field whose first value is a string.
+
+    A channel of numbers only (every row ``width`` long) is read into one table at once and
+    its columns are the rows of the table's transpose, each contiguous: half the time of an
+    array per column. Anything else (a string, a row of another length, a value that is no
+    number) takes the column-by-column path, which says what is wrong as it always has.
+    """
+    if rows and width and not any(isinstance(v, str) for v in rows[0]) and set(map(len, rows)) == {width}:
+        try:
+            table = np.fromiter(chain.from_iterable(rows), dtype=float, count=len(rows) * width)
+        except (TypeError, ValueError):
+            pass
+        else:
+            return list(np.ascontiguousarray(table.reshape(len(rows), width).T))
+    columns = zip(*rows) if rows else ((),) * width
+    return [np.asarray(values, dtype=object if values and isinstance(values[0], str) else float) for values in columns]
