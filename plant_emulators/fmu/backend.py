@@ -39,6 +39,7 @@ from ..variables import PlantSpec, Variable, plant_spec
 from .description import fmi_major, read_description
 from .errors import FmuFileError
 from .extract_root import fresh_folder
+from .unpacked import UnpackedFmus
 from .fmpy_slaves import FMU2Slave, FMU3Slave
 from .fused_step import FusedStep
 from .fused_step import library as fused_library
@@ -123,7 +124,7 @@ class FmuPlant(FmuPlantCommon):
             bound = bind_names(self._md, self.path, name, names)
         self._bind_names(bound)
         self._log = _LogCollector()
-        self._unzip_dir = _extract(self.path)
+        self._unzip_dir = _extract(self.path) if names is not None else _UNPACKED.acquire(self.path)
         try:
             self._fmu = self._load()
             self._bind_functions()
@@ -181,24 +182,28 @@ class FmuPlant(FmuPlantCommon):
         return self._unpack_out(self._out)
 
     def close(self) -> None:
-        """Free the instance (terminated first unless it failed), unload the library, delete
-        the unpacked files. Everything is released even if a step failed; a refused
-        terminate of a healthy instance is raised afterwards, as PlantError."""
-        refused = None
+        """Free the instance (terminated first unless it failed), unload the library, and hand
+        the unpacked files back (the bench's FMU: kept for the process's next plant of it,
+        :mod:`.unpacked`; a user's FMU: deleted). Everything is released even if a step
+        failed; a refused terminate of a healthy instance is raised afterwards, as PlantError."""
+        refused, unloaded = None, False
         try:
             if self._instantiated:
                 self._instantiated = False
                 if not self._failed:
                     refused = self._terminate_status()
                 self._note(f"fmi{self.fmi_version}FreeInstance")
-                self._fmu.freeInstance()
+                self._fmu.freeInstance()  # fmpy's: the instance freed, then the library unloaded
+                unloaded = True
         finally:
             if self._fmu is not None:
-                self._note("freeLibrary")
-                self._fmu.freeLibrary()
+                if not unloaded:  # a second dlclose would unload a library another plant has open
+                    self._note("freeLibrary")
+                    self._fmu.freeLibrary()
                 self._fmu = None
             if self._unzip_dir:
-                shutil.rmtree(self._unzip_dir, ignore_errors=True)
+                if not _UNPACKED.release(self._unzip_dir):  # a user's FMU: its own folder
+                    shutil.rmtree(self._unzip_dir, ignore_errors=True)
                 self._unzip_dir = None
         if refused:
             raise PlantError(f"{self._who}: terminate failed: {refused}")
@@ -480,6 +485,10 @@ def _extract(path: Path) -> str:
         return fmpy.extract(str(path), unzipdir=fresh_folder("fmu", prefix=f"{path.stem}-"), include=_needed)
     except (zipfile.BadZipFile, OSError) as exc:
         raise FmuFileError(f"{path}: cannot unpack the FMU: {exc}") from exc
+
+
+#: The bench's own FMUs unpacked once per process (:mod:`.unpacked`; users' FMUs are unpacked per plant).
+_UNPACKED = UnpackedFmus(_extract)
 
 
 @PLANT_BACKENDS.register("fmu2")
