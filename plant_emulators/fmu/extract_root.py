@@ -8,7 +8,8 @@ An unpacked FMU (its shared library and resources) and a build's staging folder 
 ``build`` for builds; ``<start>``: the process's start time in clock ticks since boot, from
 ``/proc/<pid>/stat``, so a reused pid is not taken for the dead process). The root is the
 user's own (mode 0700). A process's folder is removed when it exits normally (``atexit``;
-an FMU's own folder is removed when the plant is closed, in a ``finally``); the folder of a
+a user's FMU's own folder is removed when the plant is closed, in a ``finally``; the bench's
+own FMUs are unpacked once per process and kept until then, :mod:`.unpacked`); the folder of a
 process that was killed, or crashed inside an FMU, is removed by the next bench process that
 unpacks or builds an FMU (:func:`remove_stale`), because its process is gone.
 
