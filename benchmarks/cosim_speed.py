@@ -10,8 +10,10 @@ same writer again, warm: afc_hil/sessions/writer_server.py, so the best of the r
 warm writer's); that process encodes on the second core, so the figures hold for an idle
 machine (the JSON gives the load average).
 
-Each ``run_experiment`` call makes its own plant (the FMU unpacked, loaded, instantiated, then
-freed and its folder deleted: about 10 ms, as ``simulate_fmu`` also unpacks and instantiates).
+Each ``run_experiment`` call makes its own plant (its library loaded, instantiated, then freed
+and unloaded; the FMU is unpacked once per process, plant_emulators/fmu/unpacked.py: about 2 ms
+since round 6, ~4 before; ``simulate_fmu`` unpacks and instantiates every call). The session's
+writer makes its records in C where its helper is built (afc_hil/sessions/native_records.py).
 The ``*_reused`` figures run on one plant kept open and reset by FMI's reset at the start of
 every run, as a sweep worker runs (:mod:`afc_hil.sweeps.point_cache`; the same numbers bit for
 bit); ``cpu_s_*`` are the process's CPU time (``time.process_time``) of the same best runs

@@ -3,8 +3,9 @@
 For ``p97_rip_iafc_known`` (implementation, FMU back end), in this process after a warm-up,
 best and median of ``--repeat``:
 
-* ``fresh_plant``: an ``FmuPlant`` made (unpacked, loaded, instantiated, initialized) and closed,
-  as every ``run_experiment`` without a plant of its own does;
+* ``fresh_plant``: an ``FmuPlant`` made (loaded, instantiated, initialized; since round 6 the
+  FMU is unpacked once per process, plant_emulators/fmu/unpacked.py) and closed, as every
+  ``run_experiment`` without a plant of its own does;
 * ``wiring``: the controller made and the loop wired (instruments from the file);
 * ``data``: a recorded run's 1000 ticks kept by a ``Recorder`` and made arrays (``data()``),
   which every run returns;
