@@ -18,6 +18,7 @@ from afc_hil.sessions.mcap_log import (
     READ_STATUS_KEY, McapSessionWriter, SessionFileError, read_session, read_session_status, write_session,
 )
 from afc_hil.sessions.data import Recorder
+from float_edges import binade_edges  # tests/bench
 from synthetic_session import first_order_step
 
 
@@ -293,19 +294,8 @@ def test_a_batch_with_strings_a_nan_or_a_short_row_is_written_as_each_row_alone(
     assert codec.rows.encode_many([0.0, 0.01], [(1e-7, "a"), (2.5, "b")]) is not None  # the string channel in one go
 
 
-def _binade_edges() -> list[float]:
-    """Floats at every power of ten and two, just above and below, both signs, subnormals."""
-    values = [5e-324, 2.2250738585072014e-308, 1.7976931348623157e308, 0.0]
-    for k in range(-323, 309):
-        for m in (1.0, 1.5, 9.999999999999999, 1.0000000000000002, 0.9999999999999999, 3.3333333333333335):
-            values.append(m * 10.0 ** k)
-    values += [2.0 ** k for k in range(-1074, 1024)]
-    values = [v for v in values if np.isfinite(v)]
-    return values + [-v for v in values]
-
-
 def test_number_texts_are_float_repr_across_every_binade():
-    values = _binade_edges()
+    values = binade_edges()
     assert number_texts(values) == [float.__repr__(v).encode() for v in values]
 
 

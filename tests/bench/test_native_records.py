@@ -17,6 +17,7 @@ from afc_hil.sessions import native_records
 from afc_hil.sessions.encoding import ChannelCodec
 from afc_hil.sessions.mcap_log import METADATA_RECORD, _batch_ticks, _chunk_bytes
 from afc_hil.sessions.writer_process import SessionPlan
+from float_edges import binade_edges  # tests/bench
 
 EXPERIMENTS = sorted((Path(__file__).resolve().parents[2] / "experiments").glob("*.toml"))
 
@@ -104,21 +105,10 @@ def test_any_batches_make_the_python_path_s_file(tmp_path_factory, batches, firs
     assert native == python
 
 
-def _binade_edges() -> list[float]:
-    """Floats at every power of ten and two, just above and below, both signs, subnormals."""
-    values = [5e-324, 2.2250738585072014e-308, 1.7976931348623157e308, 0.0, -0.0, 1e-4, 1e-5, 1e16, 1e15]
-    for k in range(-323, 309):
-        for m in (1.0, 1.5, 9.999999999999999, 1.0000000000000002, 0.9999999999999999, 3.3333333333333335):
-            values.append(m * 10.0 ** k)
-    values += [2.0 ** k for k in range(-1074, 1024)]
-    values = [v for v in values if np.isfinite(v)]
-    return values + [-v for v in values]
-
-
 def test_numbers_of_every_binade_are_written_as_repr_writes_them(tmp_path, monkeypatch):
     """Every number's text in repr's layout (the exponent's sign and two digits, 1e-05 for
     orjson's 0.00001, 1e+16, -0.0): the messages read back as float.__repr__ of each value."""
-    values = _binade_edges()
+    values = binade_edges()
     ticks = [(0.01 * i, ((v, -v),)) for i, v in enumerate(values)]
     batches = [ticks[:1]] + [ticks[i:i + 32] for i in range(1, len(ticks), 32)]
     native, made = _session_bytes(tmp_path, "c", {"period_s": "0.01"}, {"/a": ("x", "y")}, batches, monkeypatch, True)
