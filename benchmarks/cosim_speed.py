@@ -2,8 +2,9 @@
 included) with MCAP logging on and off, against fmpy's own open-loop ``simulate_fmu`` of the
 same FMU at the same communication step (0.01 s) with a tabulated input. Prints JSON.
 
-Targets (issue 13): >= 500x real time with logging on; closed loop <= 1.5x the cost of
-fmpy's open-loop ``simulate_fmu`` (the bench issue's were 200x and 3x). The logging-on run
+Targets (issue 13): >= 500x real time with logging on, the median of 5 runs (``median_of_5``
+in the JSON; the top-level figures are the best of the same 5); closed loop <= 1.5x the cost
+of fmpy's open-loop ``simulate_fmu`` (the bench issue's were 200x and 3x). The logging-on run
 includes handing the session to an MCAP writer process and waiting for it to close the file
 (a process's first session gets a freshly forked writer, which is slower; the later ones the
 same writer again, warm: afc_hil/sessions/writer_server.py, so the best of the repeats is a
@@ -26,6 +27,7 @@ from __future__ import annotations
 
 import json
 import os
+import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -42,23 +44,15 @@ EXPERIMENT = Path(__file__).resolve().parents[1] / "experiments" / "p97_rip_iafc
 REPEATS = 5
 
 
-def _best(fn) -> tuple[float, object]:
-    best, out = float("inf"), None
-    for _ in range(REPEATS):
-        start = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - start)
-    return best, out
-
-
-def _best_cpu(fn) -> tuple[float, float]:
-    """(best wall s, best CPU s of this process) over REPEATS calls."""
-    wall = cpu = float("inf")
+def _timed(fn) -> tuple[float, float, float, object]:
+    """(best wall s, median wall s, best CPU s of this process, the last result) over REPEATS calls."""
+    walls, cpus, out = [], [], None
     for _ in range(REPEATS):
         w, c = time.perf_counter(), time.process_time()
-        fn()
-        wall, cpu = min(wall, time.perf_counter() - w), min(cpu, time.process_time() - c)
-    return wall, cpu
+        out = fn()
+        walls.append(time.perf_counter() - w)
+        cpus.append(time.process_time() - c)
+    return min(walls), statistics.median(walls), min(cpus), out
 
 
 def main() -> None:
@@ -66,22 +60,23 @@ def main() -> None:
     exp = load_experiment(EXPERIMENT)
     duration = exp.duration
     with tempfile.TemporaryDirectory() as tmp:
-        t_off, data = _best(lambda: run_experiment(exp, "implementation", "nominal", backend="fmu2"))
-        t_on, _ = _best(lambda: run_experiment(exp, "implementation", "nominal", backend="fmu2",
-                                                observers=(McapSessionWriter(Path(tmp) / "s.mcap"),)))
+        t_off, median_off, _, data = _timed(lambda: run_experiment(exp, "implementation", "nominal", backend="fmu2"))
+        t_on, median_on, _, _ = _timed(lambda: run_experiment(exp, "implementation", "nominal", backend="fmu2",
+                                                              observers=(McapSessionWriter(Path(tmp) / "s.mcap"),)))
         mcap_bytes = (Path(tmp) / "s.mcap").stat().st_size
         plant = make_run_plant(exp, "fmu2")
         try:
-            reused_off = _best_cpu(lambda: run_experiment(exp, "implementation", "nominal", backend="fmu2", plant=plant))
-            reused_on = _best_cpu(lambda: run_experiment(exp, "implementation", "nominal", backend="fmu2", plant=plant,
-                                                         observers=(McapSessionWriter(Path(tmp) / "r.mcap"),)))
+            reused_off = _timed(lambda: run_experiment(exp, "implementation", "nominal", backend="fmu2", plant=plant))
+            reused_on = _timed(lambda: run_experiment(exp, "implementation", "nominal", backend="fmu2", plant=plant,
+                                                      observers=(McapSessionWriter(Path(tmp) / "r.mcap"),)))
         finally:
             plant[0].close()
     fmu = data.metadata["fmu_path"]
     control = data.channel("/control")
     table = np.array(list(zip(control["t"], control["u_applied"])), dtype=[("time", np.float64), ("voltage", np.float64)])
-    t_fmpy, cpu_fmpy = _best_cpu(lambda: simulate_fmu(fmu, fmi_type="CoSimulation", stop_time=duration, step_size=0.01,
-                                           output_interval=0.01, input=table, start_values={"model": 2}))
+    t_fmpy, median_fmpy, cpu_fmpy, _ = _timed(lambda: simulate_fmu(
+        fmu, fmi_type="CoSimulation", stop_time=duration, step_size=0.01, output_interval=0.01, input=table,
+        start_values={"model": 2}))
     print(json.dumps({
         "experiment": exp.name, "conditions": "implementation", "duration_s": duration,
         "controller_path": "compiled" if compiled_requested() else "python",
@@ -90,15 +85,20 @@ def main() -> None:
         "real_time_factor_logging_off": duration / t_off, "real_time_factor_logging_on": duration / t_on,
         "real_time_factor_fmpy_open_loop": duration / t_fmpy,
         "ratio_closed_loop_logging_on_over_simulate_fmu": t_on / t_fmpy,
+        "median_of_5": {  # the issue's figure (the keys above are the best of the same 5 runs)
+            "wall_s_logging_off": median_off, "wall_s_logging_on": median_on, "wall_s_fmpy_simulate_fmu": median_fmpy,
+            "real_time_factor_logging_off": duration / median_off, "real_time_factor_logging_on": duration / median_on,
+            "ratio_closed_loop_logging_on_over_simulate_fmu": median_on / median_fmpy,
+        },
         "wall_s_logging_off_reused": reused_off[0], "wall_s_logging_on_reused": reused_on[0],
-        "cpu_s_logging_off_reused": reused_off[1], "cpu_s_logging_on_reused": reused_on[1],
+        "cpu_s_logging_off_reused": reused_off[2], "cpu_s_logging_on_reused": reused_on[2],
         "real_time_factor_logging_on_reused": duration / reused_on[0],
         "ratio_logging_on_reused_over_simulate_fmu": reused_on[0] / t_fmpy,
-        "cpu_s_fmpy_simulate_fmu": cpu_fmpy, "cpu_ratio_logging_on_reused_over_simulate_fmu": reused_on[1] / cpu_fmpy,
+        "cpu_s_fmpy_simulate_fmu": cpu_fmpy, "cpu_ratio_logging_on_reused_over_simulate_fmu": reused_on[2] / cpu_fmpy,
         "mcap_bytes": mcap_bytes, "repeats_best_of": REPEATS,
         "cpus": os.cpu_count(), "load_average_at_start": [round(x, 2) for x in load],
         "load_average_1min_at_end": os.getloadavg()[0],
-        "targets": {"real_time_factor_logging_on": ">= 500", "ratio": "<= 1.5"},
+        "targets": {"real_time_factor_logging_on": ">= 500 (median of 5)", "ratio": "<= 1.5"},
     }, indent=2))
 
 
