@@ -1,7 +1,7 @@
 /*
  * session_records.c - a batch of a session's row ticks as MCAP message records, in one native
- * call (afc_hil/sessions/native_records.py builds and loads it; docs/sessions.md, "The native
- * record assembler").
+ * call (afc_hil/sessions/native_records.py builds and loads it; docs/architecture.md, "MCAP
+ * sessions").
  *
  * The writer process gets the run's ticks in batches: per tick its time t and one value tuple
  * per channel. orjson.dumps of such a batch is the text
