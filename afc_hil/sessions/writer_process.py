@@ -36,8 +36,8 @@ from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import Mapping
 
-from afc_hil.sessions.encoding import ChannelCodec, json_schema
 from afc_hil.sessions import native_records
+from afc_hil.sessions.encoding import ChannelCodec, json_schema
 from afc_hil.sessions.mcap_file import COMPRESSION, McapFile
 from afc_hil.sessions.native_records import BatchRecords
 from afc_hil.sessions.rows import Message as TickMessage
@@ -122,7 +122,7 @@ class SessionSink:
         the same order as message by message.
         """
         n = len(self.order)
-        if len(self.channel_ids) == n and self._native_rows(batch):
+        if len(self.channel_ids) == n and batch and type(batch[0][1]) is tuple and self._native_rows(batch):
             pass  # the native assembler checked that every payload is a tick's rows
         elif batch and all(type(payload) is tuple and len(payload) == n for _, payload in batch):
             self._write_rows(batch)
