@@ -24,9 +24,10 @@ import struct
 import zlib
 from bisect import bisect_right
 from collections import defaultdict
+from collections.abc import Callable
 from functools import lru_cache
 from itertools import accumulate, chain, repeat
-from operator import add
+from operator import add, sub
 
 import lz4.frame
 import zstandard
@@ -137,13 +138,18 @@ class McapFile:
         datas = list(chain.from_iterable(zip(*columns)))  # message order: tick by tick, channels in order
         if len(datas) != width * len(log_times):
             raise ValueError(f"add_ticks: {len(datas)} messages for {len(log_times)} ticks of {width} channels")
-        ids = list(channel_ids) * len(log_times)
-        times = list(chain.from_iterable(repeat(t, width) for t in log_times))
+        ids, times = _per_message(channel_ids, log_times)
         sequences = list(chain.from_iterable(repeat(first_sequence + i, width) for i in range(len(log_times))))
         lengths = list(map(len, datas))
-        start = 0
-        while start < len(datas):
-            start = self._add_run(ids, times, datas, lengths, sequences, start, width)
+        step = _MESSAGE_HEAD.size
+
+        def put(start: int, end: int) -> None:  # each message's head packed, then its data
+            heads = _message_heads(end - start).pack(*_head_fields(lengths[start:end], ids[start:end],
+                                                                   sequences[start:end], times[start:end]))
+            self._parts.extend(chain.from_iterable(zip(
+                [heads[i:i + step] for i in range(0, len(heads), step)], datas[start:end])))
+
+        self._add_in_runs(ids, times, list(map(add, lengths, repeat(step))), put, width)
 
     def add_records(self, channel_ids: tuple[int, ...], log_times: list[int], records: bytes, ends: list[int]) -> None:
         """Message records made elsewhere (:mod:`.native_records`), tick by tick and channels in
@@ -152,52 +158,33 @@ class McapFile:
         width = len(channel_ids)
         if len(ends) != width * len(log_times):
             raise ValueError(f"add_records: {len(ends)} records for {len(log_times)} ticks of {width} channels")
-        ids = list(channel_ids) * len(log_times)
-        times = list(chain.from_iterable(repeat(t, width) for t in log_times))
+        ids, times = _per_message(channel_ids, log_times)
+        starts = [0, *ends[:-1]]
+
+        def put(start: int, end: int) -> None:  # the records as they are, in one slice
+            self._parts.append(records[starts[start]:ends[end - 1]])
+
+        self._add_in_runs(ids, times, list(map(sub, ends, starts)), put, width)
+
+    def _add_in_runs(self, ids: list[int], times: list[int], sizes: list[int], put: Callable[[int, int], None],
+                     width: int) -> None:
+        """Messages of ``sizes[k]`` bytes of record each (channel ``ids[k]``, log time ``times[k]``)
+        into the open chunk a run at a time: each run up to and with the message that fills the
+        chunk, which is then closed, as :meth:`add_message` closes it. ``put(start, end)`` appends
+        messages ``start..end-1``'s records to the chunk's parts."""
         start = 0
-        while start < len(ends):
-            start = self._add_record_run(ids, times, records, ends, start, width)
-
-    def _add_record_run(self, ids: list[int], times: list[int], records: bytes, ends: list[int], start: int,
-                        width: int) -> int:
-        """:meth:`_add_run` of records already made: records ``start..`` into the open chunk, up to
-        and with the one that fills it; the index of the next record."""
-        base = ends[start - 1] if start else 0
-        offsets = [self._size, *map(add, ends[start:], repeat(self._size - base))]
-        n = bisect_right(offsets, self._chunk_size, lo=1)  # the first record that overfills, plus one
-        full = n < len(offsets)
-        end = start + n if full else len(ends)
-        n = end - start
-        self._parts.append(records[base:ends[end - 1]])
-        self._index_run(ids, times, offsets, start, end, width)
-        self._count(times[start:end], n)
-        self._size = offsets[n]
-        if full:
-            self._close_chunk()
-        return end
-
-    def _add_run(self, ids: list[int], times: list[int], datas: list[bytes], lengths: list[int],
-                 sequences: list[int], start: int, width: int) -> int:
-        """Messages ``start..`` into the open chunk, up to and with the one that fills it (the
-        chunk is then closed, as add_message closes it); the index of the next message."""
-        sizes = accumulate(map(add, lengths[start:], repeat(_MESSAGE_HEAD.size)), initial=self._size)
-        offsets = list(sizes)  # offsets[k]: the chunk's size before the run's k-th message
-        n = bisect_right(offsets, self._chunk_size, lo=1)  # the first message that overfills, plus one
-        full = n < len(offsets)
-        end = start + n if full else len(datas)
-        n = end - start
-        heads = _message_heads(n).pack(*_head_fields(lengths[start:end], ids[start:end], sequences[start:end],
-                                                      times[start:end]))
-        step = _MESSAGE_HEAD.size
-        self._parts += chain.from_iterable(zip([heads[i:i + step] for i in range(0, n * step, step)],
-                                               datas[start:end]))
-        self._index_run(ids, times, offsets, start, end, width)
-        run_times = times[start:end]
-        self._count(run_times, n)
-        self._size = offsets[n]
-        if full:
-            self._close_chunk()
-        return end
+        while start < len(sizes):
+            offsets = list(accumulate(sizes[start:], initial=self._size))  # the chunk's size before each
+            n = bisect_right(offsets, self._chunk_size, lo=1)  # the first message that overfills, plus one
+            full = n < len(offsets)
+            end = start + n if full else len(sizes)
+            put(start, end)
+            self._index_run(ids, times, offsets, start, end, width)
+            self._count(times[start:end], end - start)
+            self._size = offsets[end - start]
+            if full:
+                self._close_chunk()
+            start = end
 
     def _index_run(self, ids: list[int], times: list[int], offsets: list[int], start: int, end: int,
                    width: int) -> None:
@@ -304,6 +291,12 @@ class McapFile:
         data = builder.end()
         self._stream.write(data)
         return len(data)
+
+
+def _per_message(channel_ids: tuple[int, ...], log_times: list[int]) -> tuple[list[int], list[int]]:
+    """Each message's channel id and log time, tick by tick and channels in order."""
+    width = len(channel_ids)
+    return list(channel_ids) * len(log_times), list(chain.from_iterable(repeat(t, width) for t in log_times))
 
 
 @lru_cache(maxsize=512)
