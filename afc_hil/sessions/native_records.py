@@ -26,7 +26,6 @@ from pathlib import Path
 
 import orjson
 
-from plant_emulators.fmu.folder import default_fmu_dir
 from plant_emulators.fmu.native_library import build_and_load, native_path
 from plant_emulators.fmu.stamped import FmuBuildError
 
@@ -42,9 +41,8 @@ _HEAD_BYTES, _NUMBER_BYTES = 31, 32
 
 
 @lru_cache(maxsize=None)
-def _load(fmu_dir: Path) -> tuple[ctypes.CDLL | None, str]:
-    """(the library, "") or (None, why not), built if missing or stale, once per folder."""
-    target = library_path(fmu_dir)
+def _load(target: Path) -> tuple[ctypes.CDLL | None, str]:
+    """(the library at ``target``, "") or (None, why not), built if missing or stale, loaded once."""
     try:
         lib = build_and_load(target, (SOURCE,), (), (Path(__file__),), "session records")
     except (OSError, FmuBuildError) as exc:
@@ -60,24 +58,20 @@ def _load(fmu_dir: Path) -> tuple[ctypes.CDLL | None, str]:
 
 def library_path(fmu_dir: Path | None = None) -> Path:
     """``<fmu_dir>/native/session_records.so`` (default folder: the FMUs')."""
-    return native_path(_folder(fmu_dir), "session_records")
-
-
-def _folder(fmu_dir: Path | None) -> Path:
-    return Path(fmu_dir if fmu_dir is not None else default_fmu_dir()).absolute()
+    return native_path(fmu_dir, "session_records")
 
 
 def library(fmu_dir: Path | None = None) -> ctypes.CDLL | None:
     """The assembler's library (built first if needed), or None where it cannot be had or is
     switched off."""
-    return None if os.environ.get(SWITCH) == "0" else _load(_folder(fmu_dir))[0]
+    return None if os.environ.get(SWITCH) == "0" else _load(library_path(fmu_dir))[0]
 
 
 def unavailable_reason(fmu_dir: Path | None = None) -> str:
     """Why :func:`library` is None ("" when it is available)."""
     if os.environ.get(SWITCH) == "0":
         return f"{SWITCH}=0"
-    return _load(_folder(fmu_dir))[1]
+    return _load(library_path(fmu_dir))[1]
 
 
 @dataclass

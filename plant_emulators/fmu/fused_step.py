@@ -26,7 +26,6 @@ from functools import lru_cache
 from pathlib import Path
 
 from .build import FMI_HEADERS_DIR, FmuBuildError
-from .locate import default_fmu_dir
 from .native_library import build_and_load, native_path
 
 __all__ = ["STAGES", "FusedStep", "library", "library_path", "unavailable_reason"]
@@ -39,19 +38,13 @@ STAGES = {1: "set inputs", 2: "doStep", 3: "get outputs"}
 
 
 def library_path(fmu_dir: Path | None = None) -> Path:
-    """``<fmu_dir>/native/fused_step.so`` (default folder: :func:`~.locate.default_fmu_dir`)."""
-    return native_path(_folder(fmu_dir), "fused_step")
-
-
-def _folder(fmu_dir: Path | None) -> Path:
-    """``fmu_dir``, or the default FMU folder, as an absolute path (the key of :func:`_load`)."""
-    return Path(fmu_dir if fmu_dir is not None else default_fmu_dir()).absolute()
+    """``<fmu_dir>/native/fused_step.so`` (default folder: :func:`~.folder.default_fmu_dir`)."""
+    return native_path(fmu_dir, "fused_step")
 
 
 @lru_cache(maxsize=None)
-def _load(fmu_dir: Path) -> tuple[ctypes.CDLL | None, str]:
-    """(the library, "") or (None, why not): built if missing or stale, loaded once per folder."""
-    target = library_path(fmu_dir)
+def _load(target: Path) -> tuple[ctypes.CDLL | None, str]:
+    """(the library at ``target``, "") or (None, why not): built if missing or stale, loaded once."""
     try:
         headers = tuple(FMI_HEADERS_DIR / name for name in _HEADERS)
         return build_and_load(target, (SOURCE,), (FMI_HEADERS_DIR,), (Path(__file__), *headers), "fused step"), ""
@@ -61,12 +54,12 @@ def _load(fmu_dir: Path) -> tuple[ctypes.CDLL | None, str]:
 
 def library(fmu_dir: Path | None = None) -> ctypes.CDLL | None:
     """The fused-step library (built first if needed), or None where it cannot be had."""
-    return _load(_folder(fmu_dir))[0]
+    return _load(library_path(fmu_dir))[0]
 
 
 def unavailable_reason(fmu_dir: Path | None = None) -> str:
     """Why :func:`library` is None ("" when it is available)."""
-    return _load(_folder(fmu_dir))[1]
+    return _load(library_path(fmu_dir))[1]
 
 
 class _Fmi2Step(ctypes.Structure):

@@ -16,14 +16,15 @@ import os
 from pathlib import Path
 from typing import Sequence
 
+from .folder import default_fmu_dir
 from .stamped import CFLAGS, LIBS, FmuBuildError, _locked, compile_library, file_sha256, files_digest, stale_reason, stamp_text
 
 __all__ = ["build_and_load", "native_path"]
 
 
-def native_path(fmu_dir: Path, name: str) -> Path:
-    """``<fmu_dir>/native/<name>.so``."""
-    return Path(fmu_dir) / "native" / f"{name}.so"
+def native_path(fmu_dir: Path | None, name: str) -> Path:
+    """``<fmu_dir>/native/<name>.so`` as an absolute path (default folder: :func:`~.folder.default_fmu_dir`)."""
+    return Path(fmu_dir if fmu_dir is not None else default_fmu_dir()).absolute() / "native" / f"{name}.so"
 
 
 def build_and_load(target: Path, sources: Sequence[Path], include_dirs: Sequence[Path], hashed: Sequence[Path],
