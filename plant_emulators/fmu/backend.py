@@ -39,7 +39,6 @@ from ..variables import PlantSpec, Variable, plant_spec
 from .description import fmi_major, read_description
 from .errors import FmuFileError
 from .extract_root import fresh_folder
-from .unpacked import UnpackedFmus
 from .fmpy_slaves import FMU2Slave, FMU3Slave
 from .fused_step import FusedStep
 from .fused_step import library as fused_library
@@ -47,6 +46,7 @@ from .locate import fmu_path
 from .model_check import check_model_description
 from .name_map import BoundNames, NameMap, bind_names, own_names
 from .plant_common import FmuPlantCommon
+from .unpacked import UnpackedFmus
 
 __all__ = ["INT32_RANGE", "FmuFileError", "FmuPlant", "NameMap", "fmu2_plant", "fmu3_plant", "int32_value"]
 
