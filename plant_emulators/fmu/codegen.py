@@ -211,8 +211,8 @@ def fmi3_build_description(spec: PlantSpec, source_files: Sequence[str]) -> str:
         '<?xml version="1.0" encoding="UTF-8"?>\n'
         '<fmiBuildDescription fmiVersion="3.0">\n'
         f"  <BuildConfiguration modelIdentifier={quoteattr(spec.name)}"
-        ' description="compile with -O2 -ffp-contract=off (no fused multiply-add, no -ffast-math) and link libm">\n'
-        '    <SourceFileSet language="C99" compilerOptions="-O2 -ffp-contract=off">\n'
+        ' description="compile with -O3 -ffp-contract=off (no fused multiply-add, no -ffast-math) and link libm">\n'
+        '    <SourceFileSet language="C99" compilerOptions="-O3 -ffp-contract=off">\n'
         f"{files}\n"
         "    </SourceFileSet>\n"
         "  </BuildConfiguration>\n"

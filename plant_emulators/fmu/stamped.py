@@ -22,8 +22,10 @@ __all__ = ["CFLAGS", "LIBS", "FmuBuildError", "compile_library", "file_sha256", 
            "stale_reason", "stamp_text"]
 
 #: Compiler flags of every library the bench builds (an FMU's binary, a native helper): no fused
-#: multiply-add (Python cannot do it), no -ffast-math.
-CFLAGS = ("-O2", "-ffp-contract=off", "-fPIC", "-shared", "-std=c99", "-Wall")
+#: multiply-add (Python cannot do it), no -ffast-math, so IEEE arithmetic in the source's order.
+#: -O3 rather than -O2: the pendulum rig's step 8 % faster (docs/performance.md, round 7), the
+#: same doubles (neither level reorders floating-point arithmetic without -ffast-math).
+CFLAGS = ("-O3", "-ffp-contract=off", "-fPIC", "-shared", "-std=c99", "-Wall")
 LIBS = ("-lm",)
 
 class FmuBuildError(RuntimeError):
