@@ -36,7 +36,7 @@ from . import codegen
 from .errors import FmuFileError
 from .extract_root import fresh_folder, process_start
 from .stamped import (CFLAGS, LIBS, FmuBuildError, _locked, _stamp, compile_library, file_sha256, files_digest,  # noqa: F401
-                      read_stamp, stale_reason, stamp_text)
+                      SETTLED_S, identity, read_stamp, settled, stale_reason, stamp_text)
 
 FMI_HEADERS_DIR = Path(fmpy.__file__).resolve().parent / "c-code"
 FMI_VERSIONS = (2, 3)
@@ -76,6 +76,12 @@ def plant_names(source_dir: Path | None = None) -> list[str]:
     return sorted(p.parent.name for p in sources_root(source_dir).glob("*/variables.toml"))
 
 
+def has_sources(name: str, source_dir: Path | None = None) -> bool:
+    """``name in plant_names(source_dir)``, without listing the root (every fresh plant asks)."""
+    return (bool(name) and name not in (".", "..") and "/" not in name
+            and os.path.isfile(os.path.join(sources_root(source_dir), name, "variables.toml")))
+
+
 def fmu_file(out_dir: Path, name: str, fmi_version: int) -> Path:
     """Where the archive of ``name`` goes: ``out_dir/fmi<version>/<name>.fmu``."""
     _check_version(fmi_version)
@@ -108,6 +114,29 @@ def source_files(name: str, fmi_version: int, source_dir: Path | None = None) ->
     return _c_files(framework, exclude=[other]) + _c_files(_model_dir(name, source_dir))
 
 
+def _digest_inputs(name: str, fmi_version: int, source_dir: Path | None) -> tuple[Path, ...]:
+    """What :func:`sources_digest` hashes, in order: the table, :func:`source_files`, the code
+    generator and this module, the FMI headers. The folders' listing is remembered by their
+    identities (as the digests, :data:`_DIGESTS`): a file added to or removed from either folder
+    changes its modification time; a listing made less than ``SETTLED_S`` after a folder
+    changed is not remembered."""
+    folders = (str(sources_root(source_dir) / "framework"), str(sources_root(source_dir) / name))
+    try:
+        key = (name, fmi_version, *(identity(os.stat(f)) for f in folders))
+    except FileNotFoundError:
+        key = None
+    inputs = _LISTINGS.get(key) if key is not None else None
+    if inputs is None:
+        listed_at_ns = time.time_ns()
+        inputs = (_model_dir(name, source_dir) / "variables.toml", *source_files(name, fmi_version, source_dir),
+                  Path(codegen.__file__), Path(__file__), *(FMI_HEADERS_DIR / f for f in _HEADERS[fmi_version]))
+        if key is not None and all(settled(k, listed_at_ns) for k in key[2:]):
+            if len(_LISTINGS) >= 64:
+                _LISTINGS.clear()
+            _LISTINGS[key] = inputs
+    return inputs
+
+
 def sources_digest(name: str, fmi_version: int, source_dir: Path | None = None) -> str:
     """SHA-256 over everything that goes into one FMU: the table, the C sources, the code
     generator and this module, the compiler flags and the FMI headers.
@@ -117,21 +146,18 @@ def sources_digest(name: str, fmi_version: int, source_dir: Path | None = None) 
     digest is remembered (per process, :data:`_DIGESTS`) with each file's identity: device,
     inode, size, modification and status-change time. A write or a ``touch`` moves the
     status-change time, which no user can set back; but file times advance by the kernel's
-    clock tick, so a file changed less than :data:`_SETTLED_S` before it was hashed might be
+    clock tick, so a file changed less than :data:`~.stamped.SETTLED_S` before it was hashed might be
     changed again with the same times: such a digest is not remembered (git's "racily clean"
     rule).
     """
-    inputs = (_model_dir(name, source_dir) / "variables.toml", *source_files(name, fmi_version, source_dir),
-              Path(codegen.__file__), Path(__file__),
-              *(FMI_HEADERS_DIR / f for f in _HEADERS[fmi_version]))
-    stats = tuple(path.stat() for path in inputs)
-    key = (fmi_version, *((str(path), st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns)
-                          for path, st in zip(inputs, stats)))
+    inputs = _digest_inputs(name, fmi_version, source_dir)
+    stats = tuple(map(os.stat, inputs))
+    key = (fmi_version, *((path, *identity(st)) for path, st in zip(inputs, stats)))
     digest = _DIGESTS.get(key)
     if digest is None:
         hashed_at_ns = time.time_ns()
         digest = files_digest(inputs, (*CFLAGS, *LIBS, str(fmi_version)))
-        if all(hashed_at_ns - max(st.st_mtime_ns, st.st_ctime_ns) > _SETTLED_S * 1e9 for st in stats):
+        if all(settled(k[1:], hashed_at_ns) for k in key[1:]):
             if len(_DIGESTS) >= 64:
                 _DIGESTS.clear()
             _DIGESTS[key] = digest
@@ -141,8 +167,8 @@ def sources_digest(name: str, fmi_version: int, source_dir: Path | None = None) 
 #: The digests of sources that were settled when hashed, by the files' identities (a cache:
 #: what :func:`sources_digest` would compute again).
 _DIGESTS: dict[tuple, str] = {}
-#: How long before hashing a file must have last changed for its digest to be remembered (s).
-_SETTLED_S = 1.0
+#: The inputs of :func:`sources_digest` by (plant, FMI version, the two folders' identities).
+_LISTINGS: dict[tuple, tuple[Path, ...]] = {}
 
 
 def is_up_to_date(name: str, out_dir: Path, fmi_version: int, source_dir: Path | None = None) -> bool:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .build import build_fmu, file_sha256, fmu_file, plant_names, read_stamp
+from .build import build_fmu, file_sha256, fmu_file, has_sources, read_stamp
 from .errors import FmuFileError
 from .folder import FMU_DIR_ENV, default_fmu_dir  # noqa: F401 (the names callers import from here)
 
@@ -38,7 +38,7 @@ def fmu_path(name: str, fmi_version: int = 2, build_missing: bool = True, fmu_di
         folder is read-only).
     """
     folder = Path(fmu_dir) if fmu_dir is not None else default_fmu_dir()
-    if build_missing and name in plant_names():
+    if build_missing and has_sources(name):
         return build_fmu(name, folder, fmi_version).path
     path = fmu_file(folder, name, fmi_version)
     if not path.is_file():

@@ -13,6 +13,7 @@ import fcntl
 import hashlib
 import os
 import subprocess
+import time
 import sys
 from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
@@ -49,12 +50,46 @@ def _stamp(fmu: Path) -> Path:
 
 
 def file_sha256(path: Path) -> str:
-    """SHA-256 of a file's bytes (hex), read in blocks."""
+    """SHA-256 of a file's bytes (hex), read in blocks.
+
+    Every fresh plant checks its FMU's bytes against the stamp and keys its checked description
+    by them, so the digest is remembered (per process, :data:`_FILE_SHA256`) by the file's
+    :func:`identity`, as the sources' digest is: a write or a replacement moves the
+    status-change time, and a file changed less than :data:`SETTLED_S` before it was hashed is
+    not remembered (git's "racily clean" rule)."""
+    key = (os.fspath(path), *identity(os.stat(path)))
+    digest = _FILE_SHA256.get(key)
+    if digest is not None:
+        return digest
+    hashed_at_ns = time.time_ns()
     h = hashlib.sha256()
     with open(path, "rb") as f:
         for block in iter(lambda: f.read(1 << 20), b""):
             h.update(block)
-    return h.hexdigest()
+    digest = h.hexdigest()
+    if settled(key[1:], hashed_at_ns):
+        if len(_FILE_SHA256) >= 64:
+            _FILE_SHA256.clear()
+        _FILE_SHA256[key] = digest
+    return digest
+
+
+def identity(st: os.stat_result) -> tuple[int, int, int, int, int]:
+    """A file's or folder's identity: device, inode, size, modification and status-change time (ns)."""
+    return st.st_dev, st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns
+
+
+def settled(file_identity: tuple[int, int, int, int, int], at_ns: int) -> bool:
+    """Whether a file of this :func:`identity` had last changed more than :data:`SETTLED_S`
+    before ``at_ns``: file times advance by the kernel's clock tick, so a later change within
+    the same tick could leave the same identity."""
+    return at_ns - max(file_identity[3], file_identity[4]) > SETTLED_S * 1e9
+
+
+#: How long before it was read a file must have last changed for what was read to be remembered (s).
+SETTLED_S = 1.0
+#: The SHA-256 of settled files by (path, :func:`identity`): what :func:`file_sha256` would compute again.
+_FILE_SHA256: dict[tuple, str] = {}
 
 
 def stamp_text(digest: str, fmu_sha256: str) -> str:

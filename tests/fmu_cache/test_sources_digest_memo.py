@@ -20,6 +20,7 @@ def sources(tmp_path, monkeypatch) -> Path:
     for part in ("framework", "RotaryPendulum"):
         shutil.copytree(sources_root() / part, root / part)
     monkeypatch.setattr(build, "_DIGESTS", {})
+    monkeypatch.setattr(build, "_LISTINGS", {})
     return root
 
 
@@ -42,7 +43,7 @@ def _rewrite_same_size(path: Path) -> None:
 
 
 def test_settled_sources_are_hashed_once_and_a_changed_file_again(sources, monkeypatch):
-    time.sleep(build._SETTLED_S + 0.1)
+    time.sleep(build.SETTLED_S + 0.1)
     first = sources_digest("RotaryPendulum", 2, sources)
     assert first == _fresh(sources) and len(build._DIGESTS) == 1
     with monkeypatch.context() as m:
@@ -63,7 +64,32 @@ def test_sources_changed_just_before_hashing_are_not_remembered(sources):
 
 
 def test_a_new_source_file_changes_the_digest(sources):
-    time.sleep(build._SETTLED_S + 0.1)
+    time.sleep(build.SETTLED_S + 0.1)
     first = sources_digest("RotaryPendulum", 2, sources)
     (sources / "RotaryPendulum" / "extra.h").write_text("/* a new header */\n")
     assert sources_digest("RotaryPendulum", 2, sources) != first
+
+
+def test_a_settled_listing_is_not_made_again_and_a_removed_file_is_seen(sources, monkeypatch):
+    time.sleep(build.SETTLED_S + 0.1)
+    first = sources_digest("RotaryPendulum", 2, sources)
+    assert len(build._LISTINGS) == 1
+    with monkeypatch.context() as m:
+        m.setattr(Path, "glob", lambda self, pattern: pytest.fail(f"{self} listed again"))
+        assert sources_digest("RotaryPendulum", 2, sources) == first
+    (sources / "RotaryPendulum" / "config.h").rename(sources / "config.h.away")  # out of the folder
+    assert sources_digest("RotaryPendulum", 2, sources) != first
+    assert build.source_files("RotaryPendulum", 2, sources) == [
+        p for p in build.source_files("RotaryPendulum", 2, sources) if p.name != "config.h"]
+
+
+def test_a_listing_of_a_folder_just_changed_is_not_remembered(sources):
+    sources_digest("RotaryPendulum", 2, sources)  # the folders were written a moment ago
+    assert build._LISTINGS == {}
+
+
+def test_has_sources_is_membership_of_plant_names(sources):
+    names = build.plant_names(sources)
+    assert names == ["RotaryPendulum"]
+    for name in ("RotaryPendulum", "framework", "CartPole", "", ".", "..", "RotaryPendulum/.", "../fmus/RotaryPendulum"):
+        assert build.has_sources(name, sources) == (name in names), name
