@@ -47,6 +47,16 @@ def test_implementation_sensors_get_rates_from_the_controller_period():
     assert (x2, x4) == pytest.approx((2.0, -2.0))
 
 
+@pytest.mark.parametrize("missing", ["pend_angle", "base_angle"])
+def test_a_missing_encoder_angle_is_named(missing):
+    controller = CONTROLLERS.get("rip_lqr")(period=0.01)
+    controller.reset()
+    sensors = {"pend_angle": 0.1, "base_angle": 0.0, "pend_rate": 0.0}
+    del sensors[missing]
+    with pytest.raises(KeyError, match=rf"needs sensor '{missing}' \(got \[.*'pend_rate'\]\)"):
+        controller.update(0, 0.0, sensors, Reference())
+
+
 def test_energy_swing_up_pumps_energy_into_model_3():
     prior = PendulumPrior()
     params = SwingUpParams()

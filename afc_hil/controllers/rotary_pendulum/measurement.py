@@ -68,17 +68,14 @@ class PendulumStateEstimator:
         KeyError
             If ``pend_angle`` or ``base_angle`` is missing (names the sensor).
         """
-        pend_angle_rad = _required(sensors, "pend_angle")
-        base_angle_rad = _required(sensors, "base_angle")
+        try:  # the two look-ups written out: a helper's call each was ~0.15 us of a tick
+            pend_angle_rad, base_angle_rad = sensors["pend_angle"], sensors["base_angle"]
+        except KeyError as missing:
+            raise KeyError(f"rotary pendulum controller needs sensor {missing.args[0]!r} "
+                           f"(got {sorted(sensors)})") from None
         pend_diff = self._pend.rate(k, pend_angle_rad)
         base_diff = self._base.rate(k, base_angle_rad)
         x2 = sensors.get("pend_rate", pend_diff)
         x4 = sensors.get("base_rate", base_diff)
         return wrap_angle(pend_angle_rad), x2, base_angle_rad, x4
 
-
-def _required(sensors: Mapping[str, float], name: str) -> float:
-    try:
-        return sensors[name]
-    except KeyError:
-        raise KeyError(f"rotary pendulum controller needs sensor {name!r} (got {sorted(sensors)})") from None
