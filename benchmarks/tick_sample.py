@@ -8,18 +8,22 @@ The text is source, not an import, so that it runs against the checkout on ``PYT
 ``(name, plant, loop)`` per experiment file), and reads ``root, loops, files`` from ``sys.argv``.
 
 :func:`interleaved` takes the samples of two checkouts in turns (A, B, B, A, ...).
-:func:`sample_env` is the sample process's environment: the checkout on ``PYTHONPATH`` and the
+:func:`sample_env` is the sample process's environment: the checkout on ``PYTHONPATH``, the
 controllers' path chosen (``AFC_HIL_COMPILED`` 1 or 0, :mod:`afc_hil.controllers.compiled`; a
-checkout without the compiled path ignores it).
+checkout without the compiled path ignores it), and the checkout's own FMU folder
+(:func:`checkout_fmu_dir`): two checkouts whose FMU sources or compiler flags differ would
+otherwise rebuild each other's FMUs, in turns, in the one default folder.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
+import tempfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-__all__ = ["SAMPLE_PRELUDE", "interleaved", "sample_env"]
+__all__ = ["SAMPLE_PRELUDE", "checkout_fmu_dir", "interleaved", "sample_env"]
 
 
 def interleaved(samples: int, sides: Sequence[str], take: Callable[[str], dict]) -> dict[str, list[dict]]:
@@ -38,7 +42,14 @@ def sample_env(checkout: Path, compiled: bool) -> dict[str, str]:
     # for a while after each LQR design (every reset of rip_lqr, rip_dafc_lqr), which made those
     # experiments' tick look 2x dearer than it is (as a sweep worker runs, threadpoolctl).
     return {**os.environ, "PYTHONPATH": str(checkout), "AFC_HIL_COMPILED": "1" if compiled else "0",
-            "OPENBLAS_NUM_THREADS": "1"}
+            "OPENBLAS_NUM_THREADS": "1", "AFC_HIL_FMU_DIR": str(checkout_fmu_dir(checkout))}
+
+
+def checkout_fmu_dir(checkout: Path) -> Path:
+    """The FMU folder of ``checkout``'s samples: one per checkout path, under the system's
+    temporary folder (built there by the first sample, then reused)."""
+    key = hashlib.sha256(str(Path(checkout).resolve()).encode()).hexdigest()[:12]
+    return Path(tempfile.gettempdir()) / "afc-hil-ab-fmus" / key
 
 SAMPLE_PRELUDE = r'''
 import dataclasses, json, sys, time
