@@ -13,14 +13,14 @@ import fcntl
 import hashlib
 import os
 import subprocess
-import time
 import sys
+import time
 from collections.abc import Iterable, Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["CFLAGS", "LIBS", "FmuBuildError", "compile_library", "file_sha256", "files_digest", "read_stamp",
-           "stale_reason", "stamp_text"]
+__all__ = ["CFLAGS", "LIBS", "SETTLED_S", "FmuBuildError", "compile_library", "file_sha256", "files_digest",
+           "identity", "read_stamp", "settled", "stale_reason", "stamp_text"]
 
 #: Compiler flags of every library the bench builds (an FMU's binary, a native helper): no fused
 #: multiply-add (Python cannot do it), no -ffast-math, so IEEE arithmetic in the source's order.
