@@ -151,6 +151,8 @@ class FmuPlant(FmuPlantCommon):
         self._set(values, "reset")
         self._check(self._fmu_exit_init(), "exitInitializationMode")
         self._time = 0.0
+        if self.fused:
+            self._fused_plan.t = 0.0  # the fused step's clock, restarted with this one
 
     def set_parameters(self, params: ParameterValues) -> None:
         """Set tunable parameters between steps; fixed ones raise PlantError."""
@@ -230,11 +232,11 @@ class FmuPlant(FmuPlantCommon):
         self._time = self._time + dt
 
     def _advance_fused(self, u, dt: float) -> None:
-        """The step as one native call (:mod:`.fused_step`): set, doStep and get the outputs."""
+        """The step as one native call (:mod:`.fused_step`): set, doStep and get the outputs, at
+        the plan's clock (t advanced in C by the same addition as :attr:`time` here)."""
         if dt is not self._dt:
-            self._dt, self._dt_c = dt, _c_double(dt)
-        self._time_c.value = self._time
-        status = self._fused_call(self._fused_ptr, self._time_c, self._dt_c)
+            self._dt, self._fused_plan.h = dt, dt
+        status = self._fused_call(self._fused_ptr)
         self._fresh = not status
         if status:
             self._fused_failed(status, u, dt)
@@ -381,12 +383,13 @@ class FmuPlant(FmuPlantCommon):
         """The instance's step: fused (one native call) unless supervised or unavailable."""
         lib = fused_library() if self._on_call is None and self._want_fused else None
         self.fused = lib is not None  #: True: steps are one native call (:mod:`.fused_step`)
+        self._dt = self._dt_c = None  # h, as the path takes it, is made again by the first step
         if lib is None:
             self._advance = self._advance_calls
             return
         fused = FusedStep.of(lib, self.fmi_version, self._fmu.dll, self._c, self._u_vr, self._u,
                              self._out_vrs, self._out, self._flag_ptrs if self.fmi_version == 3 else ())
-        self._fused_call, self._fused_ptr = fused.call, fused.pointer
+        self._fused_call, self._fused_ptr, self._fused_plan = fused.call, fused.pointer, fused.plan
         self._advance = self._advance_fused
         if self._n_in == 1:
             self.step = self._step_fused_one

@@ -15,7 +15,8 @@ the three calls itself: :func:`library` returns None and says why in :func:`unav
 
     lib = library()                     # ctypes.CDLL, or None
     step = FusedStep.of(lib, 2, dll, instance, u_vrs, u, y_vrs, y)
-    status = step.call(step.pointer, t_c, h_c)    # 0, or (stage << 8) | FMI status
+    step.plan.h = h                     # the plan's clock: t (0 when made) and h
+    status = step.call(step.pointer)    # 0, or (stage << 8) | FMI status; t = t + h once doStep succeeded
 """
 
 from __future__ import annotations
@@ -66,13 +67,14 @@ class _Fmi2Step(ctypes.Structure):
     _fields_ = [("set_real", ctypes.c_void_p), ("do_step", ctypes.c_void_p), ("get_real", ctypes.c_void_p),
                 ("instance", ctypes.c_void_p),
                 ("input_vrs", ctypes.c_void_p), ("n_inputs", ctypes.c_size_t), ("inputs", ctypes.c_void_p),
-                ("output_vrs", ctypes.c_void_p), ("n_outputs", ctypes.c_size_t), ("outputs", ctypes.c_void_p)]
+                ("output_vrs", ctypes.c_void_p), ("n_outputs", ctypes.c_size_t), ("outputs", ctypes.c_void_p),
+                ("t", ctypes.c_double), ("h", ctypes.c_double)]
 
 
 class _Fmi3Step(ctypes.Structure):
-    _fields_ = [*_Fmi2Step._fields_, ("event_handling_needed", ctypes.c_void_p),
+    _fields_ = [*_Fmi2Step._fields_[:-2], ("event_handling_needed", ctypes.c_void_p),
                 ("terminate_simulation", ctypes.c_void_p), ("early_return", ctypes.c_void_p),
-                ("last_successful_time", ctypes.c_void_p)]
+                ("last_successful_time", ctypes.c_void_p), ("t", ctypes.c_double), ("h", ctypes.c_double)]
 
 
 def _address(obj) -> int:
@@ -82,15 +84,23 @@ def _address(obj) -> int:
 
 @dataclass(frozen=True)
 class FusedStep:
-    """One FMU instance's fused step: ``call(pointer, t, h)`` with ``t``, ``h`` as
-    ``ctypes.c_double``; 0, or ``(stage << 8) | status`` (:data:`STAGES`).
+    """One FMU instance's fused step: ``call(pointer)``; 0, or ``(stage << 8) | status``
+    (:data:`STAGES`).
 
-    ``pointer`` points at the C structure of the instance's functions and buffers (and keeps
-    it alive); the buffers are the caller's, allocated once, and must outlive the calls.
+    ``pointer`` points at ``plan``, the C structure of the instance's functions, buffers and
+    clock (and keeps it alive); the buffers are the caller's, allocated once, and must outlive
+    the calls. The clock: doStep gets ``plan.t`` (0.0 when made; the caller sets it again at a
+    reset) and ``plan.h`` (the caller's step), and ``plan.t`` becomes ``plan.t + plan.h`` once
+    doStep has succeeded.
     """
 
     pointer: object
-    call: object  # the bare C function: (plan pointer, double t, double h) -> int
+    call: object  # the bare C function: (plan pointer) -> int
+
+    @property
+    def plan(self) -> ctypes.Structure:
+        """The C structure ``pointer`` points at (its ``t`` and ``h`` are the step's clock)."""
+        return self.pointer.contents
 
     @classmethod
     def of(cls, lib: ctypes.CDLL, fmi_version: int, dll, instance: int, u_vrs, u, y_vrs, y,

@@ -36,6 +36,24 @@ def test_the_fused_step_gives_the_three_calls_numbers_bit_for_bit(version):
 
 
 @pytest.mark.parametrize("version", VERSIONS)
+def test_the_fused_steps_own_clock_is_the_plants_bit_for_bit_across_steps_of_two_sizes_and_a_reset(version):
+    with FmuPlant("RotaryPendulum", version) as fused, FmuPlant("RotaryPendulum", version, fused=False) as three:
+        for plant in (fused, three):
+            plant.reset({"model": 2})
+        for dt in (0.01,) * 7 + (0.0025,) * 5 + (0.01,) * 3:  # h changed twice
+            fused.step(0.5, dt)
+            three.step(0.5, dt)
+            assert fused._fused_plan.t == fused.time == three.time
+            assert fused.outputs() == three.outputs()
+        fused.reset({"model": 2})
+        three.reset({"model": 2})
+        assert fused._fused_plan.t == 0.0
+        fused.step(0.5, 0.01)  # doStep refuses a communication point that is not the FMU's time
+        three.step(0.5, 0.01)
+        assert fused.outputs() == three.outputs() and fused._fused_plan.t == fused.time == 0.01
+
+
+@pytest.mark.parametrize("version", VERSIONS)
 def test_several_inputs_step_fused_with_the_same_numbers_and_the_same_step_error(toy_fmu, version):
     path = toy_fmu("StateSpace2", version)
     with FmuPlant("StateSpace2", path=path, names=TOY_NAMES) as fused, \
