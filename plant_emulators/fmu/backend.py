@@ -108,6 +108,7 @@ class FmuPlant(FmuPlantCommon):
         self._instantiated = self._failed = False
         self._on_call = on_call
         self._want_fused = fused
+        self.fused = False  # until an instance is bound (_bind_step)
         self._fmu = self._unzip_dir = None
         if names is None:
             self.fmi_version = fmi_version or 2
@@ -134,7 +135,13 @@ class FmuPlant(FmuPlantCommon):
             self.close()
             raise
 
-    # --- the Plant protocol (time, fmi3, with/__del__: FmuPlantCommon) ---------------------
+    # --- the Plant protocol (fmi3, with/__del__: FmuPlantCommon) ----------------------------
+    @property
+    def time(self) -> float:
+        """Simulated time since the last reset (s): the fused step's own clock (its C plan's t)
+        where steps are fused, else the one the three calls keep here (``_time``)."""
+        return self._fused_plan.t if self.fused else self._time
+
     def reset(self, params: ParameterValues | None = None, x0: Mapping[str, float] | None = None) -> None:
         """Start again at t = 0: (re)instantiate or fmiReset, set ``params`` and the initial
         values ``x0`` (an ``<output>_0`` parameter, or a start value on the FMU's own
@@ -152,7 +159,7 @@ class FmuPlant(FmuPlantCommon):
         self._check(self._fmu_exit_init(), "exitInitializationMode")
         self._time = 0.0
         if self.fused:
-            self._fused_plan.t = 0.0  # the fused step's clock, restarted with this one
+            self._fused_plan.t = 0.0  # the fused step's clock
 
     def set_parameters(self, params: ParameterValues) -> None:
         """Set tunable parameters between steps; fixed ones raise PlantError."""
@@ -233,14 +240,13 @@ class FmuPlant(FmuPlantCommon):
 
     def _advance_fused(self, u, dt: float) -> None:
         """The step as one native call (:mod:`.fused_step`): set, doStep and get the outputs, at
-        the plan's clock (t advanced in C by the same addition as :attr:`time` here)."""
+        the plan's clock (its t, advanced in C once doStep has succeeded, is :attr:`time`)."""
         if dt is not self._dt:
             self._dt, self._fused_plan.h = dt, dt
         status = self._fused_call(self._fused_ptr)
         self._fresh = not status
         if status:
             self._fused_failed(status, u, dt)
-        self._time = self._time + dt
 
     def _step_fused_one(self, u: float, dt: float) -> None:
         """:meth:`step` of a plant with one input, fused (the hot path: its buffer written here)."""
@@ -255,7 +261,7 @@ class FmuPlant(FmuPlantCommon):
         if stage == 1:
             self._fail(f"setting {self._inputs_text} = {self._shown(u)}")
         if stage == 2:
-            self._fail(f"doStep(t = {self._time!r}, h = {dt!r})")
+            self._fail(f"doStep(t = {self.time!r}, h = {dt!r})")
         self._failed = True
         self._deferred = PlantError(f"{self._who}: get outputs failed: {self._log.take()}")
 
