@@ -63,18 +63,22 @@ def unavailable_reason(fmu_dir: Path | None = None) -> str:
     return _load(library_path(fmu_dir))[1]
 
 
+#: The functions, the instance and the buffers, as both structures of fused_step.c open.
+_CALLS = [("set_real", ctypes.c_void_p), ("do_step", ctypes.c_void_p), ("get_real", ctypes.c_void_p),
+          ("instance", ctypes.c_void_p),
+          ("input_vrs", ctypes.c_void_p), ("n_inputs", ctypes.c_size_t), ("inputs", ctypes.c_void_p),
+          ("output_vrs", ctypes.c_void_p), ("n_outputs", ctypes.c_size_t), ("outputs", ctypes.c_void_p)]
+#: The step's clock, as both structures close.
+_CLOCK = [("t", ctypes.c_double), ("h", ctypes.c_double)]
+
+
 class _Fmi2Step(ctypes.Structure):
-    _fields_ = [("set_real", ctypes.c_void_p), ("do_step", ctypes.c_void_p), ("get_real", ctypes.c_void_p),
-                ("instance", ctypes.c_void_p),
-                ("input_vrs", ctypes.c_void_p), ("n_inputs", ctypes.c_size_t), ("inputs", ctypes.c_void_p),
-                ("output_vrs", ctypes.c_void_p), ("n_outputs", ctypes.c_size_t), ("outputs", ctypes.c_void_p),
-                ("t", ctypes.c_double), ("h", ctypes.c_double)]
+    _fields_ = [*_CALLS, *_CLOCK]
 
 
 class _Fmi3Step(ctypes.Structure):
-    _fields_ = [*_Fmi2Step._fields_[:-2], ("event_handling_needed", ctypes.c_void_p),
-                ("terminate_simulation", ctypes.c_void_p), ("early_return", ctypes.c_void_p),
-                ("last_successful_time", ctypes.c_void_p), ("t", ctypes.c_double), ("h", ctypes.c_double)]
+    _fields_ = [*_CALLS, ("event_handling_needed", ctypes.c_void_p), ("terminate_simulation", ctypes.c_void_p),
+                ("early_return", ctypes.c_void_p), ("last_successful_time", ctypes.c_void_p), *_CLOCK]
 
 
 def _address(obj) -> int:
