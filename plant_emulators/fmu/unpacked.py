@@ -7,13 +7,13 @@ same file. :class:`UnpackedFmus` unpacks a file once and hands its folder to eve
 from it; a plant's ``close`` hands it back (its instance is freed and its library unloaded as
 before, so a fresh plant is still a fresh instance of a freshly loaded library).
 
-A folder serves one version of one file: it is found by the file's identity (device, inode,
-size, modification time), so a rebuilt FMU (written to a new file and renamed into place) is
-unpacked anew. The folders are this process's (under :func:`.extract_root.process_folder`,
-removed when the process exits); a forked child unpacks its own. At most :data:`KEPT` folders no
-plant uses are kept; the oldest are deleted beyond that. Only the bench's own FMUs are kept
-(users' FMUs, whose libraries may keep state between instances, are unpacked per plant as
-before).
+A folder serves one version of one file: it is found by the file's identity
+(:func:`.stamped.identity`: device, inode, size, modification and status-change time), so a
+rebuilt FMU (written to a new file and renamed into place) is unpacked anew. The folders are
+this process's (under :func:`.extract_root.process_folder`, removed when the process exits); a
+forked child unpacks its own. At most :data:`KEPT` folders no plant uses are kept; the oldest
+are deleted beyond that. Only the bench's own FMUs are kept (users' FMUs, whose libraries may
+keep state between instances, are unpacked per plant as before).
 """
 
 from __future__ import annotations
@@ -24,12 +24,14 @@ from collections import OrderedDict
 from collections.abc import Callable
 from pathlib import Path
 
+from .stamped import identity
+
 __all__ = ["KEPT", "UnpackedFmus"]
 
 #: How many unpacked folders no plant uses a process keeps.
 KEPT = 8
 
-_Key = tuple[int, int, int, int, str]
+_Key = tuple[int, int, int, int, int, str]
 
 
 class UnpackedFmus:
@@ -81,5 +83,4 @@ class UnpackedFmus:
 
 
 def _identity(path: Path) -> _Key:
-    stat = os.stat(path)
-    return stat.st_dev, stat.st_ino, stat.st_size, stat.st_mtime_ns, str(Path(path).absolute())
+    return (*identity(os.stat(path)), str(Path(path).absolute()))
