@@ -119,16 +119,27 @@ class SessionSink:
         A channel's schema and channel records go in just before its first message. A batch of
         row ticks (the master's) is encoded a channel at a time (:meth:`.ChannelCodec.encode_rows`),
         then added a run of messages at a time (:meth:`.McapFile.add_ticks`): the same records in
-        the same order as message by message.
+        the same order as message by message. The session's first tick registers the channels
+        and types their rows on that path; the native assembler (:meth:`_native_rows`) then
+        takes the rest of the first batch and the next ones (until round 8 the Python path wrote
+        the whole first batch).
         """
         n = len(self.order)
-        if len(self.channel_ids) == n and batch and type(batch[0][1]) is tuple and self._native_rows(batch):
+        if len(self.channel_ids) < n and self._all_rows(batch):  # the first tick registers the channels
+            self._write_rows(batch[:1])
+            batch = batch[1:]
+        if not batch or (len(self.channel_ids) == n and type(batch[0][1]) is tuple and self._native_rows(batch)):
             pass  # the native assembler checked that every payload is a tick's rows
-        elif batch and all(type(payload) is tuple and len(payload) == n for _, payload in batch):
+        elif self._all_rows(batch):
             self._write_rows(batch)
         else:
             self._write_ticks(batch)
         self.file.flush()  # complete chunks reach the OS: a killed run keeps them
+
+    def _all_rows(self, batch: list[tuple[float, object]]) -> bool:
+        """Whether every tick of a non-empty ``batch`` is a value tuple per channel."""
+        n = len(self.order)
+        return bool(batch) and all(type(payload) is tuple and len(payload) == n for _, payload in batch)
 
     def _write_rows(self, batch: list[tuple[float, tuple]]) -> None:
         codecs, order = self.codecs, self.order

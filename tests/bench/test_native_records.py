@@ -65,7 +65,8 @@ def _session_bytes(tmp_path: Path, tag: str, metadata: dict, fields: dict, batch
 @pytest.mark.parametrize("path", EXPERIMENTS, ids=lambda p: p.stem)
 def test_every_experiment_s_session_is_the_python_path_s_file(tmp_path, monkeypatch, path):
     """Each experiment's ticks (its first 3 s, implementation) written both ways: the same bytes,
-    and the native path wrote every batch after the first (which registers the channels)."""
+    and the native path wrote every batch, the first one's ticks after its first (which
+    registers the channels) included."""
     exp = load_experiment(path)
     capture = _Capture()
     run_experiment(exp, "implementation", "nominal", duration=min(3.0, exp.duration), observers=(capture,))
@@ -75,7 +76,7 @@ def test_every_experiment_s_session_is_the_python_path_s_file(tmp_path, monkeypa
     native, made = _session_bytes(tmp_path, "c", capture.metadata, capture.fields, batches, monkeypatch, True)
     assert none == 0 and len(batches) > 3
     assert native == python
-    assert made == len(batches) - 1
+    assert made == len(batches)
 
 
 _VALUES = st.one_of(
