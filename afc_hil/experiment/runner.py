@@ -34,7 +34,7 @@ from afc_hil.loop.master import ActuatorPath, Loop, SensorPath, run_loop
 from afc_hil.loop.references import build_reference
 from afc_hil.loop.scenario import Scenario, ScenarioEvent
 from afc_hil.loop.seeds import check_seed, derived_seed
-from afc_hil.sessions.data import Observer, Recorder, SessionData
+from afc_hil.sessions.data import Observer, Recorder, SessionData, begin_finish
 
 
 def run_experiment(exp: Experiment, conditions: str = "implementation", disturbance: str = "nominal",
@@ -145,6 +145,9 @@ class _ArmAfterStart:
     def start(self, metadata, fields) -> None:
         self._observer.start(metadata, fields)
         self._arm()
+
+    def begin_finish(self) -> None:
+        begin_finish(self._observer)
 
     def finish(self) -> None:
         self._observer.finish()

@@ -92,6 +92,12 @@ class FaultChannel:
         self.inner.record_rows(t, rows)
         self._after(t)
 
+    def begin_finish(self) -> None:
+        """The inner writer's ``begin_finish`` (sessions.data.Observer), if it has one."""
+        begin = getattr(self.inner, "begin_finish", None)
+        if begin is not None:
+            begin()
+
     def finish(self) -> None:
         self.inner.finish()
 

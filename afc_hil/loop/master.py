@@ -44,7 +44,7 @@ from afc_hil.loop.errors import CONTROLLER, OBSERVER, RIG, RunError, stopped
 from afc_hil.loop.rig import RigSide
 from afc_hil.loop.rows import row_merger
 from afc_hil.loop.wiring import ActuatorPath, Loop, SensorPath, chain_paths, channel_fields
-from afc_hil.sessions.data import Observer
+from afc_hil.sessions.data import Observer, begin_finish
 
 
 def run_loop(loop: Loop, observers: Sequence[Observer], metadata: Mapping[str, str],
@@ -111,12 +111,15 @@ def _row_recorder(obs: Observer, fields: Mapping[str, tuple[str, ...]]) -> Calla
 
 
 def _finish(observers: Sequence[Observer]) -> None:
+    """Every observer's ``begin_finish`` (where it has one), then every ``finish`` in order;
+    then the first failure is raised."""
     errors = []
-    for obs in observers:
-        try:
-            obs.finish()
-        except Exception as exc:  # every observer gets its finish(), then the first failure is raised
-            errors.append(exc)
+    for finishing in (begin_finish, lambda obs: obs.finish()):
+        for obs in observers:
+            try:
+                finishing(obs)
+            except Exception as exc:  # every observer gets its finish(), then the first failure is raised
+                errors.append(exc)
     if errors:
         raise RunError(f"an observer failed to finish: {errors[0]}") from errors[0]
 

@@ -48,6 +48,12 @@ class Observer(Protocol):
     ``record`` gets one tick's messages (channel -> fields, ``t`` not included); an observer
     that keeps them must copy them (or serialize them) inside ``record``. ``finish`` is
     called once, also when the run stopped with an error, so nothing logged is lost.
+
+    An observer whose ``finish`` waits for another process (the MCAP writer) may also have
+    ``begin_finish()``: the master calls it on every observer that has one before it calls
+    any ``finish``, so the waiting overlaps the other observers' own finishing (the recorder
+    making its arrays). ``begin_finish`` hands over what is left and does not wait; ``finish``
+    waits and says what went wrong. :func:`begin_finish` calls it where there is one.
     """
 
     def start(self, metadata: Mapping[str, str], fields: Mapping[str, tuple[str, ...]]) -> None: ...
@@ -55,6 +61,14 @@ class Observer(Protocol):
     def record(self, t: float, messages: Mapping[str, Message]) -> None: ...
 
     def finish(self) -> None: ...
+
+
+def begin_finish(observer: Observer) -> None:
+    """``observer.begin_finish()`` if it has one (see :class:`Observer`); a wrapper observer
+    passes it on to the observer it wraps with this."""
+    begin = getattr(observer, "begin_finish", None)
+    if begin is not None:
+        begin()
 
 
 class RowObserver(Observer, Protocol):
@@ -75,6 +89,11 @@ class Recorder:
     ``record`` time, so the master may reuse message dicts) and makes the columns in
     :meth:`data`. A tick given as rows is kept as the master's tuple itself (one append a
     tick) and shared out to the channels when :meth:`data` or :meth:`record` is called.
+
+    :meth:`finish` makes the arrays already (the master calls it while a session's writer
+    process writes the summary and the footer, ~2 ms of a logged run that the arrays' ~1.5 ms
+    now overlap: docs/performance.md, round 8), and the next :meth:`data` hands them over if
+    no tick came since; every other call makes them anew, as before.
     """
 
     def __init__(self) -> None:
@@ -83,6 +102,7 @@ class Recorder:
         self._rows: dict[str, list[tuple]] = {}
         self._row_ticks: list[tuple] = []  # record_rows' ticks not yet shared out to _rows
         self._metadata: dict[str, str] = {}
+        self._made: tuple[int, SessionData] | None = None  # finish()'s arrays and how many ticks they hold
 
     def start(self, metadata: Mapping[str, str], fields: Mapping[str, tuple[str, ...]]) -> None:
         self._metadata = dict(metadata)
@@ -90,6 +110,7 @@ class Recorder:
         self._fields = {name: tuple(names) for name, names in fields.items()}
         self._rows = {name: [] for name in fields}
         self._row_ticks = []
+        self._made = None
 
     def record(self, t: float, messages: Mapping[str, Message]) -> None:
         self._share_out()
@@ -116,10 +137,21 @@ class Recorder:
         ticks.clear()
 
     def finish(self) -> None:
-        pass
+        """Make the arrays now, for the next :meth:`data` (if they cannot be made, that call
+        makes them again and says why, as it always has)."""
+        try:
+            self._made = (len(self._t), self._arrays())
+        except Exception:  # the error is data()'s to raise, where the caller expects it
+            self._made = None
 
     def data(self) -> SessionData:
         """The ticks recorded so far, as arrays (string fields become object arrays)."""
+        made, self._made = self._made, None
+        if made is not None and made[0] == len(self._t):
+            return made[1]
+        return self._arrays()
+
+    def _arrays(self) -> SessionData:
         self._share_out()
         t = np.asarray(self._t, dtype=float)
         channels = {}

@@ -156,8 +156,19 @@ class McapSessionWriter:
         if len(self._batch) >= self.batch_ticks:
             self._send()
 
+    def begin_finish(self) -> None:
+        """Send what is queued and ask for the summary and the footer, without waiting: the
+        writer process writes them while the run's other observers finish (the master calls
+        this before any observer's finish())."""
+        if self._process is None or self._process.finishing:
+            return
+        if self._batch:
+            self._send()
+        self._process.request_finish()
+
     def finish(self) -> None:
-        """Send what is queued; the writer process writes it, the summary and the footer.
+        """Send what is queued; the writer process writes it, the summary and the footer, and
+        renames the file; return once it has (:meth:`begin_finish` first, if not called yet).
 
         Raises
         ------
@@ -166,16 +177,15 @@ class McapSessionWriter:
         """
         if self._process is None:
             return
+        self.begin_finish()
         process, self._process = self._process, None
-        if self._batch:
-            self._send(process)
         problem = process.finish()
         if problem:
             raise SessionFileError(f"{self.path}: writing the session failed: {problem}")
 
-    def _send(self, process: "WriterProcess | None" = None) -> None:
-        process = process or self._process
-        if process is None:
+    def _send(self) -> None:
+        process = self._process
+        if process is None or process.finishing:
             raise SessionFileError(f"{self.path}: a tick was recorded before start() or after finish()")
         process.send(self._batch)
         self._batch = []

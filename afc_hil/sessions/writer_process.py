@@ -225,12 +225,15 @@ class SessionSink:
 class WriterProcess:
     """The child that owns a session file; the run's process only sends it batches.
 
-    Use :meth:`start`; then :meth:`send` each batch and :meth:`finish` once.
+    Use :meth:`start`; then :meth:`send` each batch, and :meth:`finish` once (after
+    :meth:`request_finish`, which asks for the footer without waiting, if the caller has other
+    work to do meanwhile).
     """
 
     def __init__(self, pid: int, data: Connection, status: Connection) -> None:
         self._pid, self._data, self._status = pid, data, status
         self._broken = False
+        self.finishing = False  # the footer asked for: no batch may follow
         # At the interpreter's exit the pipe is closed, so a writer whose run never called
         # finish() ends its file and exits.
         atexit.register(self._close_data)
@@ -270,9 +273,12 @@ class WriterProcess:
         except OSError:  # BrokenPipeError: the child is gone
             self._broken = True
 
-    def finish(self) -> str:
-        """Ask for the footer and wait for the child's answer (given once the file is renamed);
-        ``""`` or what went wrong."""
+    def request_finish(self) -> None:
+        """Ask for the summary and the footer (the empty message), and close the data pipe;
+        :meth:`finish` waits for the answer."""
+        if self.finishing:
+            return
+        self.finishing = True
         if not self._broken:
             try:
                 self._data.send_bytes(b"")
@@ -280,6 +286,11 @@ class WriterProcess:
                 self._broken = True
         self._close_data()
         atexit.unregister(self._close_data)
+
+    def finish(self) -> str:
+        """Ask for the footer (if :meth:`request_finish` has not) and wait for the child's
+        answer (given once the file is renamed); ``""`` or what went wrong."""
+        self.request_finish()
         try:
             text = self._status.recv_bytes().decode("utf-8", "replace")
         except (EOFError, OSError):
