@@ -21,6 +21,8 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import platform
+from importlib import metadata
 import subprocess
 import sys
 import tempfile
@@ -31,6 +33,8 @@ from mcap.reader import make_reader
 
 ROOT = Path(__file__).resolve().parents[1]
 BACKENDS = ("file", "python")
+#: The packages whose builds the numbers may depend on to the last bit (see the docstring).
+NUMERIC_PACKAGES = ("numpy", "scipy", "fmpy", "numba")
 
 
 def cases() -> list[tuple[str, str, str, str]]:
@@ -70,6 +74,17 @@ def fingerprint(case: tuple[str, str, str, str]) -> dict:
         return {"metrics": metrics, "messages": h.hexdigest(), "n_messages": n}
 
 
+def environment() -> dict[str, str]:
+    """Python's and :data:`NUMERIC_PACKAGES`' versions, printed with a check's verdict."""
+    versions = {"python": platform.python_version()}
+    for name in NUMERIC_PACKAGES:
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = "not installed"
+    return versions
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--check", type=Path, help="a baseline JSON to compare with")
@@ -85,7 +100,7 @@ def main() -> int:
     changed = sorted(k for k in base if result.get(k) != base[k])
     added = sorted(set(result) - set(base))
     print(json.dumps({"cases": len(base), "identical": len(base) - len(changed), "changed": changed,
-                      "new_cases": added}, indent=1))
+                      "new_cases": added, "environment": environment()}, indent=1))
     return 1 if changed else 0
 
 
