@@ -14,6 +14,14 @@ wings, the split tick, the profiles, one FMU back end: after them the check said
 commit e5bc936), and ``output_hashes_baseline.json``, the current one, recorded after the lab's
 command DAC was added to the implementation conditions (08e5f88: the 56 implementation cases
 changed by its quantization, the 28 ideal ones did not; docs/rig.md "The DAC").
+
+The last bits depend on the CPU: on a machine with AVX-512, numpy's ``exp`` (the DFLS's softmax
+basis, h13) takes another SIMD path, 1 ULP off in ~5 % of values, and h13's four cases hash
+differently (round 8, docs/performance.md). The runs fingerprinted therefore have numpy's
+dispatch targets above AVX2 (x86-64-v3) switched off (``NPY_DISABLE_CPU_FEATURES``, only those
+this machine has), so that the baselines, made on AVX2 machines, hold on both kinds;
+``--native-simd`` leaves them on (then compare only with hashes made on the same CPU). A
+check prints the versions and the features switched off with its verdict.
 """
 
 from __future__ import annotations
@@ -21,6 +29,7 @@ from __future__ import annotations
 import argparse
 import hashlib
 import json
+import os
 import platform
 from importlib import metadata
 import subprocess
@@ -55,14 +64,35 @@ def key(case: tuple[str, str, str, str]) -> str:
     return "/".join(case)
 
 
-def fingerprint(case: tuple[str, str, str, str]) -> dict:
+def simd_above_avx2() -> list[str]:
+    """numpy's dispatch targets above AVX2 that this CPU has (``X86_V4``, ``AVX512_*``)."""
+    try:
+        from numpy._core import _multiarray_umath as umath
+    except ImportError:  # numpy 1.x
+        from numpy.core import _multiarray_umath as umath
+    have = umath.__cpu_features__
+    return [f for f in umath.__cpu_dispatch__ if (f == "X86_V4" or f.startswith("AVX512")) and have.get(f)]
+
+
+def run_environment(native_simd: bool) -> dict[str, str]:
+    """The environment of the fingerprinted runs: this one, with the SIMD paths above AVX2 off
+    unless ``native_simd`` (or unless the caller set ``NPY_DISABLE_CPU_FEATURES`` itself)."""
+    env = dict(os.environ)
+    if not native_simd and "NPY_DISABLE_CPU_FEATURES" not in env and "NPY_ENABLE_CPU_FEATURES" not in env:
+        features = simd_above_avx2()
+        if features:
+            env["NPY_DISABLE_CPU_FEATURES"] = " ".join(features)
+    return env
+
+
+def fingerprint(case: tuple[str, str, str, str], env: dict[str, str] | None = None) -> dict:
     name, cond, dist, backend = case
     with tempfile.TemporaryDirectory() as tmp:
         cmd = [sys.executable, "-m", "afc_hil.cli", "run", str(ROOT / "experiments" / name),
                "--conditions", cond, "--disturbance", dist, "--out", tmp]
         if backend != "file":
             cmd += ["--backend", backend]
-        done = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT)
+        done = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, env=env)
         if done.returncode != 0:
             return {"error": done.stderr.strip().splitlines()[-1] if done.stderr.strip() else str(done.returncode)}
         metrics = hashlib.sha256((Path(tmp) / "metrics.json").read_bytes()).hexdigest()
@@ -74,9 +104,11 @@ def fingerprint(case: tuple[str, str, str, str]) -> dict:
         return {"metrics": metrics, "messages": h.hexdigest(), "n_messages": n}
 
 
-def environment() -> dict[str, str]:
-    """Python's and :data:`NUMERIC_PACKAGES`' versions, printed with a check's verdict."""
-    versions = {"python": platform.python_version()}
+def environment(env: dict[str, str]) -> dict[str, str]:
+    """Python's and :data:`NUMERIC_PACKAGES`' versions and the SIMD features switched off in
+    ``env``, printed with a check's verdict."""
+    versions = {"python": platform.python_version(),
+                "NPY_DISABLE_CPU_FEATURES": env.get("NPY_DISABLE_CPU_FEATURES", "")}
     for name in NUMERIC_PACKAGES:
         try:
             versions[name] = metadata.version(name)
@@ -89,10 +121,13 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--check", type=Path, help="a baseline JSON to compare with")
     ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--native-simd", action="store_true",
+                    help="leave numpy's SIMD paths above AVX2 on (hashes then hold for this CPU only)")
     args = ap.parse_args()
     todo = cases()
+    env = run_environment(args.native_simd)
     with ThreadPoolExecutor(args.jobs) as pool:
-        result = dict(zip(map(key, todo), pool.map(fingerprint, todo)))
+        result = dict(zip(map(key, todo), pool.map(lambda case: fingerprint(case, env), todo)))
     if args.check is None:
         print(json.dumps(result, indent=1, sort_keys=True))
         return 0
@@ -100,7 +135,7 @@ def main() -> int:
     changed = sorted(k for k in base if result.get(k) != base[k])
     added = sorted(set(result) - set(base))
     print(json.dumps({"cases": len(base), "identical": len(base) - len(changed), "changed": changed,
-                      "new_cases": added, "environment": environment()}, indent=1))
+                      "new_cases": added, "environment": environment(env)}, indent=1))
     return 1 if changed else 0
 
 
