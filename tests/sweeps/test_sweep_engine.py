@@ -85,9 +85,15 @@ def _journal(out: Path) -> list[str]:
     return path.read_text().splitlines() if path.exists() else []
 
 
+#: Points of the interrupted sweep: enough work (40 runs of 10 s, ~0.5 s on two workers at round
+#: 8's speed) that a Ctrl-C sent once two have finished (polled every 20 ms) lands before the
+#: last; 12 runs of 2 s were all done by then once a point took ~5 ms.
+INTERRUPTED_POINTS = 40
+
+
 def test_ctrl_c_keeps_the_finished_points_and_resume_runs_only_the_others(tmp_path):
-    body = (f'duration_s = 2.0\nseeds = 3\n[[axes]]\npath = "plant.params.tip_mass"\nvalues = [0.08, 0.1, 0.12, 0.14]\n'
-            f'[rules]\nkeeps_balance = "{KEEPS_BALANCE}"\n')
+    body = (f'duration_s = 10.0\nseeds = {INTERRUPTED_POINTS // 4}\n[[axes]]\npath = "plant.params.tip_mass"\n'
+            f'values = [0.08, 0.1, 0.12, 0.14]\n[rules]\nkeeps_balance = "{KEEPS_BALANCE}"\n')
     sweep, out = write_sweep(tmp_path, body), tmp_path / "out"
     proc = subprocess.Popen([sys.executable, "-m", "afc_hil.cli", "sweep", str(sweep), "--out", str(out), "--workers", "2"],
                             cwd=tmp_path, start_new_session=True, preexec_fn=ctrl_c_as_in_a_terminal, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -99,11 +105,11 @@ def test_ctrl_c_keeps_the_finished_points_and_resume_runs_only_the_others(tmp_pa
     assert wait_until(lambda: not group(proc.pid), 10), group(proc.pid)  # no worker left
     before = _journal(out)
     kept = read_table(out / "points.parquet").to_pylist()
-    assert 2 <= len(kept) == len(before) < 12
+    assert 2 <= len(kept) == len(before) < INTERRUPTED_POINTS
     assert main(["sweep", str(sweep), "--out", str(out), "--workers", "2", "--resume"]) == 0
     after = _journal(out)
-    assert after[:len(before)] == before and len(after) == 12  # the finished points were not run again
+    assert after[:len(before)] == before and len(after) == INTERRUPTED_POINTS  # the finished points were not run again
     rows = read_table(out / "points.parquet").to_pylist()
-    assert [r["point"] for r in rows] == list(range(12))
+    assert [r["point"] for r in rows] == list(range(INTERRUPTED_POINTS))
     by_point = {r["point"]: r for r in rows}
     assert all(same(by_point[r["point"]][k], r[k]) for r in kept for k in r)
