@@ -16,11 +16,17 @@ interpreter cannot be interrupted this way (a user FMU is in its own process, se
 The first tick gets :attr:`TickDeadline.first_tick_s` (at least): it includes a controller's
 first-use imports and caches. Only the main thread can take the signal: elsewhere (a thread
 pool's worker) the watchdog is off.
+
+The sampling thread is the process's one watcher (:class:`_Watcher`, started at the first
+``arm``, and anew in a forked child), not a thread per run: arming and stopping a run's
+watchdog is a lock and a notify, where a thread's start and join cost ~0.3 ms of every run
+(docs/performance.md, round 8).
 """
 
 from __future__ import annotations
 
 import math
+import os
 import signal
 import threading
 import time
@@ -85,26 +91,33 @@ class TickWatchdog:
     def __init__(self, plant, dt: float, n_ticks: int, deadline: TickDeadline, culprit: str) -> None:
         self.plant, self.dt, self.n_ticks, self.deadline, self.culprit = plant, dt, n_ticks, deadline, culprit
         self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
+        self._armed = False
         self._previous = None
         self._main = threading.main_thread().ident
         self._overrun: tuple[int, float] | None = None  # (tick, wall s) of the last signal sent
+        self._last_time, self._since = math.nan, 0.0  # the plant's time last seen, and since when (monotonic s)
 
     def arm(self) -> None:
         """Start watching (from the main thread, when the ticks begin); off if not possible."""
-        if not self.deadline.active or threading.get_ident() != self._main or self._thread is not None:
+        if not self.deadline.active or threading.get_ident() != self._main or self._armed:
             return
         self._previous = signal.signal(INTERRUPT, self._interrupt)
-        self._thread = threading.Thread(target=self._watch, name="afc-hil-tick-deadline", daemon=True)
-        self._thread.start()
+        self._armed = True
+        _WATCHER.watch(self)
 
     def stop(self) -> None:
-        """Stop watching and put the signal's previous handler back."""
+        """Stop watching and put the signal's previous handler back (no signal of this watchdog
+        is sent once this returns)."""
         self._stop.set()
-        if self._thread is not None:
-            self._thread.join()
-            self._thread = None
+        if self._armed:
+            _WATCHER.unwatch(self)
+            self._armed = False
             signal.signal(INTERRUPT, self._previous if self._previous is not None else signal.SIG_DFL)
+
+    @property
+    def poll_s(self) -> float:
+        """How often the watcher samples the plant's clock: a quarter of the deadline, at most 0.25 s."""
+        return min(self.deadline.seconds / 4, 0.25)
 
     def __enter__(self) -> "TickWatchdog":
         return self
@@ -125,21 +138,72 @@ class TickWatchdog:
     def _tick(self) -> int:
         return int(round(self.plant.time / self.dt))
 
-    def _watch(self) -> None:
-        last, since = self.plant.time, time.monotonic()
-        poll = min(self.deadline.seconds / 4, 0.25)
-        while not self._stop.wait(poll):
-            now, t = time.monotonic(), self.plant.time
-            if t != last:
-                last, since = t, now
-                if self._tick() >= self.n_ticks:
-                    return
-            elif now - since > self._allowed(self._tick()):
-                self._overrun = (self._tick(), now - since)
-                signal.pthread_kill(self._main, INTERRUPT)
-                since = now  # caught and carried on? then again after another deadline
+    def begin(self) -> None:
+        """The watcher's first sample (it calls this when it takes the watchdog on)."""
+        self._last_time, self._since = self.plant.time, time.monotonic()
+
+    def check(self) -> bool:
+        """One sample of the plant's clock (the watcher calls this every :attr:`poll_s`): if it
+        has not moved for longer than the tick may take, signal the main thread (and again
+        after another deadline if the tick carries on). False once the last tick is done.
+        """
+        now, t = time.monotonic(), self.plant.time
+        if t != self._last_time:
+            self._last_time, self._since = t, now
+            return self._tick() < self.n_ticks
+        if now - self._since > self._allowed(self._tick()):
+            self._overrun = (self._tick(), now - self._since)
+            signal.pthread_kill(self._main, INTERRUPT)
+            self._since = now  # caught and carried on? then again after another deadline
+        return True
 
     def _interrupt(self, signum, frame) -> None:
         overrun, self._overrun = self._overrun, None
         if overrun is not None and not self._stop.is_set():
             raise DeadlineExceeded(self.message(*overrun))
+
+
+class _Watcher:
+    """The process's one thread that samples the armed watchdogs (see the module docstring).
+
+    :meth:`watch` and :meth:`unwatch` hold the lock the thread samples under, so once
+    ``unwatch`` returns no signal of that watchdog is sent.
+    """
+
+    def __init__(self) -> None:
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every watchdog and the thread (a forked child has neither its parent's thread
+        nor, perhaps, a lock that thread held at the fork)."""
+        self._lock = threading.Condition()
+        self._dogs: list[TickWatchdog] = []
+        self._thread: threading.Thread | None = None
+
+    def watch(self, dog: TickWatchdog) -> None:
+        with self._lock:
+            if self._thread is None or not self._thread.is_alive():
+                self._thread = threading.Thread(target=self._run, name="afc-hil-tick-deadline", daemon=True)
+                self._thread.start()
+            dog.begin()
+            self._dogs.append(dog)
+            self._lock.notify()
+
+    def unwatch(self, dog: TickWatchdog) -> None:
+        with self._lock:
+            if dog in self._dogs:
+                self._dogs.remove(dog)
+                self._lock.notify()
+
+    def _run(self) -> None:
+        with self._lock:
+            while True:
+                if not self._dogs:
+                    self._lock.wait()
+                    continue
+                self._lock.wait(min(dog.poll_s for dog in self._dogs))
+                self._dogs = [dog for dog in self._dogs if dog.check()]
+
+
+_WATCHER = _Watcher()
+os.register_at_fork(after_in_child=_WATCHER.reset)
