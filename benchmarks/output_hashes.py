@@ -31,11 +31,11 @@ import hashlib
 import json
 import os
 import platform
-from importlib import metadata
 import subprocess
 import sys
 import tempfile
 from concurrent.futures import ThreadPoolExecutor
+from importlib import metadata
 from pathlib import Path
 
 from mcap.reader import make_reader
@@ -64,12 +64,18 @@ def key(case: tuple[str, str, str, str]) -> str:
     return "/".join(case)
 
 
-def simd_above_avx2() -> list[str]:
-    """numpy's dispatch targets above AVX2 that this CPU has (``X86_V4``, ``AVX512_*``)."""
+def numpy_umath():
+    """numpy's ``_multiarray_umath`` (its ``__cpu_dispatch__`` and ``__cpu_features__``)."""
     try:
         from numpy._core import _multiarray_umath as umath
     except ImportError:  # numpy 1.x
         from numpy.core import _multiarray_umath as umath
+    return umath
+
+
+def simd_above_avx2() -> list[str]:
+    """numpy's dispatch targets above AVX2 that this CPU has (``X86_V4``, ``AVX512_*``)."""
+    umath = numpy_umath()
     have = umath.__cpu_features__
     return [f for f in umath.__cpu_dispatch__ if (f == "X86_V4" or f.startswith("AVX512")) and have.get(f)]
 
