@@ -16,6 +16,14 @@ is one run with every stage timed (each timed call adds ~0.3 us of its own), per
 * ``master_us_per_tick`` (the rest besides plant and controller, as before the split): the sum
   of the bench's own stages.
 
+``own_replayed`` is the master's own work without timers (:mod:`replay_loop`): the run recorded
+at its plant and controller, then replayed with both stood in for by the recording, so the
+instruments, reference, rows and recorder do the real run's work on its values (``rows_match``:
+the rows the same to the bit). ``tick_us`` is the replayed tick loop per tick (best, median of
+``--repeat`` × 3 runs, alternated with the real one, ``real_tick_us``), ``replay_calls_us`` the
+replays' own four calls alone, and ``master_us_per_tick`` the first best less the second: the
+figure for the target (the stage-timed sum counts ~0.3 µs per timer besides).
+
 ``plant_call_alone_us`` is the plant call without the loop or the timers: ``outputs()`` then
 ``step(u, dt)``, 20 000 times on the experiment's plant (reset with its parameters), best of 5,
 per call in us; ``fused`` is the FMU back end's one native call per step
@@ -56,6 +64,9 @@ from afc_hil.loop.controller_side import ControllerSide
 from afc_hil.loop.master import run_loop
 from afc_hil.loop.rig import RigSide
 from afc_hil.sessions.data import Recorder
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import replay_loop  # noqa: E402  (this folder's helper)
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -174,6 +185,26 @@ def stages(backend: str, file: str, conditions: str) -> dict:
     master_us = sum(per_tick[k] for k in (*own, "driver"))
     return {"loop_s_timed": total, "reset_s": s["reset"], "ticks": n, "us_per_tick": per_tick,
             "master_us_per_tick": master_us}
+
+
+def own_replayed(backend: str, file: str, conditions: str, repeat: int) -> dict:
+    """``own_replayed``: the master's own work per tick, the plant and controller replayed."""
+    plant, loop = _build(backend, file, conditions)
+    try:
+        rec = replay_loop.record_run(loop)
+        replayed = replay_loop.replay(loop, rec)
+        real, own = {"best": []}, {"best": []}
+        for r in range(3 * repeat):  # alternated, so a slow minute of the host hits both
+            for which, lp in ((real, loop), (own, replayed)) if r % 2 == 0 else ((own, replayed), (real, loop)):
+                us = replay_loop.tick_loop_us(lp, 1)
+                which["best"].append(us["best"])
+        calls = replay_loop.replay_calls_us(loop, rec, 5)
+        tick = {"best": min(own["best"]), "median": statistics.median(own["best"])}
+        return {"rows_match": replay_loop.replayed_rows_match(loop, rec), "tick_us": tick,
+                "real_tick_us": {"best": min(real["best"]), "median": statistics.median(real["best"])},
+                "replay_calls_us": calls, "master_us_per_tick": tick["best"] - calls}
+    finally:
+        plant.close()
 
 
 def _plant_call_us(plant, params, x0, dt: float, calls: int = 20_000, repeat: int = 5) -> float:
@@ -334,6 +365,7 @@ def main() -> None:
                       "conditions": args.conditions, "controller_path": "compiled" if compiled_requested() else "python",
                       "targets_us_per_tick": {"master": "<= 3", "plant_step + plant_outputs": "<= 3"}, "best": {"loop_s": min(runs)}, "loop_s_all": runs,
                       "stages": timed,
+                      "own_replayed": own_replayed(args.backend, args.file, args.conditions, args.repeat),
                       "plant_call_alone_us": plant_call_alone(args.backend, args.file, args.conditions)}, indent=2))
 
 
