@@ -29,14 +29,6 @@ def quantize_code(value: float, lo: float, hi: float, bits: int) -> int:
     return min(max(math.floor((value - lo) / q + 0.5), 0), top)
 
 
-def _code(converter: "_Converter", value: float, t: float) -> int:
-    """:func:`quantize_code` on the converter's range; InstrumentError for a NaN or infinite input."""
-    try:
-        return quantize_code(value, converter.lo, converter.hi, converter.bits)
-    except (ValueError, OverflowError):
-        converter._fail(f"input is {value!r} at t = {t} s")
-
-
 def code_value(code: int, lo: float, hi: float, bits: int) -> float:
     """The level of code c: lo + c·q, q = (hi − lo)/(2**bits − 1)."""
     return lo + code * ((hi - lo) / ((1 << bits) - 1))
@@ -48,14 +40,29 @@ class _Converter(DigitalInstrument):
     lo: float = 0.0
     hi: float = 10.0
 
+    def code(self, value: float, t: float) -> int:
+        """:func:`quantize_code` on the converter's range, c = clip(floor((x − lo)/q + 1/2), 0, top);
+        InstrumentError for a NaN or infinite input.
+
+        The same numbers as :func:`quantize_code` with q and top made once, in :meth:`check`
+        (a tick's converter is one call: docs/performance.md, round 9).
+        """
+        try:
+            c = math.floor((value - self.lo) / self._q + 0.5)
+        except (ValueError, OverflowError):
+            self._fail(f"input is {value!r} at t = {t} s")
+        return 0 if c < 0 else self._top if c > self._top else c
+
     def convert(self, raw: int) -> float:
-        """Code -> lo + c·q (signal units)."""
-        return code_value(raw, self.lo, self.hi, self.bits)
+        """Code -> lo + c·q (signal units), :func:`code_value` with q made once."""
+        return self.lo + raw * self._q
 
     def check(self) -> None:
         self._require(1 <= self.bits <= 32, f"bits must be in 1..32, got {self.bits}")
         self._require(math.isfinite(self.lo) and math.isfinite(self.hi) and self.lo < self.hi,
                       f"range must be finite with lo < hi, got lo = {self.lo}, hi = {self.hi}")
+        self._top = (1 << self.bits) - 1  # top code, and q = (hi − lo)/top as quantize_code makes them
+        self._q = (self.hi - self.lo) / self._top
 
 
 @register_instrument("adc")
@@ -90,7 +97,7 @@ class Adc(_Converter):
         """The code of x + σn (the rig's side)."""
         if self.noise_sigma:
             value = value + self.noise_sigma * self._normal()
-        return _code(self, value, t)
+        return self.code(value, t)
 
 
 @register_instrument("dac")
@@ -102,6 +109,5 @@ class Dac(_Converter):
     lo: float = -10.0
     hi: float = 10.0
 
-    def read(self, value: float, t: float) -> int:
-        """The command's code (the controller's side when the DAC opens the actuator chain)."""
-        return _code(self, value, t)
+    #: The command's code (the controller's side when the DAC opens the actuator chain).
+    read = _Converter.code

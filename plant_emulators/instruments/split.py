@@ -142,5 +142,6 @@ class ActuatorSplit:
 
 
 def _one_callable(stages: tuple[Instrument, ...]) -> Callable[[float, float], float]:
-    """The stages as one ``(value, t) -> value``: the instrument itself when there is one."""
-    return stages[0] if len(stages) == 1 else Chain(stages)
+    """The stages as one ``(value, t) -> value``: the instrument's own ``__call__`` when there is
+    one (a bound method is ~40 ns a call quicker than calling the instance), else their Chain's."""
+    return (stages[0] if len(stages) == 1 else Chain(stages)).__call__
