@@ -104,3 +104,6 @@ class FeedbackLinearizing(PendulumController):
 
     def law_diagnostics(self) -> dict[str, float]:
         return {}
+
+    def law_diagnostics_row(self) -> tuple[float, ...]:
+        return ()

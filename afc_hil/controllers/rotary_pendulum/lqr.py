@@ -94,15 +94,17 @@ class LqrBalance(PendulumController):
     def law_diagnostics(self) -> dict[str, float]:
         return {"V": self._v}
 
+    def law_diagnostics_row(self) -> tuple[float, ...]:
+        return (self._v,)
+
 
 def _quadratic_form(x: State, P: tuple[tuple[float, ...], ...]) -> float:
     """x^T P x = sum_i sum_j x_i P_ij x_j, the 16 terms (x_i P_ij) x_j added one at a time from
-    0, row by row, left to right (the order of ``sum`` over them), without a generator."""
+    0, row by row, left to right (the order of ``sum`` over them), written out: the same sum
+    to the bit as a loop over the rows, in 0.43 µs instead of 0.73 (docs/performance.md, round 9)."""
     x0, x1, x2, x3 = x
-    v = 0.0
-    for xi, (p0, p1, p2, p3) in zip(x, P):
-        v += xi * p0 * x0
-        v += xi * p1 * x1
-        v += xi * p2 * x2
-        v += xi * p3 * x3
-    return v
+    (p00, p01, p02, p03), (p10, p11, p12, p13), (p20, p21, p22, p23), (p30, p31, p32, p33) = P
+    return (0.0 + x0 * p00 * x0 + x0 * p01 * x1 + x0 * p02 * x2 + x0 * p03 * x3
+            + x1 * p10 * x0 + x1 * p11 * x1 + x1 * p12 * x2 + x1 * p13 * x3
+            + x2 * p20 * x0 + x2 * p21 * x1 + x2 * p22 * x2 + x2 * p23 * x3
+            + x3 * p30 * x0 + x3 * p31 * x1 + x3 * p32 * x2 + x3 * p33 * x3)
