@@ -141,10 +141,11 @@ class ReplayController:
         return self._diag[self._k]
 
 
-def replay(loop: Loop, rec: Recording) -> Loop:
-    """``loop`` with its plant and controller replaced by the recording's replays."""
-    return dataclasses.replace(loop, plant=ReplayPlant(loop.plant.spec, rec.outputs),
-                               controller=ReplayController(loop.controller, rec))
+def replay(loop: Loop, rec: Recording, plant: bool = True, controller: bool = True) -> Loop:
+    """``loop`` with its plant and controller (or only the one asked for) replaced by the
+    recording's replays."""
+    return dataclasses.replace(loop, plant=ReplayPlant(loop.plant.spec, rec.outputs) if plant else loop.plant,
+                               controller=ReplayController(loop.controller, rec) if controller else loop.controller)
 
 
 def replayed_rows_match(loop: Loop, rec: Recording) -> bool:

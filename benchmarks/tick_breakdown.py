@@ -5,10 +5,13 @@ Per experiment (implementation, FMU back end, recorded to memory), in one proces
 the tick loop (:func:`~afc_hil.loop.master.run_loop`) is timed in CPU time
 (``time.process_time``, best of ``--loops``) as it is (``full``), with the plant replaced by a
 replay of the real run's outputs (``plant_replayed``: ``outputs()`` hands back tick k's
-recorded y, ``step`` does nothing), with the controller replaced by a replay of its recorded u
-and diagnostics (``controller_replayed``), with only its ``diagnostics`` replayed
-(``diagnostics_replayed``), and with both plant and controller replayed (``both_replayed``).
-Every replay sees the same inputs the real part saw, so the other parts take the same paths.
+recorded y, ``step`` does nothing), with the controller replaced by a replay of its recorded u,
+mode and diagnostics (``controller_replayed``; its diagnostics row where it has one, as the
+master calls it), with only its diagnostics replayed (``diagnostics_replayed``), and with both
+plant and controller replayed (``both_replayed``). The replays are :mod:`replay_loop`'s (since
+round 9; before, the sample's own, which replayed the diagnostics as dicts and the mode as
+"balance"). Every replay sees the same inputs the real part saw, so the other parts take the
+same paths.
 Per tick in us::
 
     plant        = full - plant_replayed         (set input, doStep, get outputs: ctypes and C)
@@ -41,58 +44,43 @@ from tick_sample import SAMPLE_PRELUDE, interleaved, sample_env  # benchmarks/ (
 
 FILES = ("p97_rip_iafc_known.toml", "p97_rip_lqr.toml")
 
+# The replays are benchmarks/replay_loop.py's (this folder, put on the sample's path), run
+# against the checkout's own afc_hil: the plant's outputs, the controller's u, mode and
+# diagnostics (its row where it has one) of a real run, handed back in tick order.
 SAMPLE = SAMPLE_PRELUDE + r'''
+import os
+sys.path.insert(0, os.environ["AFC_HIL_BENCH_DIR"])
+import replay_loop
 
 
-class ReplayPlant:
-    def __init__(self, plant, ys):
-        self.spec, self._ys, self._k = plant.spec, ys, 0
-    def reset(self, params=None, x0=None):
-        self._k = 0
-    def step(self, u, dt):
-        self._k += 1
-    def outputs(self):
-        return self._ys[self._k]
-    def set_parameters(self, params):
-        pass
+def diagnostics_only_replayed(controller, rec):
+    """The real update, the diagnostics handed back from the recording (the tick update saw)."""
+    replayed, real_update = replay_loop.ReplayController(controller, rec), controller.update
 
+    def update(k, t, sensors, reference):
+        replayed._k = k
+        return real_update(k, t, sensors, reference)
 
-class ReplayController:
-    def __init__(self, controller, us, diags):
-        self.id, self.safe_output, self.mode = controller.id, controller.safe_output, "balance"
-        self._us, self._diags, self._k = us, diags, 0
-    def reset(self):
-        self._k = 0
-    def update(self, k, t, sensors, reference):
-        self._k = k
-        return self._us[k]
-    def diagnostics(self):
-        return self._diags[self._k]
+    controller.update = update
+    if rec.diagnostics_by_row:
+        controller.diagnostics_row = replayed._row
+    else:
+        controller.diagnostics = lambda: replayed._keys if replayed._k < 0 else replayed._diag[replayed._k]
+    return [name for name in ("update", "diagnostics_row", "diagnostics") if name in vars(controller)]
 
 
 out = {}
 for name, plant, loop in experiment_loops(root, files):
-    rec = Recorder()
-    run_loop(loop, [rec], {})
-    data = rec.data()
-    state, control, diag = data.channel("/plant/state"), data.channel("/control"), data.channel("/controller/diagnostics")
-    ys = [tuple(float(state[n][k]) for n in plant.spec.output_names) for k in range(loop.n_ticks)]
-    names = [n for n in diag if n != "t"]
-    diags = [{n: float(diag[n][k]) for n in names} for k in range(loop.n_ticks)]
-    us = [float(u) for u in control["u"]]
+    rec = replay_loop.record_run(loop)
     controller = loop.controller
     full = best(loop, loops)
-    plant_replayed = best(dataclasses.replace(loop, plant=ReplayPlant(plant, ys)), loops)
-    controller_replayed = best(dataclasses.replace(loop, controller=ReplayController(controller, us, diags)), loops)
-    replay_diag = ReplayController(controller, us, diags)
-    real_update = controller.update
-    def update(k_, t, sensors, reference):
-        replay_diag._k = k_
-        return real_update(k_, t, sensors, reference)
-    controller.update, controller.diagnostics = update, replay_diag.diagnostics
+    plant_replayed = best(replay_loop.replay(loop, rec, controller=False), loops)
+    controller_replayed = best(replay_loop.replay(loop, rec, plant=False), loops)
+    patched = diagnostics_only_replayed(controller, rec)
     diagnostics_replayed = best(loop, loops)
-    del controller.update, controller.diagnostics
-    both = best(dataclasses.replace(loop, plant=ReplayPlant(plant, ys), controller=ReplayController(controller, us, diags)), loops)
+    for attr in patched:
+        delattr(controller, attr)
+    both = best(replay_loop.replay(loop, rec), loops)
     plant.close()
     out[name] = {"full": full, "plant": full - plant_replayed, "controller": full - controller_replayed,
                  "diagnostics": full - diagnostics_replayed, "master": both}
@@ -101,7 +89,7 @@ print(json.dumps(out))
 
 
 def sample(checkout: Path, loops: int, files: list[str], compiled: bool = False) -> dict:
-    env = sample_env(checkout, compiled)
+    env = {**sample_env(checkout, compiled), "AFC_HIL_BENCH_DIR": str(Path(__file__).resolve().parent)}
     done = subprocess.run([sys.executable, "-c", SAMPLE, str(checkout), str(loops), *files], env=env,
                           capture_output=True, text=True, cwd=checkout)
     if done.returncode != 0:
