@@ -28,10 +28,14 @@ def frozen(mapping: Mapping[str, Any] | None = None, **items: Any) -> Mapping[st
     return MappingProxyType({**(mapping or {}), **items})
 
 
+_TWO_PI, _PI, _remainder = 2.0 * math.pi, math.pi, math.remainder  # once, not in every call
+
+
 def wrap_pi(angle_rad: float) -> float:
-    """The angle wrapped to (−π, π] (models.md A.3: "use x1 wrapped to (−π, π]")."""
-    wrapped = math.remainder(angle_rad, 2.0 * math.pi)
-    return math.pi if wrapped == -math.pi else wrapped
+    """The angle wrapped to (−π, π] (models.md A.3: "use x1 wrapped to (−π, π]"):
+    remainder(θ, 2π), with −π taken to π."""
+    wrapped = _remainder(angle_rad, _TWO_PI)
+    return _PI if wrapped == -_PI else wrapped
 
 
 class ConditionsError(ValueError):

@@ -17,8 +17,9 @@ same configuration (nothing is shared with the rig by reference).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from numbers import Real
+from types import FunctionType
 
 from afc_hil.controllers.base import Controller, Reference
 from plant_emulators.instruments import Chain, instrument_rng
@@ -131,7 +132,7 @@ class ControllerSide:
         raise RuntimeError("ControllerSide.reset() must come before the first tick")
 
     def _armed(self):
-        side, ctrl, reference, dt = self, self.controller, self.reference, self.period_s
+        side, ctrl, reference, dt = self, self.controller, _bound_call(self.reference), self.period_s
         update, diagnostics, observe = ctrl.update, ctrl.diagnostics, self._observe
         row_of = getattr(ctrl, "diagnostics_row", None)  # optional: Controller.diagnostics says
         code, commands_of = self._code, self._commands
@@ -179,6 +180,14 @@ class ControllerSide:
             self.calibrate(measurement.calibration)
         command, record = self.control(measurement.k, measurement.readings)
         return Command(measurement.k, command), record
+
+
+def _bound_call(fn: Callable) -> Callable:
+    """``fn`` itself, or for an instance of a class with a Python ``__call__`` (a
+    :class:`~afc_hil.loop.references.Constant`) its bound ``__call__``: the same call, ~35 ns
+    quicker than calling the instance."""
+    call = getattr(type(fn), "__call__", None)
+    return fn.__call__ if isinstance(call, FunctionType) else fn
 
 
 def _observation(names: tuple[str, ...], splits: Sequence[SensorSplit]) -> fanout.Observation:
