@@ -16,13 +16,15 @@ is one run with every stage timed (each timed call adds ~0.3 us of its own), per
 * ``master_us_per_tick`` (the rest besides plant and controller, as before the split): the sum
   of the bench's own stages.
 
-``own_replayed`` is the master's own work without timers (:mod:`replay_loop`): the run recorded
+``stages`` is the Python tick's (with the C tick, :mod:`afc_hil.loop.native_tick`, there are no
+stages in Python to time). ``own_replayed`` is the master's own work without timers (:mod:`replay_loop`): the run recorded
 at its plant and controller, then replayed with both stood in for by the recording, so the
 instruments, reference, rows and recorder do the real run's work on its values (``rows_match``:
 the rows the same to the bit). ``tick_us`` is the replayed tick loop per tick (best, median of
 ``--repeat`` × 3 runs, alternated with the real one, ``real_tick_us``), ``replay_calls_us`` the
 replays' own four calls alone, and ``master_us_per_tick`` the first best less the second: the
-figure for the target (the stage-timed sum counts ~0.3 µs per timer besides).
+figure for the target (the stage-timed sum counts ~0.3 µs per timer besides); under ``native``
+on the C tick (where the loop qualifies, ``native_tick``), under ``python`` on the Python tick.
 
 ``plant_call_alone_us`` is the plant call without the loop or the timers: ``outputs()`` then
 ``step(u, dt)``, 20 000 times on the experiment's plant (reset with its parameters), best of 5,
@@ -47,9 +49,11 @@ work)::
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import importlib.util
 import json
+import os
 import statistics
 import sys
 import time
@@ -59,7 +63,7 @@ from pathlib import Path
 from afc_hil.controllers.compiled import compiled_requested
 from afc_hil.experiment.loading import load_experiment
 from afc_hil.experiment.runner import _loop, _make_plant, make_controller  # the runner's own wiring
-from afc_hil.loop import master
+from afc_hil.loop import master, native_tick
 from afc_hil.loop.controller_side import ControllerSide
 from afc_hil.loop.master import run_loop
 from afc_hil.loop.rig import RigSide
@@ -140,6 +144,26 @@ def _timing_armed(clock: Clock, armed, names: tuple[str, ...]):
 
 
 def stages(backend: str, file: str, conditions: str) -> dict:
+    """One run of the Python tick with every stage timed (the C tick has no stages to wrap)."""
+    with _native_tick(False):
+        return _stages(backend, file, conditions)
+
+
+@contextlib.contextmanager
+def _native_tick(on: bool):
+    """The C tick (:mod:`afc_hil.loop.native_tick`) on or off for the block."""
+    before = os.environ.get(native_tick.SWITCH)
+    os.environ[native_tick.SWITCH] = "1" if on else "0"
+    try:
+        yield
+    finally:
+        if before is None:
+            del os.environ[native_tick.SWITCH]
+        else:
+            os.environ[native_tick.SWITCH] = before
+
+
+def _stages(backend: str, file: str, conditions: str) -> dict:
     plant, loop = _build(backend, file, conditions)
     n = loop.n_ticks
     timers = {
@@ -188,7 +212,20 @@ def stages(backend: str, file: str, conditions: str) -> dict:
 
 
 def own_replayed(backend: str, file: str, conditions: str, repeat: int) -> dict:
-    """``own_replayed``: the master's own work per tick, the plant and controller replayed."""
+    """``own_replayed``: the master's own work per tick, the plant and controller replayed, on
+    the C tick (``native``, where the loop qualifies: ``native_tick`` says, or why not) and on
+    the Python tick (``python``)."""
+    plant, loop = _build(backend, file, conditions)
+    why = native_tick.native_ticks(RigSide.of(loop), ControllerSide.of(loop), 0, float, (), 1, 0.01, None)[1]
+    plant.close()
+    out = {"native_tick": why or "used"}
+    for key, on in (("native", True), ("python", False)):
+        with _native_tick(on):
+            out[key] = _own_replayed(backend, file, conditions, repeat)
+    return out
+
+
+def _own_replayed(backend: str, file: str, conditions: str, repeat: int) -> dict:
     plant, loop = _build(backend, file, conditions)
     try:
         rec = replay_loop.record_run(loop)

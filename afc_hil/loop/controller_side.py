@@ -133,10 +133,11 @@ class ControllerSide:
 
     def _armed(self):
         side, ctrl, reference, dt = self, self.controller, _bound_call(self.reference), self.period_s
-        update, diagnostics, observe = ctrl.update, ctrl.diagnostics, self._observe
+        update, observe = ctrl.update, self._observe
         row_of = getattr(ctrl, "diagnostics_row", None)  # optional: Controller.diagnostics says
+        dict_row = self.diagnostics_of_dicts()
         code, commands_of = self._code, self._commands
-        n_diag, diag_values = len(self._diag_names), self._diag_values
+        n_diag = len(self._diag_names)
         # The Reference handed over is made anew only when a value is not the very same float
         # object as the last tick's (a constant reference hands the same ones every tick): a
         # frozen dataclass costs about 1 us to make, and an identical object is the same value.
@@ -160,19 +161,31 @@ class ControllerSide:
                     raise RunError(f"controller {ctrl.id!r} gave {len(diag_row)} diagnostics values for its "
                                    f"{n_diag} keys {list(side._diag_names)}")
             else:
-                diag = diagnostics()
-                try:
-                    if len(diag) != n_diag:
-                        raise KeyError
-                    diag_row = diag_values(diag)
-                except KeyError:
-                    raise RunError(f"controller {ctrl.id!r} changed its diagnostics keys to {sorted(diag)}") from None
+                diag_row = dict_row()
             if commands_of is not None:
                 command, u = commands_of(u, t)
                 return command, (values, ref, u, ctrl.mode, diag_row)
             return (u if code is None else code(u, t)), (values, ref, u, ctrl.mode, diag_row)
 
         return control
+
+    def diagnostics_of_dicts(self) -> Callable[[], tuple]:
+        """``() -> row``: the controller's ``diagnostics()`` dict as its values in the keys' order
+        fixed at :meth:`reset` (for a controller without ``diagnostics_row``); RunError if the
+        keys changed."""
+        ctrl, diagnostics, n_diag, diag_values = self.controller, self.controller.diagnostics, len(self._diag_names), \
+            self._diag_values
+
+        def row() -> tuple:
+            diag = diagnostics()
+            try:
+                if len(diag) != n_diag:
+                    raise KeyError
+                return diag_values(diag)
+            except KeyError:
+                raise RunError(f"controller {ctrl.id!r} changed its diagnostics keys to {sorted(diag)}") from None
+
+        return row
 
     def receive(self, measurement: Measurement) -> tuple[Command, ControllerRecord]:
         """:meth:`control` for a bus message (calibrating first when it carries the calibration)."""

@@ -41,6 +41,7 @@ from collections.abc import Callable, Mapping, Sequence
 
 from afc_hil.loop.controller_side import ControllerSide
 from afc_hil.loop.errors import CONTROLLER, OBSERVER, RIG, RunError, stopped
+from afc_hil.loop.native_tick import NativeTicks, native_ticks
 from afc_hil.loop.rig import RigSide
 from afc_hil.loop.rows import row_merger
 from afc_hil.loop.wiring import ActuatorPath, Loop, SensorPath, chain_paths, channel_fields
@@ -72,8 +73,11 @@ def run_loop(loop: Loop, observers: Sequence[Observer], metadata: Mapping[str, s
         for obs in observers:
             obs.start(metadata, fields)
             started.append(obs)
+        record = tuple(_row_recorder(obs, fields) for obs in observers)
+        native, _ = native_ticks(rig, ctrl, loop.reference_output_index, loop.to_reference_units, record,
+                                 loop.n_ticks, loop.period_s, progress)
         _ticks(rig, ctrl, row_merger(loop.reference_output_index, loop.to_reference_units, ctrl.inputs is not None),
-               tuple(_row_recorder(obs, fields) for obs in observers), loop.n_ticks, loop.period_s, progress)
+               record, loop.n_ticks, loop.period_s, progress, native)
     finally:
         _finish(started)
 
@@ -125,7 +129,23 @@ def _finish(observers: Sequence[Observer]) -> None:
 
 
 def _ticks(rig: RigSide, ctrl: ControllerSide, merge, record: tuple[Callable[[float, tuple], None], ...],
-           n: int, dt: float, progress: Callable[[float], None] | None) -> None:
+           n: int, dt: float, progress: Callable[[float], None] | None, native: NativeTicks | None = None) -> None:
+    """Ticks 0 … n−1: in Python, or tick 0 in Python and the rest by ``native``
+    (:mod:`~afc_hil.loop.native_tick`: the same steps in C, the same numbers)."""
+    first = 1 if native is not None else n
+    _python_ticks(rig, ctrl, merge, record, min(first, n), n, dt, progress)
+    if first < n:
+        try:
+            native.run(first)
+        except Exception as exc:
+            k, side = native.where()
+            _raise(exc, k, k * dt, side)
+    if progress is not None:
+        progress(1.0)
+
+
+def _python_ticks(rig: RigSide, ctrl: ControllerSide, merge, record: tuple[Callable[[float, tuple], None], ...],
+                  end: int, n: int, dt: float, progress: Callable[[float], None] | None) -> None:
     # The hot path: the sides' bound methods as locals, no numpy; ``side`` says whose code runs
     # (a store per stage, for the error's note).
     measure, calibration, apply, step = rig.measure, rig.calibration, rig.apply, rig.step
@@ -133,7 +153,7 @@ def _ticks(rig: RigSide, ctrl: ControllerSide, merge, record: tuple[Callable[[fl
     every = max(n // 100, 1)
     k, side = 0, RIG
     try:
-        for k in range(n):
+        for k in range(end):
             side = RIG
             readings = measure(k)
             side = CONTROLLER
@@ -153,8 +173,6 @@ def _ticks(rig: RigSide, ctrl: ControllerSide, merge, record: tuple[Callable[[fl
                 progress(k / n)
     except Exception as exc:
         _raise(exc, k, k * dt, side)
-    if progress is not None:
-        progress(1.0)
 
 
 __all__ = ["ActuatorPath", "Loop", "RunError", "SensorPath", "chain_paths", "channel_fields", "run_loop"]

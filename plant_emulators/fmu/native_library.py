@@ -28,11 +28,13 @@ def native_path(fmu_dir: Path | None, name: str) -> Path:
 
 
 def build_and_load(target: Path, sources: Sequence[Path], include_dirs: Sequence[Path], hashed: Sequence[Path],
-                   label: str) -> ctypes.CDLL:
+                   label: str, loader: type[ctypes.CDLL] = ctypes.CDLL) -> ctypes.CDLL:
     """The library ``target``, built first from ``sources`` if it is missing or stale.
 
     ``hashed`` are the files besides the sources whose change makes it stale (the headers it
-    includes, the module that loads it); ``label`` names it in a compiler's error.
+    includes, the module that loads it); ``label`` names it in a compiler's error. ``loader``
+    is :class:`ctypes.CDLL`, or :class:`ctypes.PyDLL` for a library of the Python C API (its
+    calls keep the GIL and raise the exception a call leaves set).
 
     Raises
     ------
@@ -47,7 +49,7 @@ def build_and_load(target: Path, sources: Sequence[Path], include_dirs: Sequence
         with _locked(target.parent):
             if stale_reason(target, digest):  # another process may have built it meanwhile
                 _build(target, sources, include_dirs, digest, label)
-    return ctypes.CDLL(str(target))
+    return loader(str(target))
 
 
 def _build(target: Path, sources: Sequence[Path], include_dirs: Sequence[Path], digest: str, label: str) -> None:
