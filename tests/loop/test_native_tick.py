@@ -188,3 +188,30 @@ def test_an_observer_failing_and_the_progress_are_the_same(monkeypatch):
     assert "tick 150" in got["1"][2][1] and "observer" in got["1"][2][1]
     got = _both(monkeypatch, "h13_cartpole_dfls.toml", lambda plant, ctrl: None, progress=True)
     assert got["0"] == got["1"] and got["1"][1][-1] == 1.0 and len(got["1"][1]) == 101
+
+
+def test_a_stalled_tick_on_the_c_tick_is_interrupted_and_named(monkeypatch):
+    import time
+
+    from afc_hil.loop.deadline import TickDeadline, TickWatchdog
+    from afc_hil.loop.errors import RunError
+
+    monkeypatch.setenv(native_tick.SWITCH, "1")
+    plant, loop = _loop_of("p97_rip_lqr.toml")
+
+    def stall(u):
+        time.sleep(30.0)
+        return u
+
+    loop.controller.update = _at_tick(40, loop.controller.update, stall)
+    try:
+        assert _reason(loop) == ""
+        with TickWatchdog(plant, loop.period_s, loop.n_ticks, TickDeadline(0.3, first_tick_s=5.0), "run") as dog:
+            dog.arm()
+            started = time.monotonic()
+            with pytest.raises(RunError, match=r"run stopped at tick 40 \(t = 0.4 s\) on the controller side: "
+                                               r"DeadlineExceeded: .*tick 40 took more than 0.3 s"):
+                run_loop(loop, [Rows()], {})
+            assert time.monotonic() - started < 10.0
+    finally:
+        plant.close()

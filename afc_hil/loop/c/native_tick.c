@@ -80,8 +80,8 @@ static PyObject *sensor_value(const Sensor *s, PyObject *y, PyObject *t) {
     if (!s->encoder) { Py_INCREF(item); return item; }
     if (PyFloat_CheckExact(item)) {
         double x = (PyFloat_AS_DOUBLE(item) - s->origin) / s->step + s->phase;
-        if (isfinite(x))
-            return PyFloat_FromDouble(s->zero + floor(x) * s->step_c);
+        if (isfinite(x))  /* + 0.0: a count of -0.0 is Python's int 0, +0.0 */
+            return PyFloat_FromDouble(s->zero + (floor(x) + 0.0) * s->step_c);
     }
     /* Not a float, or the count would not be finite: the encoder's own read raises or counts. */
     PyObject *count = PyObject_CallFunctionObjArgs(s->read, item, t, NULL);
@@ -104,7 +104,7 @@ static double dac_code(const Actuator *a, PyObject *u) {
     if (!PyFloat_CheckExact(u)) return NAN;
     double x = (PyFloat_AS_DOUBLE(u) - a->c_lo) / a->c_q + 0.5;
     if (!isfinite(x)) return NAN;
-    double c = floor(x);
+    double c = floor(x) + 0.0;  /* a code of -0.0 is Python's int 0, +0.0 */
     return c < 0.0 ? 0.0 : (c > a->c_top ? a->c_top : c);
 }
 
@@ -188,6 +188,8 @@ static int tick(const Plan *q, const Sensor *sensors, Py_ssize_t n_sensors, cons
         if (PyErr_Occurred()) goto done;
     }
     if ((y_raw = PyObject_CallNoArgs(q->outputs)) == NULL) goto done;
+    Py_INCREF(y_raw);
+    Py_XSETREF(*y_out, y_raw);  /* the rig side's outputs, as its measure keeps them */
     if ((y = PySequence_Tuple(y_raw)) == NULL) goto done;
     for (Py_ssize_t j = 0; j < n_sensors; j++)
         if (sensors[j].index >= PyTuple_GET_SIZE(y)) { PyErr_SetString(PyExc_IndexError, "tuple index out of range"); goto done; }
@@ -239,8 +241,6 @@ static int tick(const Plan *q, const Sensor *sensors, Py_ssize_t n_sensors, cons
     *side = SIDE_RIG;
     if ((r = PyObject_CallFunctionObjArgs(q->plant_step, u_applied, q->dt_obj, NULL)) == NULL) goto done;
     Py_CLEAR(r);
-    Py_XSETREF(*y_out, y);
-    y = NULL;
     rc = 0;
 done:
     Py_XDECREF(kk); Py_XDECREF(t); Py_XDECREF(y_raw); Py_XDECREF(y); Py_XDECREF(values); Py_XDECREF(sensors_d);
@@ -288,7 +288,7 @@ PyObject *afc_native_ticks(PyObject *plan_obj, long k0) {
             Py_DECREF(p);
         }
     }
-    /* The last y measured (the rig side's outputs), for the caller to keep. */
+    /* The last y measured (the rig side's outputs), for the caller to keep (the list steals it). */
     if (y != NULL) {
         PyObject *type, *value, *tb;
         PyErr_Fetch(&type, &value, &tb);
