@@ -26,13 +26,13 @@ through a bounded queue, as on the rig.
 from __future__ import annotations
 
 import sys
-import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from afc_hil.loop.controller_side import ControllerSide
 from afc_hil.realtime import DropNewestQueue, realtime_setup
+from afc_hil.realtime.stop_flag import StopFlag
 from afc_hil.rig.writer_thread import WriterThread
 
 
@@ -92,7 +92,7 @@ class ControllerNode:
         self.records = DropNewestQueue(config.queue_size)
         self.sink = sink
         self.realtime_report = None
-        self._stop = threading.Event()
+        self._stop = StopFlag()  # a signal handler sets it: no lock (afc_hil/realtime/stop_flag.py)
         self.ticks = 0
 
     def stop(self) -> None:

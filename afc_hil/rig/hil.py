@@ -34,6 +34,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from afc_hil.realtime.stop_flag import StopFlag
 from afc_hil.rig.controller_node import ControllerConfig
 from afc_hil.rig.controller_restarts import ControllerRestarts, instance_name
 from afc_hil.rig.link import LinkError
@@ -138,7 +139,7 @@ def _child_processes(spec, link: LinkSpec, rig: RigConfig, controller: Controlle
     elif link.channel:
         rig_args += ["--channel", link.channel]
     procs: dict[str, subprocess.Popen] = {}
-    stopping = threading.Event()
+    stopping = StopFlag()  # set by the signal handler below: no lock (afc_hil/realtime/stop_flag.py)
 
     def on_signal(signum, frame):
         stopping.set()
@@ -195,7 +196,7 @@ def _start(side: str, argv: list[str], paths: HilPaths, stdin: bool = False) -> 
         log.close()
 
 
-def _wait_ready(side: str, proc: subprocess.Popen, paths: HilPaths, stopping: threading.Event) -> dict:
+def _wait_ready(side: str, proc: subprocess.Popen, paths: HilPaths, stopping: StopFlag) -> dict:
     deadline = time.monotonic() + READY_TIMEOUT_S
     while not paths.ready(side).exists():
         if proc.poll() is not None:
@@ -209,7 +210,7 @@ def _wait_ready(side: str, proc: subprocess.Popen, paths: HilPaths, stopping: th
     return json.loads(paths.ready(side).read_text())
 
 
-def _watch(procs: dict[str, subprocess.Popen], paths: HilPaths, stopping: threading.Event,
+def _watch(procs: dict[str, subprocess.Popen], paths: HilPaths, stopping: StopFlag,
            restarts: ControllerRestarts) -> None:
     """Wait for both; the first to fail names the run's end (a controller killed by a
     ``controller_restart`` is no failure: ``restarts`` takes it out of ``procs``)."""

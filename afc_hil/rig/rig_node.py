@@ -33,13 +33,13 @@ writer thread, one real-time priority below the tick, drains it into the node's 
 from __future__ import annotations
 
 import sys
-import threading
 import time
 from dataclasses import dataclass, field
 
 from afc_hil.faults.rig import lockstep_losses
 from afc_hil.loop.rig import RigSide
 from afc_hil.realtime import DropNewestQueue, Pacer, PacerConfig, collect_if_idle, realtime_setup
+from afc_hil.realtime.stop_flag import StopFlag
 from afc_hil.rig.link import (MODE_HALTED, MODE_REBOOTING, MODE_RUN, MODE_SAFE, MODE_WAITING, LinkError, ReceivedCommand,
                               RigStatus)
 from afc_hil.rig.restarts import DownWindow, RestartPlan
@@ -124,7 +124,7 @@ class RigNode:
         self.t0_ns = t0_ns
         self.halted_at: int | None = None
         self.realtime_report = None
-        self._stop = threading.Event()
+        self._stop = StopFlag()  # a signal handler sets it: no lock (afc_hil/realtime/stop_flag.py)
         self._late_commands = 0
         self._losses = lockstep_losses(link) if config.lockstep else None  # bus faults only (docs/faults.md)
         self._writer: WriterThread | None = None
