@@ -57,6 +57,21 @@ def automatic_gc_disabled() -> Iterator[None]:
             gc.enable()
 
 
+@contextmanager
+def gc_state_restored() -> Iterator[None]:
+    """The process's collector as it was before the block, after it: automatic collection on or
+    off as it was, and the heap unfrozen if nothing was frozen before (a real-time node's
+    :func:`freeze_heap` in a thread of this process, as the arming tests run the rig, would
+    otherwise leave the process with collection off and its objects frozen for what follows)."""
+    was_enabled, frozen_before = gc.isenabled(), gc.get_freeze_count()
+    try:
+        yield
+    finally:
+        if frozen_before == 0 and gc.get_freeze_count():
+            gc.unfreeze()
+        (gc.enable if was_enabled else gc.disable)()
+
+
 def collect_if_idle(pacer: HasIdleTime, budget_s: float = 0.002, generation: int = 0) -> bool:
     """Run ``gc.collect(generation)`` if at least ``budget_s`` is left before the next
     deadline; return whether it ran.

@@ -59,3 +59,20 @@ def test_freeze_heap_moves_start_up_objects_to_the_permanent_generation():
         assert frozen == gc.get_freeze_count() > 0 and gc.isenabled()
     finally:
         gc.unfreeze()
+
+
+def test_the_collectors_state_is_restored_after_a_block_that_froze_and_disabled_it():
+    from afc_hil.realtime.gc_control import gc_state_restored
+
+    assert gc.isenabled() and gc.get_freeze_count() == 0
+    with gc_state_restored():
+        freeze_heap()  # as a real-time node in a thread of this process does
+        assert not gc.isenabled() and gc.get_freeze_count() > 0
+    assert gc.isenabled() and gc.get_freeze_count() == 0
+    gc.disable()
+    try:
+        with gc_state_restored():
+            gc.enable()
+        assert not gc.isenabled()  # as it was
+    finally:
+        gc.enable()

@@ -23,6 +23,7 @@ from afc_hil.commands.rig import safe_state_warning
 from afc_hil.review.metrics import all_finite
 from afc_hil.rig.controller_node import ControllerConfig
 from afc_hil.rig.link import MODE_RUN, MODE_WAITING, LinkError
+from afc_hil.realtime.gc_control import gc_state_restored
 from afc_hil.rig.nodes import LinkSpec, NodeHooks, run_controller, run_rig
 from afc_hil.rig.rig_node import RigConfig
 from afc_hil.rig.setup import RunSpec
@@ -60,14 +61,15 @@ def run_both(tmp_path: Path, rig_config: RigConfig, controller_started=lambda no
     rig_hooks = NodeHooks(ready=lambda address: rig_ready.set(), t0=t0, live_port=None)
     ctl_hooks = NodeHooks(ready=lambda address: ctl_ready.set(), started=controller_started, live_port=None)
     threads = [threading.Thread(target=node, args=("rig", run_rig, rig_config, rig_hooks), daemon=True)]
-    threads[0].start()
-    assert rig_ready.wait(60)
-    if start_controller:
-        threads.append(threading.Thread(target=node, daemon=True,
-                                        args=("controller", run_controller, ControllerConfig(realtime=False), ctl_hooks)))
-        threads[1].start()
-    for t in threads:
-        t.join(120)
+    with gc_state_restored():  # the real-time rig freezes this process's heap and turns collection off
+        threads[0].start()
+        assert rig_ready.wait(60)
+        if start_controller:
+            threads.append(threading.Thread(target=node, daemon=True,
+                                            args=("controller", run_controller, ControllerConfig(realtime=False), ctl_hooks)))
+            threads[1].start()
+        for t in threads:
+            t.join(120)
     return results, errors
 
 
