@@ -215,3 +215,38 @@ def test_a_stalled_tick_on_the_c_tick_is_interrupted_and_named(monkeypatch):
             assert time.monotonic() - started < 10.0
     finally:
         plant.close()
+
+
+def _kept_rows(monkeypatch, patch=None) -> list[tuple]:
+    """The rows the C tick handed an observer, ticks 1 on (tick 0 is the Python tick's)."""
+    monkeypatch.setenv(native_tick.SWITCH, "1")
+    plant, loop = _loop_of("p97_rip_lqr.toml", ticks=50)
+    if patch is not None:
+        patch(loop.controller)
+    obs = Rows()
+    try:
+        run_loop(loop, [obs], {})
+    finally:
+        plant.close()
+    return [rows for _, rows in obs.rows[1:]]
+
+
+def test_the_c_tick_untracks_rows_of_numbers_and_strings_as_the_collector_would(monkeypatch):
+    import gc
+
+    kept = _kept_rows(monkeypatch)
+    assert len(kept) == 49
+    # every channel's row and the tick's tuple of them: never traversed by a collection again
+    assert not any(gc.is_tracked(rows) or any(map(gc.is_tracked, rows)) for rows in kept)
+
+
+def test_a_row_holding_a_container_stays_tracked(monkeypatch):
+    import gc
+
+    def patch(ctrl):
+        real = ctrl.diagnostics_row
+        ctrl.diagnostics_row = lambda: (*real()[:-1], [0.0])  # a list can be in a cycle
+
+    kept = _kept_rows(monkeypatch, patch)
+    assert all(gc.is_tracked(rows) and gc.is_tracked(rows[4]) for rows in kept)
+    assert not any(gc.is_tracked(rows[2]) for rows in kept)  # the reference's row is still numbers

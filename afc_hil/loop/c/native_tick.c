@@ -166,6 +166,20 @@ static int reference_at(const Plan *q, PyObject *t, PyObject **ref, PyObject *la
 
 static PyObject *S_apply, *S_next_tick, *S_mode;
 
+/* Untrack a tuple the collector could never find in a cycle: every item a number, a string or
+ * such a tuple (the collector's own rule, CPython's _PyTuple_MaybeUntrack, which it applies at
+ * a tuple's first collection). A run's rows stay alive to its end and, with old objects freed
+ * every tick, gen 0's count stays under its threshold: left tracked, the run's ~6 500 row
+ * tuples were traversed cold in one collection at the recorder's finish (1.5-2.3 ms a run). */
+static void untrack_if_atomic(PyObject *tuple) {
+    if (!PyTuple_CheckExact(tuple) || !PyObject_GC_IsTracked(tuple)) return;
+    for (Py_ssize_t i = 0; i < PyTuple_GET_SIZE(tuple); i++) {
+        PyObject *v = PyTuple_GET_ITEM(tuple, i);
+        if (v == NULL || (PyObject_IS_GC(v) && (!PyTuple_CheckExact(v) || PyObject_GC_IsTracked(v)))) return;
+    }
+    PyObject_GC_UnTrack(tuple);
+}
+
 /* One tick k; returns 0, or -1 with the exception set and *side where it was raised. */
 static int tick(const Plan *q, const Sensor *sensors, Py_ssize_t n_sensors, const Actuator *act, Py_ssize_t k,
                 long *next_event, PyObject *last[3], PyObject **made, PyObject **y_out, int *side) {
@@ -234,6 +248,8 @@ static int tick(const Plan *q, const Sensor *sensors, Py_ssize_t n_sensors, cons
     if ((ref_row = PyTuple_Pack(5, rv[0], rv[1], rv[2], y_ref, error)) == NULL) goto done;
     if ((control = PyTuple_Pack(3, u, u_applied, mode)) == NULL) goto done;
     if ((rows = PyTuple_Pack(5, y, values, ref_row, control, diag)) == NULL) goto done;
+    for (Py_ssize_t i = 0; i < 5; i++) untrack_if_atomic(PyTuple_GET_ITEM(rows, i));
+    untrack_if_atomic(rows);
     for (Py_ssize_t i = 0; i < PyTuple_GET_SIZE(q->records); i++) {
         if ((r = PyObject_CallFunctionObjArgs(PyTuple_GET_ITEM(q->records, i), t, rows, NULL)) == NULL) goto done;
         Py_CLEAR(r);
