@@ -24,6 +24,7 @@ from __future__ import annotations
 import atexit
 import os
 
+from afc_hil.realtime.gc_control import freeze_heap
 from afc_hil.sweeps.point_cache import PointCache
 from afc_hil.sweeps.point_run import PointResult, PointTask, run_point
 
@@ -43,8 +44,24 @@ def worker_cache() -> PointCache:
 
 
 def run_point_in_worker(task: PointTask) -> PointResult:
-    """:func:`~afc_hil.sweeps.point_run.run_point` with this worker's cache."""
-    return run_point(task, worker_cache())
+    """:func:`~afc_hil.sweeps.point_run.run_point` with this worker's cache; after a worker's
+    first point, its heap frozen (:func:`_freeze_warm_heap`)."""
+    first = os.getpid() not in _worker
+    result = run_point(task, worker_cache())
+    if first:
+        _freeze_warm_heap()
+    return result
+
+
+def _freeze_warm_heap() -> None:
+    """Collect once and move the worker's warm heap (its imports, compiled laws, cached
+    experiment and plant: ~55 000 objects) to the permanent generation, automatic collection
+    left on. Every run leaves ~440 objects of cyclic garbage (its rig and controller sides'
+    closures, the plant's ctypes library), which only a full collection frees; one came every
+    ~100 points and traversed the whole heap. Frozen, a collection traverses only what came
+    after: the collector's time per point 0.64-0.78 -> 0.17-0.21 ms (docs/performance.md,
+    round 9). The numbers cannot change: the collector frees only unreachable objects."""
+    freeze_heap(disable=False)
 
 
 def run_points_in_worker(tasks: list[PointTask]) -> list[PointResult]:
