@@ -17,8 +17,9 @@ It takes a loop (:func:`native_ticks` says why not, else gives the runner):
   :class:`~plant_emulators.instruments.encoder.OpticalEncoder`;
 * the actuator chain a :class:`~plant_emulators.instruments.converters.Dac`, a
   :class:`~plant_emulators.instruments.nonlinear.Saturation`, both in that order, or nothing;
-which covers the pendulum's and the cart-pole's experiments in both conditions; any other loop
-(the tank's float and ADC, the ball and beam's photodiodes, several inputs) runs the Python tick,
+which covers the pendulum's and the cart-pole's experiments in both conditions and the tank's
+ideal conditions; any other loop (the tank's float and ADC in implementation, the ball and
+beam's photodiodes, several inputs) runs the Python tick,
 and so does every loop with ``AFC_HIL_NATIVE_TICK=0`` or where the helper cannot be built.
 Tick 0 (the calibration) always runs in Python. A value the C path does not take (a NaN or an
 infinity into an instrument, a command that is not a float) goes to the instrument's own
