@@ -342,19 +342,6 @@ class _IdleController:
         return {}
 
 
-def _tick_timer(module, times: list[float]):
-    """Replace ``module._ticks`` by one that appends its CPU time to ``times``; returns the original."""
-    ticks = module._ticks
-
-    def timed(*args):
-        t0 = time.process_time()
-        ticks(*args)
-        times.append(time.process_time() - t0)
-
-    module._ticks = timed
-    return ticks
-
-
 def presplit_ab(worktree: Path, backend: str, file: str, conditions: str, repeat: int) -> dict:
     """The A/B of the tick loop: pre-split master (A) against the current one (B), interleaved."""
     old_master, old_loop = _presplit(worktree)
@@ -364,7 +351,7 @@ def presplit_ab(worktree: Path, backend: str, file: str, conditions: str, repeat
     for case, new in (("experiment", loop), ("do_nothing", idle)):
         old = old_loop(new)
         times = {"presplit": [], "split": []}
-        originals = [(m, _tick_timer(m, times[key])) for m, key in ((old_master, "presplit"), (master, "split"))]
+        originals = [(m, replay_loop.tick_timer(m, times[key], time.process_time)) for m, key in ((old_master, "presplit"), (master, "split"))]
         runs = ((old_master.run_loop, old), (run_loop, new))
         try:
             for r in range(repeat):

@@ -155,17 +155,23 @@ def replayed_rows_match(loop: Loop, rec: Recording) -> bool:
     return repr(kept.rows) == repr(rec.rows)
 
 
+def tick_timer(module, times: list[float], clock=time.perf_counter):
+    """Replace ``module._ticks`` by one that appends its ``clock`` time to ``times``; returns the original."""
+    ticks = module._ticks
+
+    def timed(*args):
+        t0 = clock()
+        ticks(*args)
+        times.append(clock() - t0)
+
+    module._ticks = timed
+    return ticks
+
+
 def tick_loop_us(loop: Loop, repeat: int) -> dict:
     """The tick loop alone (reset not included), µs per tick: best and median of ``repeat`` runs."""
     times: list[float] = []
-    ticks = master._ticks
-
-    def timed(*args):
-        t0 = time.perf_counter()
-        ticks(*args)
-        times.append(time.perf_counter() - t0)
-
-    master._ticks = timed
+    ticks = tick_timer(master, times)
     try:
         for _ in range(repeat):
             run_loop(loop, [RowsKept()], {})

@@ -12,6 +12,7 @@ from afc_hil.controllers.base import ConfigError
 from afc_hil.controllers.compiled import ENVIRONMENT_VARIABLE, compiled_requested
 from afc_hil.experiment.loading import load_experiment
 from afc_hil.experiment.runner import run_experiment
+from tests.same_bits import assert_same_bits
 
 ROOT = Path(__file__).resolve().parents[2]
 CASES = [(path.name, cond, dist) for path in sorted((ROOT / "experiments").glob("*.toml"))
@@ -25,19 +26,11 @@ def _run(monkeypatch, flag: str, name: str, cond: str, dist: str):
     return run_experiment(load_experiment(ROOT / "experiments" / name), cond, dist, backend="fmu2")
 
 
-def _bits(values: np.ndarray):
-    return list(values) if values.dtype == object else values.astype(np.float64).view(np.int64).tolist()
-
-
 @pytest.mark.parametrize("name, cond, dist", CASES)
 def test_the_compiled_path_records_the_python_paths_numbers_bit_for_bit(monkeypatch, name, cond, dist):
     pytest.importorskip("numba")
     python, compiled = (_run(monkeypatch, flag, name, cond, dist) for flag in ("0", "1"))
-    assert python.channels.keys() == compiled.channels.keys()
-    for channel, fields in python.channels.items():
-        assert fields.keys() == compiled.channels[channel].keys(), channel
-        for field, values in fields.items():
-            assert _bits(values) == _bits(compiled.channels[channel][field]), f"{channel} {field}"
+    assert_same_bits(python, compiled)
 
 
 @pytest.mark.parametrize("cid", COMPILED)

@@ -18,16 +18,13 @@ from afc_hil.loop import native_tick
 from afc_hil.loop.controller_side import ControllerSide
 from afc_hil.loop.master import run_loop
 from afc_hil.loop.rig import RigSide
+from tests.same_bits import assert_same_bits
 
 ROOT = Path(__file__).resolve().parents[2]
 CASES = [(path.name, cond, dist) for path in sorted((ROOT / "experiments").glob("*.toml"))
          for exp in [load_experiment(path)] for cond in exp.conditions_available for dist in exp.disturbances_for(cond)]
 #: The experiments whose loops the C tick takes (in both conditions, but the tank's implementation).
 TAKEN = ("h13_cartpole_dfls", "p97_rip_")
-
-
-def _bits(values: np.ndarray):
-    return list(values) if values.dtype == object else values.astype(np.float64).view(np.int64).tolist()
 
 
 def _run(monkeypatch, flag: str, name: str, cond: str, dist: str):
@@ -38,11 +35,7 @@ def _run(monkeypatch, flag: str, name: str, cond: str, dist: str):
 @pytest.mark.parametrize("name, cond, dist", CASES)
 def test_the_c_tick_records_the_python_ticks_numbers_bit_for_bit(monkeypatch, name, cond, dist):
     python, native = (_run(monkeypatch, flag, name, cond, dist) for flag in ("0", "1"))
-    assert python.channels.keys() == native.channels.keys()
-    for channel, fields in python.channels.items():
-        assert fields.keys() == native.channels[channel].keys(), channel
-        for field, values in fields.items():
-            assert _bits(values) == _bits(native.channels[channel][field]), f"{channel} {field}"
+    assert_same_bits(python, native)
 
 
 def _loop_of(name: str, cond: str = "implementation", ticks: int = 200):
@@ -132,24 +125,23 @@ def _at_tick(k_bad: int, real, bad):
     return fn
 
 
-def test_a_nan_into_an_encoder_stops_the_run_the_same_way(monkeypatch):
-    def patch(plant, ctrl):
-        plant.outputs = _at_tick(37, plant.outputs, lambda y: (math.nan, *y[1:]))
+def _nan_angle(plant, ctrl):
+    plant.outputs = _at_tick(37, plant.outputs, lambda y: (math.nan, *y[1:]))
 
+
+def _nan_command(plant, ctrl):
+    ctrl.update = _at_tick(23, ctrl.update, lambda u: math.nan)
+
+
+@pytest.mark.parametrize("patch, where, words", [(_nan_angle, "tick 37 rig", "angle is nan"),
+                                                 (_nan_command, "tick 23 controller", "input is nan")],
+                         ids=["into an encoder", "into the DAC"])
+def test_a_nan_stops_the_run_the_same_way(monkeypatch, patch, where, words):
     got = _both(monkeypatch, "p97_rip_lqr.toml", patch)
     assert got["0"] == got["1"]
-    assert got["1"][2][0] == "RunError" and "tick 37" in got["1"][2][1] and "rig" in got["1"][2][1]
-    assert "angle is nan" in got["1"][2][1]
-
-
-def test_a_nan_command_into_the_dac_stops_the_run_the_same_way(monkeypatch):
-    def patch(plant, ctrl):
-        ctrl.update = _at_tick(23, ctrl.update, lambda u: math.nan)
-
-    got = _both(monkeypatch, "p97_rip_lqr.toml", patch)
-    assert got["0"] == got["1"]
-    assert got["1"][2][0] == "RunError" and "tick 23" in got["1"][2][1] and "controller" in got["1"][2][1]
-    assert "input is nan" in got["1"][2][1]
+    kind, message, _ = got["1"][2]
+    tick, side = where.rsplit(" ", 1)
+    assert kind == "RunError" and tick in message and side in message and words in message
 
 
 def test_commands_of_other_number_types_give_the_same_rows(monkeypatch):
