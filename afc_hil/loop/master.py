@@ -68,14 +68,16 @@ def run_loop(loop: Loop, observers: Sequence[Observer], metadata: Mapping[str, s
     rig, ctrl = RigSide.of(loop), ControllerSide.of(loop)
     _reset(rig, ctrl)
     fields = channel_fields(loop)
+    record = tuple(_row_recorder(obs, fields) for obs in observers)
+    # The C tick's helper is built (once per folder, seconds; a minute in an emulated VM) before
+    # any observer starts: a run's tick deadline is armed by its observers' start.
+    native, _ = native_ticks(rig, ctrl, loop.reference_output_index, loop.to_reference_units, record,
+                             loop.n_ticks, loop.period_s, progress)
     started: list[Observer] = []
     try:
         for obs in observers:
             obs.start(metadata, fields)
             started.append(obs)
-        record = tuple(_row_recorder(obs, fields) for obs in observers)
-        native, _ = native_ticks(rig, ctrl, loop.reference_output_index, loop.to_reference_units, record,
-                                 loop.n_ticks, loop.period_s, progress)
         _ticks(rig, ctrl, row_merger(loop.reference_output_index, loop.to_reference_units, ctrl.inputs is not None),
                record, loop.n_ticks, loop.period_s, progress, native)
     finally:

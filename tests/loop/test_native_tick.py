@@ -242,3 +242,29 @@ def test_a_row_holding_a_container_stays_tracked(monkeypatch):
     kept = _kept_rows(monkeypatch, patch)
     assert all(gc.is_tracked(rows) and gc.is_tracked(rows[4]) for rows in kept)
     assert not any(gc.is_tracked(rows[2]) for rows in kept)  # the reference's row is still numbers
+
+
+def test_building_the_helper_is_not_counted_in_tick_0(monkeypatch):
+    """A slow build (a compiler in an emulated VM took over 10 s) happens before the observers
+    start, so before the run's tick deadline is armed."""
+    import time
+
+    from afc_hil.experiment.runner import armed_after_start
+    from afc_hil.loop.deadline import TickDeadline, TickWatchdog
+
+    real_load = native_tick._load
+
+    def slow_load(target):
+        time.sleep(1.0)
+        return real_load(target)
+
+    monkeypatch.setenv(native_tick.SWITCH, "1")
+    monkeypatch.setattr(native_tick, "_load", slow_load)
+    plant, loop = _loop_of("p97_rip_lqr.toml", ticks=20)
+    obs = Rows()
+    try:
+        with TickWatchdog(plant, loop.period_s, loop.n_ticks, TickDeadline(0.3, first_tick_s=0.5), "run") as dog:
+            run_loop(loop, armed_after_start([obs], dog.arm), {})
+    finally:
+        plant.close()
+    assert len(obs.rows) == 20
