@@ -20,6 +20,7 @@ import math
 from collections.abc import Callable, Sequence
 from numbers import Real
 from types import FunctionType
+from typing import NoReturn
 
 from afc_hil.controllers.base import Controller, Reference
 from plant_emulators.instruments import Chain, instrument_rng
@@ -158,8 +159,7 @@ class ControllerSide:
             if row_of is not None:  # the values in the keys' order, without a dict
                 diag_row = row_of()
                 if len(diag_row) != n_diag:
-                    raise RunError(f"controller {ctrl.id!r} gave {len(diag_row)} diagnostics values for its "
-                                   f"{n_diag} keys {list(side._diag_names)}")
+                    side.refuse_diagnostics_row(diag_row)
             else:
                 diag_row = dict_row()
             if commands_of is not None:
@@ -168,6 +168,11 @@ class ControllerSide:
             return (u if code is None else code(u, t)), (values, ref, u, ctrl.mode, diag_row)
 
         return control
+
+    def refuse_diagnostics_row(self, row: Sequence) -> NoReturn:
+        """Raise the RunError for a ``diagnostics_row`` whose length is not the keys' count."""
+        raise RunError(f"controller {self.controller.id!r} gave {len(row)} diagnostics values for its "
+                       f"{len(self._diag_names)} keys {list(self._diag_names)}")
 
     def diagnostics_of_dicts(self) -> Callable[[], tuple]:
         """``() -> row``: the controller's ``diagnostics()`` dict as its values in the keys' order

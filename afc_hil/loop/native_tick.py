@@ -120,16 +120,10 @@ class NativeTicks:
         controller = ctrl.controller
         sensors = tuple(_sensor(path.name, path.output_index, rig_split, ctrl_split)
                         for (path, rig_split), (_, ctrl_split) in zip(rig._sensors, ctrl._sensors, strict=True))
-        n_diag = len(ctrl.diagnostics_names)
-
-        def diag_check(row) -> None:
-            raise RunError(f"controller {controller.id!r} gave {len(row)} diagnostics values for its "
-                           f"{n_diag} keys {list(ctrl.diagnostics_names)}")
-
         return (plant.outputs, plant.step, rig.scenario, plant, sensors, _actuator(rig, ctrl), ctrl.reference,
                 Reference, controller.update, getattr(controller, "diagnostics_row", None) or ctrl.diagnostics_of_dicts(),
-                controller, n_diag, self._to_units,
-                self._ref_index, self._record, self._progress, self._n, float(self._dt), self._status, diag_check)
+                controller, len(ctrl.diagnostics_names), self._to_units, self._ref_index, self._record,
+                self._progress, self._n, float(self._dt), self._status, ctrl.refuse_diagnostics_row)
 
 
 def native_ticks(rig: RigSide, ctrl: ControllerSide, ref_index: int, to_units: Callable[[float], float],

@@ -313,7 +313,7 @@ PyObject *afc_native_ticks(PyObject *plan_obj, long k0) {
         PyErr_Restore(type, value, tb);
     }
     Py_XDECREF(last[0]); Py_XDECREF(last[1]); Py_XDECREF(last[2]); Py_XDECREF(made);
-    if (failed) { set_status(q.status, k, side); return NULL; }
     set_status(q.status, k, side);
+    if (failed) return NULL;
     Py_RETURN_NONE;
 }
